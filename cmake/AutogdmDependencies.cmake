@@ -1,0 +1,55 @@
+# Every dependency comes from a Debian package. A missing one stops the configure step with the
+# package to install, so nobody has to guess from a linker error.
+function(autogdm_missing what debian_package)
+  message(FATAL_ERROR
+    "autogdm: ${what} not found. Install the Debian package: apt-get install ${debian_package} "
+    "(or run scripts/setup.sh, which installs everything).")
+endfunction()
+
+find_package(nlohmann_json 3.10 QUIET)
+if(NOT nlohmann_json_FOUND)
+  autogdm_missing("nlohmann-json" nlohmann-json3-dev)
+endif()
+
+find_package(CLI11 QUIET)
+if(NOT CLI11_FOUND)
+  autogdm_missing("CLI11" libcli11-dev)
+endif()
+
+find_package(yaml-cpp QUIET)
+if(NOT yaml-cpp_FOUND)
+  autogdm_missing("yaml-cpp" libyaml-cpp-dev)
+endif()
+
+find_package(CGAL QUIET)
+if(NOT CGAL_FOUND)
+  autogdm_missing("CGAL" "libcgal-dev libgmp-dev libmpfr-dev")
+endif()
+
+find_package(assimp QUIET)
+if(NOT assimp_FOUND)
+  autogdm_missing("assimp" libassimp-dev)
+endif()
+
+# Debian's split OpenCV packages (libopencv-imgproc-dev, ...) ship no CMake config; the
+# monolithic libopencv-dev does. Accept either.
+find_package(OpenCV QUIET COMPONENTS core imgproc imgcodecs)
+if(OpenCV_FOUND)
+  add_library(autogdm_opencv INTERFACE)
+  target_include_directories(autogdm_opencv SYSTEM INTERFACE ${OpenCV_INCLUDE_DIRS})
+  target_link_libraries(autogdm_opencv INTERFACE ${OpenCV_LIBS})
+else()
+  find_path(AUTOGDM_OPENCV_INCLUDE opencv2/core.hpp PATH_SUFFIXES opencv4)
+  find_library(AUTOGDM_OPENCV_CORE opencv_core)
+  find_library(AUTOGDM_OPENCV_IMGPROC opencv_imgproc)
+  find_library(AUTOGDM_OPENCV_IMGCODECS opencv_imgcodecs)
+  if(NOT AUTOGDM_OPENCV_INCLUDE OR NOT AUTOGDM_OPENCV_CORE OR NOT AUTOGDM_OPENCV_IMGPROC
+     OR NOT AUTOGDM_OPENCV_IMGCODECS)
+    autogdm_missing("OpenCV (core, imgproc, imgcodecs)"
+                    "libopencv-imgproc-dev libopencv-imgcodecs-dev")
+  endif()
+  add_library(autogdm_opencv INTERFACE)
+  target_include_directories(autogdm_opencv SYSTEM INTERFACE ${AUTOGDM_OPENCV_INCLUDE})
+  target_link_libraries(autogdm_opencv INTERFACE ${AUTOGDM_OPENCV_IMGCODECS}
+                        ${AUTOGDM_OPENCV_IMGPROC} ${AUTOGDM_OPENCV_CORE})
+endif()

@@ -1,0 +1,32 @@
+#pragma once
+
+#include <filesystem>
+#include <string_view>
+
+namespace autogdm {
+
+// A file that appears under its final name only when complete: bytes go to a temporary sibling
+// and are renamed over the target on commit(). Destroying an uncommitted AtomicFile removes the
+// temporary, so an interrupted stage never leaves a half-written output under the real name.
+class AtomicFile {
+ public:
+  explicit AtomicFile(std::filesystem::path target);
+  AtomicFile(const AtomicFile&) = delete;
+  AtomicFile& operator=(const AtomicFile&) = delete;
+  ~AtomicFile();
+
+  const std::filesystem::path& temp_path() const { return temp_; }
+  const std::filesystem::path& target() const { return target_; }
+  void write(std::string_view bytes);  // replaces the temporary's contents
+  void commit();                       // fsync + rename onto the target
+
+ private:
+  std::filesystem::path target_;
+  std::filesystem::path temp_;
+  bool committed_ = false;
+};
+
+void write_file_atomic(const std::filesystem::path& target, std::string_view bytes);
+std::string read_file_bytes(const std::filesystem::path& path);
+
+}  // namespace autogdm

@@ -1,0 +1,21 @@
+add_subdirectory(core)
+
+add_library(autogdm_envgen envgen/envgen_stage.cpp envgen/image_import.cpp envgen/layout_generator.cpp)
+target_include_directories(autogdm_envgen PUBLIC envgen)
+target_link_libraries(autogdm_envgen PUBLIC autogdm_pipeline_core)
+add_executable(autogdm-envgen envgen/main.cpp)
+target_link_libraries(autogdm-envgen PRIVATE autogdm_envgen)
+
+add_library(autogdm_stl stl/boundary_loops.cpp stl/extrusion.cpp stl/mesh_check.cpp stl/stl_stage.cpp)
+target_include_directories(autogdm_stl PUBLIC stl)
+target_link_libraries(autogdm_stl PUBLIC autogdm_pipeline_core PRIVATE CGAL::CGAL)
+add_executable(autogdm-stl stl/main.cpp)
+target_link_libraries(autogdm-stl PRIVATE autogdm_stl)
+
+add_library(autogdm_stages front/stage_registry.cpp front/run_command.cpp)
+target_include_directories(autogdm_stages PUBLIC front)
+target_link_libraries(autogdm_stages PUBLIC autogdm_envgen autogdm_stl PRIVATE CLI11::CLI11)
+add_executable(autogdm front/main.cpp)
+target_link_libraries(autogdm PRIVATE autogdm_stages)
+
+install(TARGETS autogdm autogdm-envgen autogdm-stl RUNTIME DESTINATION bin)

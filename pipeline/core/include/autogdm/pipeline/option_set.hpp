@@ -1,0 +1,74 @@
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "autogdm/pipeline/option_values.hpp"
+
+namespace autogdm {
+
+// Where an option's value came from; later sources win.
+enum class OptionSource { kDefault, kPreset, kRecorded, kConfig, kCommandLine };
+
+struct OptionSpec {
+  std::string name;  // snake_case: config key and JSON key; "--name-with-dashes" on the command line
+  std::string help;
+  OptionValue default_value;
+  bool positional = false;
+  bool required = false;
+  bool provenance = true;  // recorded in env.json (paths of the run itself are not)
+};
+
+// A stage's options, declared once and used by the command line, YAML config files (--config) and
+// the provenance record in env.json alike.
+class OptionSet {
+ public:
+  explicit OptionSet(std::string stage) : stage_(std::move(stage)) {}
+
+  void declare(OptionSpec spec);
+
+  template <class T>
+  const T& get(const std::string& name) const {
+    return std::get<T>(entry(name).value);
+  }
+  OptionSource source(const std::string& name) const { return entry(name).source; }
+  bool has(const std::string& name) const { return entries_.count(name) > 0; }
+  const std::string& stage() const { return stage_; }
+
+  void set(const std::string& name, OptionValue value, OptionSource source);
+  // Sets only if the value is still the declared default: for preset-dependent defaults.
+  void set_preset_default(const std::string& name, OptionValue value);
+
+  // Parses argv (argv[0] is the program). Returns false when --help or --version was printed.
+  // Applies --config FILE between the defaults and the command line.
+  bool parse_command_line(int argc, const char* const* argv, const std::string& description);
+  // Keys are this stage's options, or a section named after a pipeline stage whose entries apply
+  // when it is this stage. An unknown key is an error naming the file, line and key.
+  void apply_config_file(const std::filesystem::path& path);
+  // Options recorded in env.json by an earlier run of this stage (only the ones set explicitly).
+  void apply_record(const Json& record);
+
+  Json to_json() const;            // provenance options, every one resolved
+  Json explicit_names() const;     // those not left at their default
+  std::vector<const OptionSpec*> specs() const;
+
+ private:
+  struct Entry {
+    OptionSpec spec;
+    OptionValue value;
+    OptionSource source = OptionSource::kDefault;
+  };
+  const Entry& entry(const std::string& name) const;
+  std::string suggest(const std::string& unknown) const;
+
+  std::string stage_;
+  std::map<std::string, Entry> entries_;
+  std::vector<std::string> order_;
+};
+
+// The stage names of the pipeline in order; config files may hold a section for each.
+const std::vector<std::string>& pipeline_stage_names();
+
+}  // namespace autogdm

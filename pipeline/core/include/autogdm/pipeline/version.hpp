@@ -1,0 +1,5 @@
+#pragma once
+
+namespace autogdm {
+extern const char* const kAutogdmVersion;
+}

@@ -1,0 +1,221 @@
+#include "autogdm/pipeline/option_set.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <iostream>
+
+#include "autogdm/formats/error.hpp"
+#include "autogdm/pipeline/version.hpp"
+
+namespace autogdm {
+namespace fs = std::filesystem;
+namespace {
+
+std::string dashed(std::string name) {
+  std::replace(name.begin(), name.end(), '_', '-');
+  return name;
+}
+
+std::string underscored(std::string name) {
+  std::replace(name.begin(), name.end(), '-', '_');
+  return name;
+}
+
+size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<size_t> row(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (size_t i = 1; i <= a.size(); ++i) {
+    size_t diagonal = row[0];
+    row[0] = i;
+    for (size_t j = 1; j <= b.size(); ++j) {
+      size_t above = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] != b[j - 1])});
+      diagonal = above;
+    }
+  }
+  return row[b.size()];
+}
+
+}  // namespace
+
+const std::vector<std::string>& pipeline_stage_names() {
+  static const std::vector<std::string> names = {"envgen", "stl",   "case",  "solve",
+                                                 "disperse", "bench", "evolve", "dataset"};
+  return names;
+}
+
+void OptionSet::declare(OptionSpec spec) {
+  std::string name = spec.name;
+  OptionValue value = spec.default_value;
+  order_.push_back(name);
+  entries_[name] = Entry{std::move(spec), std::move(value), OptionSource::kDefault};
+}
+
+const OptionSet::Entry& OptionSet::entry(const std::string& name) const {
+  auto it = entries_.find(name);
+  if (it == entries_.end()) throw Error("internal: stage " + stage_ + " has no option " + name);
+  return it->second;
+}
+
+void OptionSet::set(const std::string& name, OptionValue value, OptionSource source) {
+  auto it = entries_.find(name);
+  if (it == entries_.end()) throw Error("internal: stage " + stage_ + " has no option " + name);
+  if (value.index() != it->second.value.index()) {
+    throw Error("option " + name + " of " + stage_ + " must be a " +
+                option_type_name(it->second.value));
+  }
+  it->second.value = std::move(value);
+  it->second.source = source;
+}
+
+void OptionSet::set_preset_default(const std::string& name, OptionValue value) {
+  if (source(name) == OptionSource::kDefault) set(name, std::move(value), OptionSource::kPreset);
+}
+
+std::string OptionSet::suggest(const std::string& unknown) const {
+  std::string best;
+  size_t best_distance = 3;
+  for (const auto& [name, e] : entries_) {
+    size_t d = edit_distance(unknown, name);
+    if (d < best_distance) {
+      best_distance = d;
+      best = name;
+    }
+  }
+  return best.empty() ? std::string() : " (did you mean '" + best + "'?)";
+}
+
+bool OptionSet::parse_command_line(int argc, const char* const* argv, const std::string& description) {
+  CLI::App app(description, fs::path(argv[0]).filename().string());
+  app.set_version_flag("--version", std::string("autogdm ") + kAutogdmVersion);
+  app.get_formatter()->column_width(34);
+  std::string config_path;
+  app.add_option("--config", config_path,
+                 "YAML file of options (keys as below with underscores; may hold a section per "
+                 "stage); the command line overrides it")
+      ->check(CLI::ExistingFile);
+
+  std::map<std::string, std::string> texts;
+  std::map<std::string, bool> flags;
+  std::map<std::string, CLI::Option*> cli_options;
+  for (const std::string& name : order_) {
+    Entry& e = entries_[name];
+    std::string help = e.spec.help;
+    if (std::holds_alternative<bool>(e.value)) {
+      flags[name] = std::get<bool>(e.value);
+      std::string flag_names = "--" + dashed(name) + ",!--no-" + dashed(name);
+      help += std::get<bool>(e.value) ? " [default: on]" : " [default: off]";
+      cli_options[name] = app.add_flag(flag_names, flags[name], help);
+      continue;
+    }
+    std::string cli_name = e.spec.positional ? name : "--" + dashed(name);
+    CLI::Option* option = app.add_option(cli_name, texts[name], help);
+    std::string shown = option_to_text(e.value);
+    if (!shown.empty()) option->default_str(shown);
+    option->type_name(e.spec.positional ? "" : "<" + option_type_name(e.value) + ">");
+    if (e.spec.required) option->required();
+    cli_options[name] = option;
+  }
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) {
+      app.exit(e);
+      return false;
+    }
+    throw Error(std::string(e.what()) + " (run with --help for the options)");
+  }
+
+  if (!config_path.empty()) apply_config_file(config_path);
+  for (const auto& [name, option] : cli_options) {
+    if (option->count() == 0) continue;
+    Entry& e = entries_[name];
+    OptionValue value = std::holds_alternative<bool>(e.value)
+                            ? OptionValue(flags[name])
+                            : parse_option_text(texts[name], e.value, "--" + dashed(name));
+    set(name, std::move(value), OptionSource::kCommandLine);
+  }
+  return true;
+}
+
+void OptionSet::apply_config_file(const fs::path& path) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path.string());
+  } catch (const YAML::ParserException& e) {
+    throw Error(path.string() + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
+  } catch (const YAML::Exception& e) {
+    throw Error(path.string() + ": cannot read config file: " + e.what());
+  }
+  if (root.IsNull()) return;
+  if (!root.IsMap()) throw Error(path.string() + ": a config file must be a map of option: value");
+
+  const auto& stages = pipeline_stage_names();
+  auto apply_map = [&](const YAML::Node& map, const std::string& section) {
+    for (const auto& item : map) {
+      std::string key = underscored(item.first.as<std::string>());
+      std::string where = path.string() + ":" + std::to_string(item.first.Mark().line + 1);
+      if (section.empty() && std::find(stages.begin(), stages.end(), key) != stages.end()) {
+        if (!item.second.IsMap()) throw Error(where + ": section '" + key + "' must be a map");
+        continue;  // this stage's own section is applied after the flat keys
+
+      }
+      auto it = entries_.find(key);
+      if (it == entries_.end()) {
+        throw Error(where + ": '" + key + "' is not an option of stage " + stage_ + suggest(key) +
+                    "; autogdm-" + stage_ + " --help lists them");
+      }
+      if (!item.second.IsScalar()) {
+        throw Error(where + ": option '" + key + "' needs a single value (a " +
+                    option_type_name(it->second.value) + ")");
+      }
+      if (it->second.source == OptionSource::kCommandLine) continue;
+      OptionValue value =
+          parse_option_text(item.second.Scalar(), it->second.value, where + ": option '" + key + "'");
+      set(key, std::move(value), OptionSource::kConfig);
+    }
+  };
+  apply_map(root, "");
+  if (root[stage_] && root[stage_].IsMap()) apply_map(root[stage_], stage_);
+}
+
+void OptionSet::apply_record(const Json& record) {
+  if (!record.contains("options") || !record.contains("explicit")) return;
+  for (const Json& name_json : record.at("explicit")) {
+    std::string name = name_json.get<std::string>();
+    auto it = entries_.find(name);
+    if (it == entries_.end() || !record.at("options").contains(name)) continue;
+    if (it->second.source >= OptionSource::kRecorded) continue;
+    set(name, option_from_json(record.at("options").at(name), it->second.value, name),
+        OptionSource::kRecorded);
+  }
+}
+
+Json OptionSet::to_json() const {
+  Json out = Json::object();
+  for (const auto& [name, e] : entries_) {
+    if (e.spec.provenance) out[name] = option_to_json(e.value);
+  }
+  return out;
+}
+
+Json OptionSet::explicit_names() const {
+  Json out = Json::array();
+  for (const auto& [name, e] : entries_) {
+    if (e.spec.provenance && e.source != OptionSource::kDefault && e.source != OptionSource::kPreset) {
+      out.push_back(name);
+    }
+  }
+  return out;
+}
+
+std::vector<const OptionSpec*> OptionSet::specs() const {
+  std::vector<const OptionSpec*> out;
+  for (const std::string& name : order_) out.push_back(&entries_.at(name).spec);
+  return out;
+}
+
+}  // namespace autogdm

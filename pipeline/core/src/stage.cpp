@@ -1,0 +1,131 @@
+#include "autogdm/pipeline/stage.hpp"
+
+#include <iostream>
+
+#include "autogdm/formats/error.hpp"
+#include "autogdm/formats/sha256.hpp"
+#include "autogdm/pipeline/version.hpp"
+
+namespace autogdm {
+namespace fs = std::filesystem;
+namespace {
+
+Json load_env(const fs::path& dir) {
+  fs::path path = dir / kEnvFileName;
+  if (!fs::exists(path)) return Json::object();
+  Json env = read_json_file(path);
+  if (!env.is_object()) throw Error(path.string() + ": expected a JSON object");
+  return env;
+}
+
+fs::path resolve_input(const fs::path& dir, const fs::path& input) {
+  return input.is_absolute() ? input : dir / input;
+}
+
+// Everything a stage's result depends on besides its options: its input files and the records
+// of the stages before it.
+std::string input_fingerprint(const Stage& stage, const OptionSet& options, const Json& env) {
+  fs::path dir = stage_dir(stage, options);
+  std::string text;
+  for (const fs::path& input : stage.inputs(options)) {
+    fs::path path = resolve_input(dir, input);
+    text += "file " + input.string() + " " +
+            (fs::exists(path) ? sha256_file_hex(path) : std::string("missing")) + "\n";
+  }
+  if (env.contains("stages")) {
+    for (const std::string& name : pipeline_stage_names()) {
+      if (name == stage.name) break;
+      if (!env["stages"].contains(name)) continue;
+      const Json& record = env["stages"][name];
+      text += "stage " + name + " " + record.value("options", Json()).dump() + " " +
+              record.value("outputs", Json()).dump() + "\n";
+    }
+  }
+  return sha256_hex(text);
+}
+
+}  // namespace
+
+fs::path stage_dir(const Stage& stage, const OptionSet& options) {
+  return fs::path(options.get<std::string>(stage.dir_option));
+}
+
+Json stage_record(const fs::path& dir, const std::string& stage) {
+  Json env = load_env(dir);
+  if (env.contains("stages") && env["stages"].contains(stage)) return env["stages"][stage];
+  return nullptr;
+}
+
+bool stage_up_to_date(const Stage& stage, const OptionSet& options, std::string* why) {
+  auto say = [why](const std::string& reason) {
+    if (why) *why = reason;
+    return false;
+  };
+  fs::path dir = stage_dir(stage, options);
+  if (!fs::exists(dir / kEnvFileName)) return say("no env.json yet");
+  Json env = load_env(dir);
+  if (!env.contains("stages") || !env["stages"].contains(stage.name)) return say("never ran");
+  const Json& record = env["stages"][stage.name];
+  if (record.value("options", Json()) != options.to_json()) return say("options changed");
+  if (record.value("input_fingerprint", "") != input_fingerprint(stage, options, env)) {
+    return say("inputs changed");
+  }
+  for (const std::string& output : stage.outputs) {
+    fs::path path = dir / output;
+    if (!fs::exists(path)) return say(output + " is missing");
+    if (record["outputs"].value(output, "") != sha256_file_hex(path)) {
+      return say(output + " differs from what this stage wrote");
+    }
+  }
+  return true;
+}
+
+Json run_stage(const Stage& stage, const OptionSet& options, Log& log) {
+  fs::path dir = stage_dir(stage, options);
+  fs::create_directories(dir);
+  log.open_file(dir / "logs" / (stage.name + ".log"));
+  Json result = stage.run(dir, options, log);
+
+  Json env = load_env(dir);
+  env["format"] = "autogdm-environment";
+  env["format_version"] = kEnvFormatVersion;
+  env["tool"] = {{"name", "autogdm"}, {"version", kAutogdmVersion}};
+  Json record;
+  record["options"] = options.to_json();
+  record["explicit"] = options.explicit_names();
+  record["input_fingerprint"] = input_fingerprint(stage, options, env);
+  record["outputs"] = Json::object();
+  for (const std::string& output : stage.outputs) {
+    fs::path path = dir / output;
+    if (!fs::exists(path)) {
+      throw Error("internal: stage " + stage.name + " did not write " + path.string());
+    }
+    record["outputs"][output] = sha256_file_hex(path);
+  }
+  record["result"] = result;
+  env["stages"][stage.name] = record;
+  write_json_file(dir / kEnvFileName, env);
+  log.info("done in " + std::to_string(log.elapsed_s()).substr(0, 5) + " s");
+  return result;
+}
+
+int stage_main(const Stage& stage, int argc, char** argv) {
+  std::string program = "autogdm-" + stage.name;
+  try {
+    OptionSet options(stage.name);
+    stage.declare(options);
+    if (!options.parse_command_line(argc, argv, stage.summary)) return 0;
+    stage.resolve(options);
+    Log log(stage.name);
+    run_stage(stage, options, log);
+    return 0;
+  } catch (const Error& e) {
+    std::cerr << program << ": error: " << e.what() << '\n';
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << program << ": error: " << e.what() << '\n';
+    return 1;
+  }
+}
+
+}  // namespace autogdm

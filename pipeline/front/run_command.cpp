@@ -1,0 +1,64 @@
+#include "run_command.hpp"
+
+#include <CLI/CLI.hpp>
+#include <iostream>
+
+#include "autogdm/formats/error.hpp"
+#include "autogdm/pipeline/version.hpp"
+#include "stage_registry.hpp"
+
+namespace autogdm {
+namespace fs = std::filesystem;
+
+int run_command(int argc, char** argv) {
+  CLI::App app(
+      "autogdm run: run every pipeline stage on an environment folder, in order, skipping each "
+      "stage whose outputs are complete and match its inputs and options",
+      "autogdm run");
+  std::string dir, config;
+  bool force = false;
+  app.add_option("dir", dir, "environment folder (created by the first stage if missing)")->required();
+  app.add_option("--config", config,
+                 "YAML config with a section per stage (envgen:, stl:, ...) holding its options")
+      ->check(CLI::ExistingFile);
+  app.add_flag("--force", force, "rerun every stage even when up to date");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+
+  try {
+    const auto& stages = pipeline_stages();
+    for (size_t k = 0; k < stages.size(); ++k) {
+      const Stage& stage = *stages[k];
+      std::string label = "[" + std::to_string(k + 1) + "/" + std::to_string(stages.size()) + "] " + stage.name;
+      OptionSet options(stage.name);
+      stage.declare(options);
+      options.set(stage.dir_option, dir, OptionSource::kCommandLine);
+      Json record = stage_record(dir, stage.name);
+      if (!record.is_null()) options.apply_record(record);
+      if (!config.empty()) options.apply_config_file(config);
+      stage.resolve(options);
+      std::string why;
+      if (!force && stage_up_to_date(stage, options, &why)) {
+        std::cerr << "autogdm run: " << label << ": up to date, skipped\n";
+        continue;
+      }
+      std::cerr << "autogdm run: " << label << ": running (" << why << ")\n";
+      Log log(stage.name);
+      try {
+        run_stage(stage, options, log);
+      } catch (const Error& e) {
+        throw Error("stage " + stage.name + " failed: " + e.what());
+      }
+    }
+    std::cerr << "autogdm run: " << dir << " is complete\n";
+    return 0;
+  } catch (const std::exception& e) {
+    std::cerr << "autogdm run: error: " << e.what() << '\n';
+    return 1;
+  }
+}
+
+}  // namespace autogdm

@@ -1,0 +1,13 @@
+#include "stage_registry.hpp"
+
+#include "../envgen/envgen_stage.hpp"
+#include "../stl/stl_stage.hpp"
+
+namespace autogdm {
+
+const std::vector<const Stage*>& pipeline_stages() {
+  static const std::vector<const Stage*> stages = {&envgen_stage(), &stl_stage()};
+  return stages;
+}
+
+}  // namespace autogdm

@@ -1,0 +1,143 @@
+#include "stl_stage.hpp"
+
+#include <cmath>
+
+#include "autogdm/formats/error.hpp"
+#include "autogdm/formats/number_format.hpp"
+#include "autogdm/formats/stl_file.hpp"
+#include "autogdm/pipeline/occupancy_ops.hpp"
+
+namespace autogdm {
+namespace fs = std::filesystem;
+
+FlowVolume build_flow_volume(OccupancyGrid grid, double cell, double height, const std::string& what) {
+  FlowVolume out;
+  if (grid.count_free() == 0) throw Error(what + ": has no free cells");
+  out.border_cells_closed = close_border(grid);
+  RegionStats stats = keep_largest_free_region(grid);
+  if (stats.region_cells == 0) throw Error(what + ": no free cells are left inside the border wall");
+  out.dropped_components = stats.components - 1;
+  out.pinches_opened = open_pinches(grid);
+  out.region = grid;
+
+  std::vector<BoundaryLoop> loops = trace_boundary_loops(grid);
+  for (const BoundaryLoop& loop : loops) out.holes += twice_signed_area(loop) < 0;
+  out.volume = extrude_region(loops, cell, height);
+  double area = double(grid.count_free()) * cell * cell;
+  out.volume_report = check_closed_mesh(out.volume.model, what + " flow volume", area * height);
+  if (out.volume_report.components != 1) {
+    throw Error(what + " flow volume: has " + std::to_string(out.volume_report.components) +
+                " separate parts, expected one");
+  }
+
+  OccupancyGrid solid = grid;
+  for (uint8_t& value : solid.cells) value = value ? 0 : 1;
+  std::vector<BoundaryLoop> solid_loops = trace_boundary_loops(solid);
+  out.solids = extrude_region(solid_loops, cell, height, true, "walls");
+  double solid_area = double(solid.count_free()) * cell * cell;
+  out.solids_report = check_closed_mesh(out.solids.model, what + " walls", solid_area * height);
+  return out;
+}
+
+namespace {
+
+void declare(OptionSet& o) {
+  o.declare({"dir", "environment folder holding occupancy.png", std::string(), true, true, false});
+  o.declare({"binary", "write binary STL through assimp (loses the solid names)", false});
+  o.declare({"cell", "cell size in metres; 0 = from env.json", 0.0});
+  o.declare({"height", "extrusion height in metres; 0 = from env.json", 0.0});
+}
+
+void resolve(OptionSet& o) {
+  if (o.get<double>("cell") < 0 || o.get<double>("height") < 0) {
+    throw Error("--cell and --height cannot be negative");
+  }
+}
+
+double from_env(const fs::path& dir, const OptionSet& o, const std::string& option, const char* key) {
+  if (o.get<double>(option) > 0) return o.get<double>(option);
+  Json envgen = stage_record(dir, "envgen");
+  if (envgen.is_null() || !envgen.contains("result") || !envgen["result"].contains("grid")) {
+    throw Error((dir / kEnvFileName).string() + ": no envgen record to take the " + option +
+                " from; run autogdm envgen first or pass --" + option);
+  }
+  return envgen["result"]["grid"].at(key).get<double>();
+}
+
+Json to_json(const LatticePoint& p, double cell) {
+  return Json::array({double(p.x) * cell, double(p.y) * cell});
+}
+
+Json run(const fs::path& dir, const OptionSet& o, Log& log) {
+  fs::path occupancy = dir / "occupancy.png";
+  double cell = from_env(dir, o, "cell", "cell");
+  double height = from_env(dir, o, "height", "height_m");
+  OccupancyGrid grid = read_occupancy_png(occupancy);
+  FlowVolume flow = build_flow_volume(grid, cell, height, occupancy.string());
+  if (flow.border_cells_closed > 0) {
+    log.warn(occupancy.string() + ": free cells touched the image border; closed them with a wall");
+  }
+  if (flow.dropped_components > 0) {
+    log.warn(occupancy.string() + ": " + std::to_string(flow.dropped_components) +
+             " free regions apart from the largest are treated as solid");
+  }
+  if (flow.pinches_opened > 0) {
+    log.warn(occupancy.string() + ": opened " + std::to_string(flow.pinches_opened) +
+             " cells where free cells met only at a corner");
+  }
+  if (o.get<bool>("binary")) {
+    write_binary_stl(dir / "flow_volume.stl", flow.volume.model);
+    write_binary_stl(dir / "walls.stl", flow.solids.model);
+  } else {
+    write_ascii_stl(dir / "flow_volume.stl", flow.volume.model);
+    write_ascii_stl(dir / "walls.stl", flow.solids.model);
+  }
+  log.info("flow_volume.stl: " + std::to_string(flow.volume_report.triangles) + " triangles, " +
+           std::to_string(flow.volume.walls.size()) + " wall segments, " + std::to_string(flow.holes) +
+           " holes, " + format_number(flow.volume_report.volume) + " m^3; walls.stl: " +
+           std::to_string(flow.solids_report.triangles) + " triangles; closed, manifold, outward");
+
+  Json walls = Json::array();
+  for (const WallSegment& w : flow.volume.walls) {
+    double length = std::hypot(double(w.to.x - w.from.x), double(w.to.y - w.from.y)) * cell;
+    // Outward normal: to the right of from -> to.
+    double nx = double(w.to.y - w.from.y), ny = -double(w.to.x - w.from.x);
+    double norm = std::hypot(nx, ny);
+    walls.push_back({{"name", w.name},
+                     {"from", to_json(w.from, cell)},
+                     {"to", to_json(w.to, cell)},
+                     {"length_m", length},
+                     {"area_m2", length * height},
+                     {"outward_normal", {nx / norm + 0.0, ny / norm + 0.0, 0.0}}});
+  }
+  return {{"format", o.get<bool>("binary") ? "binary" : "ascii"},
+          {"triangles", flow.volume_report.triangles},
+          {"vertices", flow.volume_report.vertices},
+          {"volume_m3", flow.volume_report.volume},
+          {"surface_m2", flow.volume_report.area},
+          {"holes", flow.holes},
+          {"wall_segments", walls.size()},
+          {"walls", walls},
+          {"walls_stl_triangles", flow.solids_report.triangles},
+          {"height_m", height},
+          {"cell", cell},
+          {"pinches_opened", flow.pinches_opened},
+          {"border_cells_closed", flow.border_cells_closed}};
+}
+
+}  // namespace
+
+const Stage& stl_stage() {
+  static const Stage stage{
+      "stl",
+      "autogdm stl: triangulate the flow volume of occupancy.png into flow_volume.stl and walls.stl",
+      "dir",
+      declare,
+      resolve,
+      [](const OptionSet&) { return std::vector<fs::path>{"occupancy.png"}; },
+      {"flow_volume.stl", "walls.stl"},
+      run};
+  return stage;
+}
+
+}  // namespace autogdm
