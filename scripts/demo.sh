@@ -6,7 +6,6 @@ cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 out=${1:-demo-output/env-0}
 rm -rf "$out"
-build/bin/autogdm envgen --out "$out" --config datasets/presets/demo.yaml
 build/bin/autogdm run "$out" --config datasets/presets/demo.yaml
 echo
 echo "environment folder: $out"

@@ -1,1 +1,30 @@
-# filled below
+find_package(GTest QUIET)
+if(NOT GTest_FOUND)
+  autogdm_missing("GoogleTest" "libgtest-dev libgmock-dev")
+endif()
+include(GoogleTest)
+
+add_library(autogdm_test_support INTERFACE)
+target_include_directories(autogdm_test_support INTERFACE support)
+target_compile_definitions(autogdm_test_support INTERFACE
+  AUTOGDM_FIXTURES="${CMAKE_CURRENT_SOURCE_DIR}/fixtures"
+  AUTOGDM_BIN_DIR="${AUTOGDM_RUNTIME_DIR}"
+  AUTOGDM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(autogdm_test_support INTERFACE GTest::gtest_main autogdm_stages)
+
+function(autogdm_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE autogdm_test_support)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+
+autogdm_test(formats_test unit/sha256_test.cpp unit/number_format_test.cpp unit/image_probe_test.cpp
+             unit/stl_file_test.cpp)
+target_link_libraries(formats_test PRIVATE assimp::assimp autogdm_opencv)
+autogdm_test(options_test unit/options_test.cpp)
+autogdm_test(envgen_test unit/occupancy_ops_test.cpp unit/envgen_test.cpp unit/image_import_test.cpp)
+target_link_libraries(envgen_test PRIVATE autogdm_opencv)
+autogdm_test(stl_test unit/stl_stage_test.cpp)
+target_link_libraries(stl_test PRIVATE assimp::assimp)
+autogdm_test(cli_test integration/cli_test.cpp)
+add_dependencies(cli_test autogdm autogdm-envgen autogdm-stl)

@@ -8,16 +8,9 @@
 namespace autogdm {
 
 std::string format_number(double value) {
-  // Shortest round-trip form, but snap values within 1e-9 of a 9-significant-digit decimal to it,
-  // so 3 * 0.1 prints as 0.3, not 0.30000000000000004.
+  // Shortest form that reads back as the same double.
   char buffer[64];
-  auto [end, ec] = std::to_chars(buffer, buffer + sizeof buffer, value, std::chars_format::general, 9);
-  double rounded = 0;
-  std::from_chars(buffer, end, rounded);
-  if (std::abs(rounded - value) > 1e-9 * std::max(1.0, std::abs(value))) {
-    end = std::to_chars(buffer, buffer + sizeof buffer, value).ptr;
-  }
-  (void)ec;
+  char* end = std::to_chars(buffer, buffer + sizeof buffer, value).ptr;
   return std::string(buffer, end);
 }
 

@@ -127,7 +127,7 @@ Json generate(const OptionSet& o, Log& log, OccupancyGrid& grid) {
       last_problem = why;
       continue;
     }
-    int64_t pinches = open_pinches(layout.grid);
+    int64_t pinches = close_pinches(layout.grid);
     double fraction = double(layout.grid.count_free()) / double(layout.grid.cells.size());
     if (fraction < min_fraction) {
       last_problem = "the flow region covered " + format_number(fraction) + " of the floor";
@@ -144,7 +144,7 @@ Json generate(const OptionSet& o, Log& log, OccupancyGrid& grid) {
             {"doors", layout.doors},
             {"boxes", layout.boxes},
             {"short_walls", layout.short_walls},
-            {"pinches_opened", pinches}};
+            {"pinches_closed", pinches}};
   }
   throw Error("could not generate a " + o.get<std::string>("preset") + " environment meeting the options in " +
               std::to_string(attempts) + " attempts (last: " + last_problem +

@@ -121,7 +121,7 @@ ImportedPlan import_floor_plan(const ImageImportParams& params) {
   report["border_cells_closed"] = border;
   RegionStats stats = keep_largest_free_region(grid);
   report["free_components"] = stats.components;
-  report["pinches_opened"] = open_pinches(grid);
+  report["pinches_closed"] = close_pinches(grid);
   if (grid.count_free() == 0) {
     throw Error(name + ": no free space is left once the border is closed and specks are removed");
   }

@@ -18,7 +18,7 @@ struct LatticePoint {
 using BoundaryLoop = std::vector<LatticePoint>;
 
 // Traces every boundary of the free cells of `mask` (outside the raster counts as not free).
-// Requires a mask without pinches (see open_pinches); throws autogdm::Error otherwise.
+// Requires a mask without pinches (see close_pinches); throws autogdm::Error otherwise.
 std::vector<BoundaryLoop> trace_boundary_loops(const OccupancyGrid& mask);
 
 // Twice the signed area enclosed (positive for counter-clockwise).

@@ -81,9 +81,18 @@ std::vector<std::array<LatticePoint, 3>> triangulate_region(const std::vector<Bo
   return triangles;
 }
 
+double lattice_to_metres(int64_t k, double cell) {
+  double per_metre = 1.0 / cell;
+  double whole = std::round(per_metre);
+  if (std::abs(per_metre - whole) < 1e-9 * per_metre) return double(k) / whole;
+  return double(k) * cell;
+}
+
 ExtrudedVolume extrude_region(const std::vector<BoundaryLoop>& loops, double cell, double height,
                               bool one_solid_named, const std::string& solid_name) {
-  auto at = [cell](const LatticePoint& p, double z) { return Vec3{double(p.x) * cell, double(p.y) * cell, z}; };
+  auto at = [cell](const LatticePoint& p, double z) {
+    return Vec3{lattice_to_metres(p.x, cell), lattice_to_metres(p.y, cell), z};
+  };
   ExtrudedVolume out;
   StlSolid floor{"floor", {}}, ceiling{"ceiling", {}};
   for (const auto& t : triangulate_region(loops)) {

@@ -14,6 +14,10 @@ namespace autogdm {
 // points are added, so the triangulation meets every wall edge exactly.
 std::vector<std::array<LatticePoint, 3>> triangulate_region(const std::vector<BoundaryLoop>& loops);
 
+// k cells in metres, correctly rounded when 1/cell is a whole number (0.1, 0.05, 0.25, ...), so
+// 3 cells of 0.1 m print as 0.3 rather than 0.30000000000000004.
+double lattice_to_metres(int64_t k, double cell);
+
 struct WallSegment {
   std::string name;
   LatticePoint from, to;  // the region is on the left going from -> to

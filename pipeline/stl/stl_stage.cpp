@@ -17,7 +17,7 @@ FlowVolume build_flow_volume(OccupancyGrid grid, double cell, double height, con
   RegionStats stats = keep_largest_free_region(grid);
   if (stats.region_cells == 0) throw Error(what + ": no free cells are left inside the border wall");
   out.dropped_components = stats.components - 1;
-  out.pinches_opened = open_pinches(grid);
+  out.pinches_closed = close_pinches(grid);
   out.region = grid;
 
   std::vector<BoundaryLoop> loops = trace_boundary_loops(grid);
@@ -65,14 +65,14 @@ double from_env(const fs::path& dir, const OptionSet& o, const std::string& opti
 }
 
 Json to_json(const LatticePoint& p, double cell) {
-  return Json::array({double(p.x) * cell, double(p.y) * cell});
+  return Json::array({lattice_to_metres(p.x, cell), lattice_to_metres(p.y, cell)});
 }
 
 Json run(const fs::path& dir, const OptionSet& o, Log& log) {
   fs::path occupancy = dir / "occupancy.png";
+  OccupancyGrid grid = read_occupancy_png(occupancy);
   double cell = from_env(dir, o, "cell", "cell");
   double height = from_env(dir, o, "height", "height_m");
-  OccupancyGrid grid = read_occupancy_png(occupancy);
   FlowVolume flow = build_flow_volume(grid, cell, height, occupancy.string());
   if (flow.border_cells_closed > 0) {
     log.warn(occupancy.string() + ": free cells touched the image border; closed them with a wall");
@@ -81,8 +81,8 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
     log.warn(occupancy.string() + ": " + std::to_string(flow.dropped_components) +
              " free regions apart from the largest are treated as solid");
   }
-  if (flow.pinches_opened > 0) {
-    log.warn(occupancy.string() + ": opened " + std::to_string(flow.pinches_opened) +
+  if (flow.pinches_closed > 0) {
+    log.warn(occupancy.string() + ": closed " + std::to_string(flow.pinches_closed) +
              " cells where free cells met only at a corner");
   }
   if (o.get<bool>("binary")) {
@@ -121,7 +121,7 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
           {"walls_stl_triangles", flow.solids_report.triangles},
           {"height_m", height},
           {"cell", cell},
-          {"pinches_opened", flow.pinches_opened},
+          {"pinches_closed", flow.pinches_closed},
           {"border_cells_closed", flow.border_cells_closed}};
 }
 

@@ -19,7 +19,7 @@ struct FlowVolume {
   MeshReport solids_report;
   int64_t border_cells_closed = 0;
   int dropped_components = 0;
-  int64_t pinches_opened = 0;
+  int64_t pinches_closed = 0;
   size_t holes = 0;
 };
 

@@ -76,31 +76,31 @@ int64_t close_border(OccupancyGrid& grid) {
   return closed;
 }
 
-int64_t open_pinches(OccupancyGrid& grid) {
-  int64_t opened = 0;
+int64_t close_pinches(OccupancyGrid& grid) {
+  int64_t closed = 0;
   keep_largest_free_region(grid);
   for (;;) {
-    int64_t opened_now = 0;
+    int64_t closed_now = 0;
     for (int y = 0; y + 1 < grid.height; ++y) {
       for (int x = 0; x + 1 < grid.width; ++x) {
         uint8_t a = grid.at(x, y), b = grid.at(x + 1, y), c = grid.at(x, y + 1),
                 d = grid.at(x + 1, y + 1);
         if (a == d && b == c && a != b) {
-          // The solid pair is (x+1, y), (x, y+1) when a is free, else (x, y), (x+1, y+1).
+          // The free pair is (x, y), (x+1, y+1) when a is free, else (x+1, y), (x, y+1).
           if (a) {
-            grid.at(x + 1, y) = 1;
+            grid.at(x, y) = 0;
           } else {
-            grid.at(x, y) = 1;
+            grid.at(x + 1, y) = 0;
           }
-          ++opened_now;
+          ++closed_now;
         }
       }
     }
-    if (opened_now == 0) break;
-    opened += opened_now;
+    if (closed_now == 0) break;
+    closed += closed_now;
     keep_largest_free_region(grid);
   }
-  return opened;
+  return closed;
 }
 
 int64_t remove_specks(OccupancyGrid& grid, int64_t min_cells) {

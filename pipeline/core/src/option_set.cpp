@@ -70,6 +70,10 @@ void OptionSet::set(const std::string& name, OptionValue value, OptionSource sou
   it->second.source = source;
 }
 
+void OptionSet::set_text(const std::string& name, const std::string& text, OptionSource source) {
+  set(name, parse_option_text(text, entry(name).value, "--" + dashed(name)), source);
+}
+
 void OptionSet::set_preset_default(const std::string& name, OptionValue value) {
   if (source(name) == OptionSource::kDefault) set(name, std::move(value), OptionSource::kPreset);
 }

@@ -23,9 +23,10 @@ RegionStats keep_largest_free_region(OccupancyGrid& grid);
 int64_t close_border(OccupancyGrid& grid);
 
 // A 2x2 block whose free cells touch only diagonally would make the flow-volume boundary pinch at
-// a vertex (a non-manifold surface). Opens one solid cell of each such block, then keeps the
-// largest region again, until none is left. Returns the number of cells opened.
-int64_t open_pinches(OccupancyGrid& grid);
+// a vertex (a non-manifold surface). Closes one free cell of each such block, then keeps the
+// largest region again, until none is left. Closing rather than opening keeps a one-pixel
+// diagonal wall a wall. Returns the number of cells closed.
+int64_t close_pinches(OccupancyGrid& grid);
 
 // Free components (4-connected) and solid components (8-connected, not touching the border)
 // smaller than min_cells are flipped. Returns the number of components flipped.

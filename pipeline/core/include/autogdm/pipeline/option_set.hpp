@@ -38,6 +38,8 @@ class OptionSet {
   const std::string& stage() const { return stage_; }
 
   void set(const std::string& name, OptionValue value, OptionSource source);
+  // Parses `text` as the option's type, as the command line does.
+  void set_text(const std::string& name, const std::string& text, OptionSource source);
   // Sets only if the value is still the declared default: for preset-dependent defaults.
   void set_preset_default(const std::string& name, OptionValue value);
 

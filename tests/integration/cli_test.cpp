@@ -1,0 +1,144 @@
+// The executables as a user runs them: help, version, bad input, the run command's skipping.
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "test_support.hpp"
+
+namespace autogdm {
+namespace {
+
+using test::run_command;
+
+bool has(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+
+// No output and no temporary left behind by a failed stage.
+void expect_nothing_written(const std::filesystem::path& dir) {
+  if (!std::filesystem::exists(dir)) return;
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(dir)) {
+    std::string name = entry.path().filename().string();
+    EXPECT_FALSE(has(name, ".tmp-")) << entry.path();
+    EXPECT_NE(name, "occupancy.png") << entry.path();
+    EXPECT_NE(name, "env.json") << entry.path();
+    EXPECT_NE(name, "flow_volume.stl") << entry.path();
+  }
+}
+
+}  // namespace
+
+TEST(Cli, HelpAndVersionOnEveryCommand) {
+  auto front = run_command("autogdm --help");
+  EXPECT_EQ(front.exit_code, 0);
+  EXPECT_TRUE(has(front.output, "envgen")) << front.output;
+  EXPECT_TRUE(has(front.output, "stl"));
+  EXPECT_TRUE(has(run_command("autogdm --version").output, "autogdm 0."));
+  for (const char* stage : {"envgen", "stl"}) {
+    auto help = run_command(std::string("autogdm ") + stage + " --help");
+    EXPECT_EQ(help.exit_code, 0) << stage;
+    EXPECT_TRUE(has(help.output, "--config")) << help.output;
+    auto version = run_command(std::string("autogdm-") + stage + " --version");
+    EXPECT_EQ(version.exit_code, 0);
+    EXPECT_TRUE(has(version.output, "autogdm 0."));
+  }
+  auto envgen_help = run_command("autogdm envgen --help");
+  for (const char* option : {"--seed", "--preset", "--size", "--rooms", "--door-width", "--image", "--threshold"}) {
+    EXPECT_TRUE(has(envgen_help.output, option)) << option;
+  }
+  EXPECT_TRUE(has(run_command("autogdm run --help").output, "--force"));
+  auto unknown = run_command("autogdm frobnicate");
+  EXPECT_NE(unknown.exit_code, 0);
+  EXPECT_TRUE(has(unknown.output, "'frobnicate' is not an autogdm command")) << unknown.output;
+}
+
+TEST(Cli, BadInputsFailWithAMessageAndWriteNothing) {
+  test::TempDir dir;
+  std::ofstream(dir / "notes.png") << "not an image";
+  std::ofstream(dir / "typo.yaml") << "envgen:\n  sead: 4\n";
+  struct Case {
+    std::string args;
+    std::string message;
+  };
+  std::string out = (dir / "e").string();
+  for (const Case& c : {
+           Case{"--image " + (dir / "missing.png").string(), "missing.png: image file does not exist"},
+           Case{"--image " + (dir / "notes.png").string(), "notes.png: not an image"},
+           Case{"--image " + test::fixture("all_black.png").string(), "all_black.png: the image has no free pixels"},
+           Case{"--rooms 60", "do not fit"},
+           Case{"--door-width 2.5", "does not fit in the wall of a room"},
+           Case{"--door-width 0.5", "narrower than the minimum passage"},
+           Case{"--romos 3", "--romos"},
+           Case{"--cell 0,1", "'0,1' is not a number"},
+           Case{"--config " + (dir / "typo.yaml").string(), "typo.yaml:2: 'sead' is not an option of stage envgen (did you mean 'seed'?)"},
+       }) {
+    auto result = run_command("autogdm envgen --out " + out + " " + c.args);
+    EXPECT_NE(result.exit_code, 0) << c.args;
+    EXPECT_TRUE(has(result.output, c.message)) << c.args << "\n" << result.output;
+    EXPECT_TRUE(has(result.output, "error")) << result.output;
+    expect_nothing_written(dir / "e");
+  }
+  auto no_dir = run_command("autogdm stl " + (dir / "nowhere").string());
+  EXPECT_NE(no_dir.exit_code, 0);
+  EXPECT_TRUE(has(no_dir.output, "occupancy.png")) << no_dir.output;
+}
+
+TEST(Cli, ImportedPlanTouchingTheBorderIsClosedAndSaid) {
+  test::TempDir dir;
+  auto result = run_command("autogdm envgen --out " + (dir / "e").string() + " --image " +
+                            test::fixture("touches_border.png").string());
+  EXPECT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_TRUE(has(result.output, "touched the image border; closed it")) << result.output;
+  EXPECT_EQ(run_command("autogdm stl " + (dir / "e").string()).exit_code, 0);
+}
+
+TEST(Cli, LocaleOfTheUserDoesNotLeakIntoFiles) {
+  test::TempDir dir;
+  std::string e = (dir / "e").string();
+  ASSERT_EQ(run_command("LC_ALL=de_DE.UTF-8 autogdm envgen --out " + e + " --cell 0.05 --seed 2").exit_code, 0);
+  auto stl = run_command("LC_ALL=de_DE.UTF-8 autogdm stl " + e);
+  ASSERT_EQ(stl.exit_code, 0) << stl.output;
+  EXPECT_FALSE(has(test::read_text(dir / "e" / "flow_volume.stl"), ","));
+  EXPECT_TRUE(has(test::read_text(dir / "e" / "flow_volume.stl"), "vertex 0.1 0.1 0\n"));
+}
+
+TEST(Cli, RunSkipsUpToDateStagesAndRedoesChangedOnes) {
+  test::TempDir dir;
+  std::string e = (dir / "e").string();
+  std::ofstream(dir / "c.yaml") << "envgen:\n  seed: 3\n  preset: office\nstl:\n  binary: false\n";
+  auto first = run_command("autogdm run " + e + " --config " + (dir / "c.yaml").string());
+  ASSERT_EQ(first.exit_code, 0) << first.output;
+  EXPECT_TRUE(has(first.output, "[1/2] envgen: running"));
+  EXPECT_TRUE(has(first.output, "[2/2] stl: running"));
+  std::string stl_before = test::read_text(dir / "e" / "flow_volume.stl");
+
+  auto second = run_command("autogdm run " + e + " --config " + (dir / "c.yaml").string());
+  EXPECT_TRUE(has(second.output, "[1/2] envgen: up to date, skipped")) << second.output;
+  EXPECT_TRUE(has(second.output, "[2/2] stl: up to date, skipped")) << second.output;
+  // Without the config the recorded options stand.
+  auto third = run_command("autogdm run " + e);
+  EXPECT_TRUE(has(third.output, "envgen: up to date")) << third.output;
+
+  // A damaged output is noticed and rewritten.
+  std::ofstream(dir / "e" / "flow_volume.stl") << "solid broken\n";
+  auto repaired = run_command("autogdm run " + e);
+  EXPECT_TRUE(has(repaired.output, "stl: running (flow_volume.stl differs")) << repaired.output;
+  EXPECT_EQ(test::read_text(dir / "e" / "flow_volume.stl"), stl_before);
+
+  // A new seed reruns envgen and, since its output changed, stl too.
+  std::ofstream(dir / "c2.yaml") << "envgen:\n  seed: 4\n  preset: office\n";
+  auto changed = run_command("autogdm run " + e + " --config " + (dir / "c2.yaml").string());
+  EXPECT_TRUE(has(changed.output, "envgen: running (options changed)")) << changed.output;
+  EXPECT_TRUE(has(changed.output, "stl: running (inputs changed)")) << changed.output;
+  EXPECT_NE(test::read_text(dir / "e" / "flow_volume.stl"), stl_before);
+}
+
+TEST(Cli, StageFailureInRunNamesTheStage) {
+  test::TempDir dir;
+  std::filesystem::create_directories(dir / "e");
+  std::ofstream(dir / "c.yaml") << "envgen:\n  image: " << (dir / "missing.png").string() << "\n";
+  auto result = run_command("autogdm run " + (dir / "e").string() + " --config " + (dir / "c.yaml").string());
+  EXPECT_NE(result.exit_code, 0);
+  EXPECT_TRUE(has(result.output, "stage envgen failed")) << result.output;
+  EXPECT_TRUE(has(result.output, "missing.png")) << result.output;
+}
+
+}  // namespace autogdm
