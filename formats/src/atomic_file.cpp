@@ -66,8 +66,9 @@ void write_file_atomic(const fs::path& target, std::string_view bytes) {
 std::string read_file_bytes(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) {
-    throw Error(path.string() + ": cannot open file" +
-                (fs::exists(path) ? std::string(" for reading") : std::string(" (it does not exist)")));
+    throw Error(
+        path.string() + ": cannot open file" +
+        (fs::exists(path) ? std::string(" for reading") : std::string(" (it does not exist)")));
   }
   std::ostringstream buffer;
   buffer << in.rdbuf();

@@ -14,6 +14,13 @@ std::string format_number(double value) {
   return std::string(buffer, end);
 }
 
+std::string format_significant(double value, int digits) {
+  char buffer[64];
+  char* end =
+      std::to_chars(buffer, buffer + sizeof buffer, value, std::chars_format::general, digits).ptr;
+  return std::string(buffer, end);
+}
+
 double parse_double(std::string_view text, std::string_view what) {
   std::string_view trimmed = text;
   if (!trimmed.empty() && trimmed.front() == '+') trimmed.remove_prefix(1);

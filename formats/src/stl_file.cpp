@@ -1,8 +1,8 @@
 #include "autogdm/formats/stl_file.hpp"
 
-#include <assimp/Exporter.hpp>
 #include <assimp/scene.h>
 
+#include <assimp/Exporter.hpp>
 #include <cmath>
 #include <cstring>
 #include <sstream>
@@ -60,7 +60,7 @@ void write_binary_stl(const fs::path& path, const StlModel& model) {
   aiScene scene;
   scene.mRootNode = new aiNode();
   scene.mNumMaterials = 1;
-  scene.mMaterials = new aiMaterial*[1]{new aiMaterial()};
+  scene.mMaterials = new aiMaterial* [1] { new aiMaterial() };
   scene.mNumMeshes = static_cast<unsigned>(model.size());
   scene.mMeshes = new aiMesh*[model.size()];
   scene.mRootNode->mNumMeshes = scene.mNumMeshes;
@@ -94,8 +94,8 @@ void write_binary_stl(const fs::path& path, const StlModel& model) {
   AtomicFile file(path);
   Assimp::Exporter exporter;
   if (exporter.Export(&scene, "stlb", file.temp_path().string()) != aiReturn_SUCCESS) {
-    throw Error(path.string() + ": assimp could not write binary STL: " +
-                exporter.GetErrorString());
+    throw Error(path.string() +
+                ": assimp could not write binary STL: " + exporter.GetErrorString());
   }
   file.commit();
 }

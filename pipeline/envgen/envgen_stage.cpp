@@ -49,7 +49,8 @@ const std::map<std::string, Preset>& presets() {
 }
 
 void declare(OptionSet& o) {
-  o.declare({"out", "environment folder to write (created if missing)", std::string(), false, true, false});
+  o.declare({"out", "environment folder to write (created if missing)", std::string(), false, true,
+             false});
   o.declare({"seed", "random seed; the same seed and options give byte-identical files", 1LL});
   o.declare({"preset", "classic, cluttered or office", std::string("classic")});
   o.declare({"size", "floor size in metres, WxH", Size2{10, 10}});
@@ -58,9 +59,11 @@ void declare(OptionSet& o) {
   o.declare({"rooms", "number of rooms, N or MIN:MAX (preset default)", IntRange{1, 5}});
   o.declare({"min_room", "smallest room side in metres", 2.0});
   o.declare({"door_width", "door width range in metres (>= 0.8)", DoubleRange{0.8, 1.2}});
-  o.declare({"corridor_width", "office corridor width range in metres (>= 0.8)", DoubleRange{1.2, 1.8}});
+  o.declare(
+      {"corridor_width", "office corridor width range in metres (>= 0.8)", DoubleRange{1.2, 1.8}});
   o.declare({"wall_thickness", "wall thickness in metres (a whole number of cells, >= 1)", 0.1});
-  o.declare({"extra_connections", "extra doors between rooms beyond a spanning tree", IntRange{0, 2}});
+  o.declare(
+      {"extra_connections", "extra doors between rooms beyond a spanning tree", IntRange{0, 2}});
   o.declare({"boxes", "number of free-standing boxes", IntRange{0, 2}});
   o.declare({"box_size", "box side range in metres", DoubleRange{0.4, 1.0}});
   o.declare({"short_walls", "number of free-standing short walls", IntRange{0, 2}});
@@ -68,11 +71,13 @@ void declare(OptionSet& o) {
   o.declare({"min_gap", "least free space around an obstacle in metres (>= 0.8)", 0.8});
   o.declare({"min_free_fraction", "least fraction of the floor the flow region must cover", 0.4});
   o.declare({"max_attempts", "generator attempts before giving up", 50LL});
-  o.declare({"image", "import this floor plan (PNG, JPEG, PGM) instead of generating", std::string()});
+  o.declare(
+      {"image", "import this floor plan (PNG, JPEG, PGM) instead of generating", std::string()});
   o.declare({"threshold", "image: gray level 0-255 between solid and free; -1 = Otsu", -1LL});
   o.declare({"invert", "image: dark pixels are free", false});
   o.declare({"scale", "image: metres per pixel; 0 = one pixel per cell", 0.0});
-  o.declare({"speck_area", "image: free or solid islands smaller than this (m^2) are removed", 0.05});
+  o.declare(
+      {"speck_area", "image: free or solid islands smaller than this (m^2) are removed", 0.05});
 }
 
 void resolve(OptionSet& o) {
@@ -146,8 +151,9 @@ Json generate(const OptionSet& o, Log& log, OccupancyGrid& grid) {
             {"short_walls", layout.short_walls},
             {"pinches_closed", pinches}};
   }
-  throw Error("could not generate a " + o.get<std::string>("preset") + " environment meeting the options in " +
-              std::to_string(attempts) + " attempts (last: " + last_problem +
+  throw Error("could not generate a " + o.get<std::string>("preset") +
+              " environment meeting the options in " + std::to_string(attempts) +
+              " attempts (last: " + last_problem +
               "); relax --min-free-fraction, --rooms or the obstacle counts");
 }
 
@@ -178,9 +184,9 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
       log.warn(image + ": the flow region covers only " + format_number(fraction) +
                " of the image, below --min-free-fraction");
     }
-    log.info("imported " + image + " (" + result["image"]["format"].get<std::string>() + ", threshold " +
-             format_number(result["threshold"].get<double>()) + ") as " + std::to_string(grid.width) +
-             " x " + std::to_string(grid.height) + " cells");
+    log.info("imported " + image + " (" + result["image"]["format"].get<std::string>() +
+             ", threshold " + format_number(result["threshold"].get<double>()) + ") as " +
+             std::to_string(grid.width) + " x " + std::to_string(grid.height) + " cells");
   }
   int64_t free_cells = grid.count_free();
   result["free_cells"] = free_cells;

@@ -39,12 +39,14 @@ cv::Mat to_gray8(const cv::Mat& raw) {
       for (int r = 0; r < gray.rows; ++r) {
         uint8_t* g = gray.ptr<uint8_t>(r);
         const uint8_t* a = planes[3].ptr<uint8_t>(r);
-        for (int c = 0; c < gray.cols; ++c) g[c] = uint8_t((g[c] * a[c] + 255 * (255 - a[c])) / 255);
+        for (int c = 0; c < gray.cols; ++c)
+          g[c] = uint8_t((g[c] * a[c] + 255 * (255 - a[c])) / 255);
       }
       break;
     }
     default:
-      throw Error("image has " + std::to_string(image.channels()) + " channels; expected 1, 3 or 4");
+      throw Error("image has " + std::to_string(image.channels()) +
+                  " channels; expected 1, 3 or 4");
   }
   return gray;
 }
@@ -55,8 +57,8 @@ ImportedPlan import_floor_plan(const ImageImportParams& params) {
   const std::string name = params.image.string();
   ImageHeader header = probe_image(params.image);
   std::string bytes = read_file_bytes(params.image);
-  cv::Mat raw = cv::imdecode(cv::Mat(1, int(bytes.size()), CV_8UC1, bytes.data()),
-                             cv::IMREAD_UNCHANGED);
+  cv::Mat raw =
+      cv::imdecode(cv::Mat(1, int(bytes.size()), CV_8UC1, bytes.data()), cv::IMREAD_UNCHANGED);
   if (raw.empty()) {
     throw Error(name + ": " + header.format + " image is corrupt or truncated (cannot decode it)");
   }
@@ -78,8 +80,9 @@ ImportedPlan import_floor_plan(const ImageImportParams& params) {
   int out_h = std::max(1, int(std::lround(free_mask.rows * factor)));
   if (out_w > kMaxGridSide || out_h > kMaxGridSide) {
     throw Error(name + ": at " + format_number(scale) + " m/px and cells of " +
-                format_number(params.cell) + " m the grid would be " + std::to_string(out_w) + " x " +
-                std::to_string(out_h) + " cells, over the limit of " + std::to_string(kMaxGridSide));
+                format_number(params.cell) + " m the grid would be " + std::to_string(out_w) +
+                " x " + std::to_string(out_h) + " cells, over the limit of " +
+                std::to_string(kMaxGridSide));
   }
   cv::Mat cells;
   if (out_w == free_mask.cols && out_h == free_mask.rows) {
@@ -100,8 +103,8 @@ ImportedPlan import_floor_plan(const ImageImportParams& params) {
     for (int x = 0; x < cells.cols; ++x) grid.at(x, cells.rows - 1 - r) = row[x] ? 1 : 0;
   }
   if (grid.count_free() == 0) {
-    throw Error(name + ": the image has no free pixels (threshold " + format_number(used_threshold) +
-                (params.invert ? ", inverted" : "") +
+    throw Error(name + ": the image has no free pixels (threshold " +
+                format_number(used_threshold) + (params.invert ? ", inverted" : "") +
                 "); free space must be lighter than walls, or pass --invert / --threshold");
   }
 

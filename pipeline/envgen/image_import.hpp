@@ -10,11 +10,11 @@ namespace autogdm {
 
 struct ImageImportParams {
   std::filesystem::path image;
-  int threshold = -1;       // gray level 0..255 separating solid from free; -1: Otsu's method
-  bool invert = false;      // dark pixels are free
-  double scale = 0;         // metres per pixel; 0: one pixel is one cell
-  double cell = 0.1;        // metres per output cell
-  double speck_area = 0.05; // square metres; smaller free or solid islands are removed
+  int threshold = -1;        // gray level 0..255 separating solid from free; -1: Otsu's method
+  bool invert = false;       // dark pixels are free
+  double scale = 0;          // metres per pixel; 0: one pixel is one cell
+  double cell = 0.1;         // metres per output cell
+  double speck_area = 0.05;  // square metres; smaller free or solid islands are removed
 };
 
 struct ImportedPlan {

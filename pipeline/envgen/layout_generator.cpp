@@ -78,7 +78,8 @@ class Builder {
                        cells_for(rng_.uniform(p_.box_size.min, p_.box_size.max), p_.cell)};
     });
     layout.short_walls = place_obstacles(layout.grid, p_.short_walls, [&] {
-      int length = cells_for(rng_.uniform(p_.short_wall_length.min, p_.short_wall_length.max), p_.cell);
+      int length =
+          cells_for(rng_.uniform(p_.short_wall_length.min, p_.short_wall_length.max), p_.cell);
       return rng_.uniform() < 0.5 ? std::pair{length, t_} : std::pair{t_, length};
     });
     return true;
@@ -102,7 +103,8 @@ class Builder {
       Rect room = rooms[best];
       bool along_y;  // the new wall runs along y: it splits the room's width
       if (splittable(room, true) && splittable(room, false)) {
-        along_y = room.width() == room.height() ? rng_.uniform() < 0.5 : room.width() > room.height();
+        along_y =
+            room.width() == room.height() ? rng_.uniform() < 0.5 : room.width() > room.height();
       } else {
         along_y = splittable(room, true);
       }
@@ -278,7 +280,9 @@ class Builder {
   std::vector<Wall> door_sections_;  // office: corridor wall next to each room
 };
 
-std::string metres(double value) { return format_number(value) + " m"; }
+std::string metres(double value) {
+  return format_number(value) + " m";
+}
 
 }  // namespace
 
@@ -289,7 +293,8 @@ void check_layout_params(const LayoutParams& p) {
   if (!(p.cell > 0)) throw Error("--cell must be positive, got " + format_number(p.cell));
   if (p.size.x <= 0 || p.size.y <= 0) throw Error("--size must be positive in both directions");
   double cells_x = p.size.x / p.cell, cells_y = p.size.y / p.cell;
-  if (std::abs(cells_x - std::round(cells_x)) > 1e-6 || std::abs(cells_y - std::round(cells_y)) > 1e-6) {
+  if (std::abs(cells_x - std::round(cells_x)) > 1e-6 ||
+      std::abs(cells_y - std::round(cells_y)) > 1e-6) {
     throw Error("--size " + format_number(p.size.x) + "x" + format_number(p.size.y) +
                 " is not a whole number of cells of " + metres(p.cell));
   }
@@ -299,13 +304,14 @@ void check_layout_params(const LayoutParams& p) {
                 std::to_string(kMaxGridSide) + " per side");
   }
   double thickness_cells = p.wall_thickness / p.cell;
-  if (thickness_cells < 1 - 1e-9 || std::abs(thickness_cells - std::round(thickness_cells)) > 1e-6) {
+  if (thickness_cells < 1 - 1e-9 ||
+      std::abs(thickness_cells - std::round(thickness_cells)) > 1e-6) {
     throw Error("--wall-thickness " + metres(p.wall_thickness) +
                 " must be a whole number (>= 1) of cells of " + metres(p.cell));
   }
   if (p.door_width.min < kMinPassage - 1e-9) {
-    throw Error("--door-width " + metres(p.door_width.min) + " is narrower than the minimum passage of " +
-                metres(kMinPassage));
+    throw Error("--door-width " + metres(p.door_width.min) +
+                " is narrower than the minimum passage of " + metres(kMinPassage));
   }
   if (p.corridor_width.min < kMinPassage - 1e-9) {
     throw Error("--corridor-width " + metres(p.corridor_width.min) +
@@ -335,8 +341,10 @@ void check_layout_params(const LayoutParams& p) {
   }
   // Upper bound of rooms a partition can give: rooms of min_room side plus a wall each.
   double pitch = p.min_room + p.wall_thickness;
-  long long fit_x = std::max(1LL, (long long)std::floor((inner_x + p.wall_thickness) / pitch + 1e-9));
-  long long fit_y = std::max(1LL, (long long)std::floor((inner_y + p.wall_thickness) / pitch + 1e-9));
+  long long fit_x =
+      std::max(1LL, (long long)std::floor((inner_x + p.wall_thickness) / pitch + 1e-9));
+  long long fit_y =
+      std::max(1LL, (long long)std::floor((inner_y + p.wall_thickness) / pitch + 1e-9));
   long long fit = fit_x * fit_y;
   if (p.layout == "office") {
     double along = std::max(inner_x, inner_y);
@@ -350,9 +358,9 @@ void check_layout_params(const LayoutParams& p) {
     }
   }
   if (p.rooms.min > fit) {
-    throw Error("--rooms " + std::to_string(p.rooms.min) + " do not fit: a " + format_number(p.size.x) +
-                "x" + format_number(p.size.y) + " m area holds at most " + std::to_string(fit) +
-                " rooms of --min-room " + metres(p.min_room));
+    throw Error("--rooms " + std::to_string(p.rooms.min) + " do not fit: a " +
+                format_number(p.size.x) + "x" + format_number(p.size.y) + " m area holds at most " +
+                std::to_string(fit) + " rooms of --min-room " + metres(p.min_room));
   }
 }
 

@@ -1,3 +1,5 @@
 #include "envgen_stage.hpp"
 
-int main(int argc, char** argv) { return autogdm::stage_main(autogdm::envgen_stage(), argc, argv); }
+int main(int argc, char** argv) {
+  return autogdm::stage_main(autogdm::envgen_stage(), argc, argv);
+}

@@ -22,7 +22,8 @@ void print_help() {
                "usage: autogdm <command> [options]   (autogdm <command> --help for its options)\n\n"
                "pipeline stages (each also an executable autogdm-<stage>):\n";
   for (const autogdm::Stage* stage : autogdm::pipeline_stages()) {
-    std::cout << "  " << stage->name << std::string(10 - std::min<size_t>(9, stage->name.size()), ' ')
+    std::cout << "  " << stage->name
+              << std::string(10 - std::min<size_t>(9, stage->name.size()), ' ')
               << stage->summary.substr(stage->summary.find(':') + 2) << '\n';
   }
   std::cout << "\nother commands:\n"

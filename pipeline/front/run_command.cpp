@@ -17,7 +17,8 @@ int run_command(int argc, char** argv) {
       "autogdm run");
   std::string dir, config;
   bool force = false;
-  app.add_option("dir", dir, "environment folder (created by the first stage if missing)")->required();
+  app.add_option("dir", dir, "environment folder (created by the first stage if missing)")
+      ->required();
   app.add_option("--config", config,
                  "YAML config with a section per stage (envgen:, stl:, ...) holding its options")
       ->check(CLI::ExistingFile);
@@ -32,7 +33,8 @@ int run_command(int argc, char** argv) {
     const auto& stages = pipeline_stages();
     for (size_t k = 0; k < stages.size(); ++k) {
       const Stage& stage = *stages[k];
-      std::string label = "[" + std::to_string(k + 1) + "/" + std::to_string(stages.size()) + "] " + stage.name;
+      std::string label =
+          "[" + std::to_string(k + 1) + "/" + std::to_string(stages.size()) + "] " + stage.name;
       OptionSet options(stage.name);
       stage.declare(options);
       options.set(stage.dir_option, dir, OptionSource::kCommandLine);

@@ -42,7 +42,8 @@ std::vector<BoundaryLoop> trace_boundary_loops(const OccupancyGrid& mask) {
       visited[at] = true;
       corners.push_back(at);
       auto it = next.find(at);
-      if (it == next.end()) throw Error("internal: open boundary at corner id " + std::to_string(at));
+      if (it == next.end())
+        throw Error("internal: open boundary at corner id " + std::to_string(at));
       at = it->second;
     } while (at != start);
 
@@ -52,13 +53,14 @@ std::vector<BoundaryLoop> trace_boundary_loops(const OccupancyGrid& mask) {
     for (size_t i = 0; i < n; ++i) {
       LatticePoint prev = point(corners[(i + n - 1) % n]), here = point(corners[i]),
                    after = point(corners[(i + 1) % n]);
-      int64_t cross = (here.x - prev.x) * (after.y - here.y) - (here.y - prev.y) * (after.x - here.x);
+      int64_t cross =
+          (here.x - prev.x) * (after.y - here.y) - (here.y - prev.y) * (after.x - here.x);
       if (cross != 0) loop.push_back(here);
     }
     // Start at the corner with the smallest id, so wall numbering does not depend on the scan.
-    auto first = std::min_element(loop.begin(), loop.end(), [&](const LatticePoint& a, const LatticePoint& b) {
-      return id(a.x, a.y) < id(b.x, b.y);
-    });
+    auto first = std::min_element(
+        loop.begin(), loop.end(),
+        [&](const LatticePoint& a, const LatticePoint& b) { return id(a.x, a.y) < id(b.x, b.y); });
     std::rotate(loop.begin(), first, loop.end());
     loops.push_back(std::move(loop));
   }

@@ -52,17 +52,20 @@ void mark_domains(Cdt& cdt) {
     Cdt::Edge edge = border.front();
     border.pop_front();
     Cdt::Face_handle neighbour = edge.first->neighbor(edge.second);
-    if (neighbour->info().nesting_level == -1) flood(neighbour, edge.first->info().nesting_level + 1);
+    if (neighbour->info().nesting_level == -1)
+      flood(neighbour, edge.first->info().nesting_level + 1);
   }
 }
 
 }  // namespace
 
-std::vector<std::array<LatticePoint, 3>> triangulate_region(const std::vector<BoundaryLoop>& loops) {
+std::vector<std::array<LatticePoint, 3>> triangulate_region(
+    const std::vector<BoundaryLoop>& loops) {
   Cdt cdt;
   for (const BoundaryLoop& loop : loops) {
     std::vector<Cdt::Vertex_handle> handles;
-    for (const LatticePoint& p : loop) handles.push_back(cdt.insert(Cdt::Point(double(p.x), double(p.y))));
+    for (const LatticePoint& p : loop)
+      handles.push_back(cdt.insert(Cdt::Point(double(p.x), double(p.y))));
     for (size_t i = 0; i < handles.size(); ++i) {
       cdt.insert_constraint(handles[i], handles[(i + 1) % handles.size()]);
     }
@@ -107,8 +110,9 @@ ExtrudedVolume extrude_region(const std::vector<BoundaryLoop>& loops, double cel
       std::string name = "wall_" + std::to_string(out.walls.size());
       out.walls.push_back({name, a, b});
       // Region on the left of a -> b, so (a0, b0, b1) faces right: out of the region.
-      walls.push_back({name,
-                       {{{at(a, 0), at(b, 0), at(b, height)}}, {{at(a, 0), at(b, height), at(a, height)}}}});
+      walls.push_back(
+          {name,
+           {{{at(a, 0), at(b, 0), at(b, height)}}, {{at(a, 0), at(b, height), at(a, height)}}}});
     }
   }
   if (one_solid_named) {
@@ -116,7 +120,8 @@ ExtrudedVolume extrude_region(const std::vector<BoundaryLoop>& loops, double cel
     for (StlSolid* part : {&floor, &ceiling}) {
       all.triangles.insert(all.triangles.end(), part->triangles.begin(), part->triangles.end());
     }
-    for (const StlSolid& wall : walls) all.triangles.insert(all.triangles.end(), wall.triangles.begin(), wall.triangles.end());
+    for (const StlSolid& wall : walls)
+      all.triangles.insert(all.triangles.end(), wall.triangles.begin(), wall.triangles.end());
     out.model.push_back(std::move(all));
   } else {
     out.model.push_back(std::move(floor));

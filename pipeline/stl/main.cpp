@@ -1,3 +1,5 @@
 #include "stl_stage.hpp"
 
-int main(int argc, char** argv) { return autogdm::stage_main(autogdm::stl_stage(), argc, argv); }
+int main(int argc, char** argv) {
+  return autogdm::stage_main(autogdm::stl_stage(), argc, argv);
+}

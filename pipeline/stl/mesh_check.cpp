@@ -26,12 +26,20 @@ using Mesh = CGAL::Surface_mesh<Point>;
 namespace PMP = CGAL::Polygon_mesh_processing;
 
 std::string describe(const Vec3& p) {
-  return "(" + format_number(p.x) + ", " + format_number(p.y) + ", " + format_number(p.z) + ")";
+  std::string out = "(";
+  out += format_number(p.x);
+  out += ", ";
+  out += format_number(p.y);
+  out += ", ";
+  out += format_number(p.z);
+  out += ")";
+  return out;
 }
 
 }  // namespace
 
-MeshReport check_closed_mesh(const StlModel& model, const std::string& what, double expected_volume) {
+MeshReport check_closed_mesh(const StlModel& model, const std::string& what,
+                             double expected_volume) {
   std::map<std::tuple<double, double, double>, size_t> index_of;
   std::vector<Point> points;
   std::vector<Vec3> positions;
@@ -74,12 +82,14 @@ MeshReport check_closed_mesh(const StlModel& model, const std::string& what, dou
                   " times in the same direction (inconsistent orientation or non-manifold edge)");
     }
     if (reverse == directed.end()) {
-      throw Error(what + ": edge " + where + " belongs to only one triangle (the surface has a hole)");
+      throw Error(what + ": edge " + where +
+                  " belongs to only one triangle (the surface has a hole)");
     }
   }
   report.edges = directed.size() / 2;
   if (!PMP::is_polygon_soup_a_polygon_mesh(polygons)) {
-    throw Error(what + ": the surface is not a manifold polygon mesh (a vertex joins separate sheets)");
+    throw Error(what +
+                ": the surface is not a manifold polygon mesh (a vertex joins separate sheets)");
   }
 
   Mesh mesh;
@@ -87,7 +97,8 @@ MeshReport check_closed_mesh(const StlModel& model, const std::string& what, dou
   if (!CGAL::is_closed(mesh)) throw Error(what + ": the surface is not closed");
   for (auto face : mesh.faces()) {
     if (PMP::is_degenerate_triangle_face(face, mesh)) {
-      throw Error(what + ": degenerate triangle (collinear vertices) in solid '" + owner[face.idx()] + "'");
+      throw Error(what + ": degenerate triangle (collinear vertices) in solid '" +
+                  owner[face.idx()] + "'");
     }
   }
   std::vector<std::pair<Mesh::Face_index, Mesh::Face_index>> crossing;
@@ -106,8 +117,9 @@ MeshReport check_closed_mesh(const StlModel& model, const std::string& what, dou
   report.area = PMP::area(mesh);
   if (expected_volume >= 0 &&
       std::abs(report.volume - expected_volume) > 1e-6 * std::max(expected_volume, 1e-12)) {
-    throw Error(what + ": encloses " + format_number(report.volume) + " m^3 but the free area times " +
-                "the height is " + format_number(expected_volume) + " m^3");
+    throw Error(what + ": encloses " + format_number(report.volume) +
+                " m^3 but the free area times " + "the height is " +
+                format_number(expected_volume) + " m^3");
   }
   return report;
 }

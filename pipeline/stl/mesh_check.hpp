@@ -19,6 +19,7 @@ struct MeshReport {
 // oriented surface without degenerate triangles or self-intersections, bounding `expected_volume`
 // within a relative 1e-6 (skipped when it is negative). Uses CGAL Polygon Mesh Processing.
 // Throws autogdm::Error starting with `what` and naming the first defect found.
-MeshReport check_closed_mesh(const StlModel& model, const std::string& what, double expected_volume);
+MeshReport check_closed_mesh(const StlModel& model, const std::string& what,
+                             double expected_volume);
 
 }  // namespace autogdm

@@ -10,12 +10,14 @@
 namespace autogdm {
 namespace fs = std::filesystem;
 
-FlowVolume build_flow_volume(OccupancyGrid grid, double cell, double height, const std::string& what) {
+FlowVolume build_flow_volume(OccupancyGrid grid, double cell, double height,
+                             const std::string& what) {
   FlowVolume out;
   if (grid.count_free() == 0) throw Error(what + ": has no free cells");
   out.border_cells_closed = close_border(grid);
   RegionStats stats = keep_largest_free_region(grid);
-  if (stats.region_cells == 0) throw Error(what + ": no free cells are left inside the border wall");
+  if (stats.region_cells == 0)
+    throw Error(what + ": no free cells are left inside the border wall");
   out.dropped_components = stats.components - 1;
   out.pinches_closed = close_pinches(grid);
   out.region = grid;
@@ -54,7 +56,8 @@ void resolve(OptionSet& o) {
   }
 }
 
-double from_env(const fs::path& dir, const OptionSet& o, const std::string& option, const char* key) {
+double from_env(const fs::path& dir, const OptionSet& o, const std::string& option,
+                const char* key) {
   if (o.get<double>(option) > 0) return o.get<double>(option);
   Json envgen = stage_record(dir, "envgen");
   if (envgen.is_null() || !envgen.contains("result") || !envgen["result"].contains("grid")) {
@@ -93,8 +96,9 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
     write_ascii_stl(dir / "walls.stl", flow.solids.model);
   }
   log.info("flow_volume.stl: " + std::to_string(flow.volume_report.triangles) + " triangles, " +
-           std::to_string(flow.volume.walls.size()) + " wall segments, " + std::to_string(flow.holes) +
-           " holes, " + format_number(flow.volume_report.volume) + " m^3; walls.stl: " +
+           std::to_string(flow.volume.walls.size()) + " wall segments, " +
+           std::to_string(flow.holes) + " holes, " +
+           format_significant(flow.volume_report.volume, 6) + " m^3; walls.stl: " +
            std::to_string(flow.solids_report.triangles) + " triangles; closed, manifold, outward");
 
   Json walls = Json::array();
@@ -128,15 +132,15 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
 }  // namespace
 
 const Stage& stl_stage() {
-  static const Stage stage{
-      "stl",
-      "autogdm stl: triangulate the flow volume of occupancy.png into flow_volume.stl and walls.stl",
-      "dir",
-      declare,
-      resolve,
-      [](const OptionSet&) { return std::vector<fs::path>{"occupancy.png"}; },
-      {"flow_volume.stl", "walls.stl"},
-      run};
+  static const Stage stage{"stl",
+                           "autogdm stl: triangulate the flow volume of occupancy.png into "
+                           "flow_volume.stl and walls.stl",
+                           "dir",
+                           declare,
+                           resolve,
+                           [](const OptionSet&) { return std::vector<fs::path>{"occupancy.png"}; },
+                           {"flow_volume.stl", "walls.stl"},
+                           run};
   return stage;
 }
 

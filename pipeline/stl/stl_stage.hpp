@@ -25,6 +25,7 @@ struct FlowVolume {
 
 // The stage's work without files, for tests and tools: normalises the grid the same way envgen
 // does (closed border, largest region, no pinches), extrudes and checks both meshes.
-FlowVolume build_flow_volume(OccupancyGrid grid, double cell, double height, const std::string& what);
+FlowVolume build_flow_volume(OccupancyGrid grid, double cell, double height,
+                             const std::string& what);
 
 }  // namespace autogdm

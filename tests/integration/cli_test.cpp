@@ -10,7 +10,9 @@ namespace {
 
 using test::run_command;
 
-bool has(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+bool has(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
 
 // No output and no temporary left behind by a failed stage.
 void expect_nothing_written(const std::filesystem::path& dir) {
@@ -41,7 +43,8 @@ TEST(Cli, HelpAndVersionOnEveryCommand) {
     EXPECT_TRUE(has(version.output, "autogdm 0."));
   }
   auto envgen_help = run_command("autogdm envgen --help");
-  for (const char* option : {"--seed", "--preset", "--size", "--rooms", "--door-width", "--image", "--threshold"}) {
+  for (const char* option :
+       {"--seed", "--preset", "--size", "--rooms", "--door-width", "--image", "--threshold"}) {
     EXPECT_TRUE(has(envgen_help.output, option)) << option;
   }
   EXPECT_TRUE(has(run_command("autogdm run --help").output, "--force"));
@@ -60,15 +63,18 @@ TEST(Cli, BadInputsFailWithAMessageAndWriteNothing) {
   };
   std::string out = (dir / "e").string();
   for (const Case& c : {
-           Case{"--image " + (dir / "missing.png").string(), "missing.png: image file does not exist"},
+           Case{"--image " + (dir / "missing.png").string(),
+                "missing.png: image file does not exist"},
            Case{"--image " + (dir / "notes.png").string(), "notes.png: not an image"},
-           Case{"--image " + test::fixture("all_black.png").string(), "all_black.png: the image has no free pixels"},
+           Case{"--image " + test::fixture("all_black.png").string(),
+                "all_black.png: the image has no free pixels"},
            Case{"--rooms 60", "do not fit"},
            Case{"--door-width 2.5", "does not fit in the wall of a room"},
            Case{"--door-width 0.5", "narrower than the minimum passage"},
            Case{"--romos 3", "--romos"},
            Case{"--cell 0,1", "'0,1' is not a number"},
-           Case{"--config " + (dir / "typo.yaml").string(), "typo.yaml:2: 'sead' is not an option of stage envgen (did you mean 'seed'?)"},
+           Case{"--config " + (dir / "typo.yaml").string(),
+                "typo.yaml:2: 'sead' is not an option of stage envgen (did you mean 'seed'?)"},
        }) {
     auto result = run_command("autogdm envgen --out " + out + " " + c.args);
     EXPECT_NE(result.exit_code, 0) << c.args;
@@ -93,7 +99,9 @@ TEST(Cli, ImportedPlanTouchingTheBorderIsClosedAndSaid) {
 TEST(Cli, LocaleOfTheUserDoesNotLeakIntoFiles) {
   test::TempDir dir;
   std::string e = (dir / "e").string();
-  ASSERT_EQ(run_command("LC_ALL=de_DE.UTF-8 autogdm envgen --out " + e + " --cell 0.05 --seed 2").exit_code, 0);
+  ASSERT_EQ(run_command("LC_ALL=de_DE.UTF-8 autogdm envgen --out " + e + " --cell 0.05 --seed 2")
+                .exit_code,
+            0);
   auto stl = run_command("LC_ALL=de_DE.UTF-8 autogdm stl " + e);
   ASSERT_EQ(stl.exit_code, 0) << stl.output;
   EXPECT_FALSE(has(test::read_text(dir / "e" / "flow_volume.stl"), ","));
@@ -135,7 +143,8 @@ TEST(Cli, StageFailureInRunNamesTheStage) {
   test::TempDir dir;
   std::filesystem::create_directories(dir / "e");
   std::ofstream(dir / "c.yaml") << "envgen:\n  image: " << (dir / "missing.png").string() << "\n";
-  auto result = run_command("autogdm run " + (dir / "e").string() + " --config " + (dir / "c.yaml").string());
+  auto result =
+      run_command("autogdm run " + (dir / "e").string() + " --config " + (dir / "c.yaml").string());
   EXPECT_NE(result.exit_code, 0);
   EXPECT_TRUE(has(result.output, "stage envgen failed")) << result.output;
   EXPECT_TRUE(has(result.output, "missing.png")) << result.output;

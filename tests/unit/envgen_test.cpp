@@ -18,7 +18,8 @@ std::string error_of(const std::function<void()>& f) {
   return "no error";
 }
 
-void generate(const std::filesystem::path& out, std::initializer_list<std::pair<std::string, std::string>> extra) {
+void generate(const std::filesystem::path& out,
+              std::initializer_list<std::pair<std::string, std::string>> extra) {
   OptionSet o(envgen_stage().name);
   envgen_stage().declare(o);
   o.set_text("out", out.string(), OptionSource::kCommandLine);
@@ -59,7 +60,8 @@ TEST(Envgen, SameSeedGivesByteIdenticalFiles) {
   for (const char* preset : {"classic", "cluttered", "office"}) {
     generate(a / preset, {{"preset", preset}, {"seed", "11"}});
     generate(b / preset, {{"preset", preset}, {"seed", "11"}});
-    EXPECT_EQ(test::read_text(a / preset / "occupancy.png"), test::read_text(b / preset / "occupancy.png"));
+    EXPECT_EQ(test::read_text(a / preset / "occupancy.png"),
+              test::read_text(b / preset / "occupancy.png"));
     EXPECT_EQ(test::read_text(a / preset / "env.json"), test::read_text(b / preset / "env.json"));
   }
 }
@@ -95,8 +97,10 @@ TEST(Envgen, EveryPresetMeetsPassageAndFractionRules) {
       test::TempDir dir;
       generate(dir / "e", {{"preset", preset}, {"seed", std::to_string(seed)}});
       OccupancyGrid grid = read_occupancy_png(dir / "e" / "occupancy.png");
-      EXPECT_GE(double(grid.count_free()) / double(grid.cells.size()), 0.4) << preset << " " << seed;
-      EXPECT_GE(narrowest_free_run(grid), 8) << preset << " seed " << seed << ": passage under 0.8 m";
+      EXPECT_GE(double(grid.count_free()) / double(grid.cells.size()), 0.4)
+          << preset << " " << seed;
+      EXPECT_GE(narrowest_free_run(grid), 8)
+          << preset << " seed " << seed << ": passage under 0.8 m";
     }
   }
 }
@@ -104,7 +108,8 @@ TEST(Envgen, EveryPresetMeetsPassageAndFractionRules) {
 TEST(Envgen, MinimumFreeFractionIsEnforced) {
   test::TempDir dir;
   std::string message = error_of([&] {
-    generate(dir / "e", {{"preset", "cluttered"}, {"min_free_fraction", "0.99"}, {"max_attempts", "3"}});
+    generate(dir / "e",
+             {{"preset", "cluttered"}, {"min_free_fraction", "0.99"}, {"max_attempts", "3"}});
   });
   EXPECT_NE(message.find("could not generate"), std::string::npos) << message;
   EXPECT_FALSE(std::filesystem::exists(dir / "e" / "occupancy.png"));
@@ -131,7 +136,8 @@ TEST(Envgen, ImpossibleOptionsAreRefused) {
   EXPECT_NE(error_of([&] { check_layout_params(p); }).find("--wall-thickness"), std::string::npos);
   p = LayoutParams();
   p.size = {10.05, 10};
-  EXPECT_NE(error_of([&] { check_layout_params(p); }).find("whole number of cells"), std::string::npos);
+  EXPECT_NE(error_of([&] { check_layout_params(p); }).find("whole number of cells"),
+            std::string::npos);
   p = LayoutParams();
   p.size = {2000, 10};
   EXPECT_NE(error_of([&] { check_layout_params(p); }).find("over the limit"), std::string::npos);
@@ -140,7 +146,9 @@ TEST(Envgen, ImpossibleOptionsAreRefused) {
   p.size = {10, 4};
   EXPECT_NE(error_of([&] { check_layout_params(p); }).find("too narrow"), std::string::npos);
   test::TempDir dir;
-  EXPECT_NE(error_of([&] { generate(dir / "e", {{"preset", "castle"}}); }).find("--preset 'castle'"),
+  EXPECT_NE(error_of([&] {
+              generate(dir / "e", {{"preset", "castle"}});
+            }).find("--preset 'castle'"),
             std::string::npos);
 }
 

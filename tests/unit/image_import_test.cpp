@@ -62,7 +62,8 @@ TEST(ImageImport, JpegAndPgmAndRgba) {
   EXPECT_EQ(import(dir / "plan.pgm").grid, import(test::fixture("islands.png")).grid);
   ImportedPlan jpeg = import(dir / "plan.jpg");
   EXPECT_EQ(jpeg.report["image"]["format"], "JPEG");
-  EXPECT_NEAR(double(jpeg.grid.count_free()), double(import(test::fixture("islands.png")).grid.count_free()), 50);
+  EXPECT_NEAR(double(jpeg.grid.count_free()),
+              double(import(test::fixture("islands.png")).grid.count_free()), 50);
   ImportedPlan rgba = import(test::fixture("rgba_plan.png"));
   EXPECT_EQ(rgba.grid.count_free(), 58 * 38 - 2 * 20);  // transparent floor is free
 }
@@ -76,14 +77,18 @@ TEST(ImageImport, BorderIsClosedAndSaid) {
 
 TEST(ImageImport, BadImagesNameTheFile) {
   test::TempDir dir;
-  EXPECT_NE(error_of([&] { import(test::fixture("all_black.png")); }).find("all_black.png: the image has no free pixels"),
+  EXPECT_NE(error_of([&] {
+              import(test::fixture("all_black.png"));
+            }).find("all_black.png: the image has no free pixels"),
             std::string::npos);
   std::string png = test::read_text(test::fixture("islands.png"));
   std::ofstream(dir / "cut.png", std::ios::binary) << png.substr(0, png.size() - 40);
-  EXPECT_NE(error_of([&] { import(dir / "cut.png"); }).find("cut.png: PNG image is corrupt or truncated"),
-            std::string::npos);
+  EXPECT_NE(
+      error_of([&] { import(dir / "cut.png"); }).find("cut.png: PNG image is corrupt or truncated"),
+      std::string::npos);
   std::ofstream(dir / "notes.png") << "these are my notes";
-  EXPECT_NE(error_of([&] { import(dir / "notes.png"); }).find("notes.png: not an image"), std::string::npos);
+  EXPECT_NE(error_of([&] { import(dir / "notes.png"); }).find("notes.png: not an image"),
+            std::string::npos);
   EXPECT_NE(error_of([&] { import(dir / "nope.png"); }).find("nope.png: image file does not exist"),
             std::string::npos);
   EXPECT_NE(error_of([&] { import(test::fixture("islands.png"), 20.0); }).find("over the limit"),

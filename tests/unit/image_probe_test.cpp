@@ -48,13 +48,16 @@ TEST(ImageProbe, ReadsSizesOfEachFormat) {
 
 TEST(ImageProbe, RefusesBadFiles) {
   test::TempDir dir;
-  EXPECT_NE(error_of([&] { probe_image(dir / "missing.png"); }).find("does not exist"), std::string::npos);
+  EXPECT_NE(error_of([&] { probe_image(dir / "missing.png"); }).find("does not exist"),
+            std::string::npos);
   std::ofstream(dir / "text.png") << "hello, I am not an image\n";
-  EXPECT_NE(error_of([&] { probe_image(dir / "text.png"); }).find("text.png: not an image"), std::string::npos);
+  EXPECT_NE(error_of([&] { probe_image(dir / "text.png"); }).find("text.png: not an image"),
+            std::string::npos);
   std::ofstream(dir / "empty.png");
   EXPECT_NE(error_of([&] { probe_image(dir / "empty.png"); }).find("empty"), std::string::npos);
   std::ofstream(dir / "huge.png", std::ios::binary) << png_header(30000, 30000);
-  EXPECT_NE(error_of([&] { probe_image(dir / "huge.png"); }).find("over the limit"), std::string::npos);
+  EXPECT_NE(error_of([&] { probe_image(dir / "huge.png"); }).find("over the limit"),
+            std::string::npos);
   std::ofstream(dir / "short.png", std::ios::binary) << png_header(10, 10).substr(0, 14);
   EXPECT_NE(error_of([&] { probe_image(dir / "short.png"); }).find("truncated"), std::string::npos);
 }

@@ -17,30 +17,17 @@ OccupancyGrid grid_of(const std::vector<std::string>& rows) {
 }  // namespace
 
 TEST(OccupancyOps, KeepsLargestFourConnectedRegion) {
-  OccupancyGrid g = grid_of({"#######",
-                             "#...#.#",
-                             "#...#.#",
-                             "####.##",
-                             "#######"});
+  OccupancyGrid g = grid_of({"#######", "#...#.#", "#...#.#", "####.##", "#######"});
   RegionStats s = keep_largest_free_region(g);
   EXPECT_EQ(s.components, 3);  // the lone cell touches the right column only at a corner
   EXPECT_EQ(s.region_cells, 6);
-  EXPECT_EQ(g, grid_of({"#######",
-                        "#...###",
-                        "#...###",
-                        "#######",
-                        "#######"}));
+  EXPECT_EQ(g, grid_of({"#######", "#...###", "#...###", "#######", "#######"}));
 }
 
 TEST(OccupancyOps, ClosesPinchesInsideTheRegion) {
   // Two solid cells touching at a corner inside one region: the free cells around them meet
   // only at that corner too.
-  OccupancyGrid g = grid_of({"#######",
-                             "#.....#",
-                             "#.#...#",
-                             "#..#..#",
-                             "#.....#",
-                             "#######"});
+  OccupancyGrid g = grid_of({"#######", "#.....#", "#.#...#", "#..#..#", "#.....#", "#######"});
   EXPECT_EQ(close_pinches(g), 1);
   EXPECT_EQ(g.count_free(), 17);  // the two solid cells now share a solid neighbour
   for (int y = 0; y + 1 < g.height; ++y) {
@@ -52,22 +39,13 @@ TEST(OccupancyOps, ClosesPinchesInsideTheRegion) {
 }
 
 TEST(OccupancyOps, CornerContactBetweenRegionsIsNoConnection) {
-  OccupancyGrid g = grid_of({"######",
-                             "#..###",
-                             "#..###",
-                             "###..#",
-                             "###.##",
-                             "######"});
+  OccupancyGrid g = grid_of({"######", "#..###", "#..###", "###..#", "###.##", "######"});
   EXPECT_EQ(close_pinches(g), 0);
   EXPECT_EQ(g.count_free(), 4);  // the larger room only
 }
 
 TEST(OccupancyOps, RemovesSpecksAndClosesBorder) {
-  OccupancyGrid g = grid_of({"........",
-                             ".#......",
-                             "......#.",
-                             ".....##.",
-                             "........"});
+  OccupancyGrid g = grid_of({"........", ".#......", "......#.", ".....##.", "........"});
   EXPECT_EQ(remove_specks(g, 2), 1);  // the lone solid pixel; the 3-pixel block stays
   EXPECT_EQ(g.count_free(), 37);
   EXPECT_EQ(close_border(g), 22);

@@ -1,10 +1,9 @@
-#include "autogdm/pipeline/option_set.hpp"
-
 #include <gtest/gtest.h>
 
 #include <fstream>
 
 #include "autogdm/formats/error.hpp"
+#include "autogdm/pipeline/option_set.hpp"
 #include "test_support.hpp"
 
 namespace autogdm {
@@ -53,9 +52,11 @@ TEST(OptionValues, ParseEachType) {
 
 TEST(OptionSet, CommandLineOverridesConfigOverridesDefault) {
   test::TempDir dir;
-  std::ofstream(dir / "c.yaml") << "seed: 5\ncell: 0.2\nenvgen:\n  rooms: 2:3\nstl:\n  anything: 1\n";
+  std::ofstream(dir / "c.yaml")
+      << "seed: 5\ncell: 0.2\nenvgen:\n  rooms: 2:3\nstl:\n  anything: 1\n";
   OptionSet o = sample();
-  ASSERT_TRUE(parse(o, {"--out", "x", "--config", (dir / "c.yaml").string(), "--seed", "9", "--binary"}));
+  ASSERT_TRUE(
+      parse(o, {"--out", "x", "--config", (dir / "c.yaml").string(), "--seed", "9", "--binary"}));
   EXPECT_EQ(o.get<long long>("seed"), 9);
   EXPECT_EQ(o.get<double>("cell"), 0.2);
   EXPECT_EQ(o.get<IntRange>("rooms"), (IntRange{2, 3}));

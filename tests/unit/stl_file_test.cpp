@@ -1,10 +1,10 @@
 #include "autogdm/formats/stl_file.hpp"
 
-#include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 #include <gtest/gtest.h>
 
+#include <assimp/Importer.hpp>
 #include <clocale>
 #include <fstream>
 #include <locale>
@@ -34,7 +34,8 @@ TEST(StlFile, AsciiRoundTripKeepsNamesAndNumbers) {
 
 TEST(StlFile, NoCommaUnderDecimalCommaLocale) {
   const char* name = "de_DE.UTF-8";
-  ASSERT_NE(std::setlocale(LC_ALL, name), nullptr) << "locale " << name << " missing; run scripts/setup.sh";
+  ASSERT_NE(std::setlocale(LC_ALL, name), nullptr)
+      << "locale " << name << " missing; run scripts/setup.sh";
   std::locale::global(std::locale(name));
   std::string text = encode_ascii_stl(tetrahedron());
   std::setlocale(LC_ALL, "C");

@@ -1,7 +1,9 @@
-#include <assimp/Importer.hpp>
+#include "stl_stage.hpp"
+
 #include <assimp/scene.h>
 #include <gtest/gtest.h>
 
+#include <assimp/Importer.hpp>
 #include <clocale>
 #include <locale>
 #include <map>
@@ -11,7 +13,6 @@
 #include "autogdm/formats/stl_file.hpp"
 #include "envgen_stage.hpp"
 #include "image_import.hpp"
-#include "stl_stage.hpp"
 #include "test_support.hpp"
 
 namespace autogdm {
@@ -40,12 +41,15 @@ struct FileCheck {
 FileCheck check_file(const std::filesystem::path& path) {
   FileCheck c;
   c.has_comma = test::read_text(path).find(',') != std::string::npos;
-  std::map<std::pair<std::tuple<double, double, double>, std::tuple<double, double, double>>, int> edges;
+  std::map<std::pair<std::tuple<double, double, double>, std::tuple<double, double, double>>, int>
+      edges;
   for (const StlSolid& solid : read_stl(path)) {
     for (const Triangle& t : solid.triangles) {
       ++c.triangles;
       const Vec3 &a = t.v[0], &b = t.v[1], &d = t.v[2];
-      c.volume += (a.x * (b.y * d.z - b.z * d.y) - a.y * (b.x * d.z - b.z * d.x) + a.z * (b.x * d.y - b.y * d.x)) / 6;
+      c.volume += (a.x * (b.y * d.z - b.z * d.y) - a.y * (b.x * d.z - b.z * d.x) +
+                   a.z * (b.x * d.y - b.y * d.x)) /
+                  6;
       for (int k = 0; k < 3; ++k) {
         const Vec3 &p = t.v[k], &q = t.v[(k + 1) % 3];
         ++edges[{{p.x, p.y, p.z}, {q.x, q.y, q.z}}];
@@ -54,7 +58,8 @@ FileCheck check_file(const std::filesystem::path& path) {
   }
   for (const auto& [edge, count] : edges) {
     auto reverse = edges.find({edge.second, edge.first});
-    if (count != 1 || reverse == edges.end() || reverse->second != 1) c.every_edge_twice_opposite = false;
+    if (count != 1 || reverse == edges.end() || reverse->second != 1)
+      c.every_edge_twice_opposite = false;
   }
   return c;
 }
@@ -94,7 +99,8 @@ TEST_P(StlPresetTest, FiftySeedsGiveClosedManifoldVolumes) {
   EXPECT_LT(most_triangles, 1000u) << GetParam();
 }
 
-INSTANTIATE_TEST_SUITE_P(Presets, StlPresetTest, ::testing::Values("classic", "cluttered", "office"));
+INSTANTIATE_TEST_SUITE_P(Presets, StlPresetTest,
+                         ::testing::Values("classic", "cluttered", "office"));
 
 TEST(StlStage, NamedSolidsAndWallRecord) {
   test::TempDir dir;
@@ -134,9 +140,10 @@ TEST(StlStage, FixtureImagesGiveClosedVolumes) {
     double scale;
     size_t min_holes;
   };
-  for (const Case& c : {Case{"islands.png", 0, 1}, Case{"holes.png", 0, 25}, Case{"one_pixel_corridors.png", 0, 1},
-                        Case{"diagonal_walls.png", 0, 0}, Case{"noisy_plan_rgb.png", 0.05, 0},
-                        Case{"rgba_plan.png", 0, 0}, Case{"touches_border.png", 0, 1}}) {
+  for (const Case& c :
+       {Case{"islands.png", 0, 1}, Case{"holes.png", 0, 25}, Case{"one_pixel_corridors.png", 0, 1},
+        Case{"diagonal_walls.png", 0, 0}, Case{"noisy_plan_rgb.png", 0.05, 0},
+        Case{"rgba_plan.png", 0, 0}, Case{"touches_border.png", 0, 1}}) {
     for (double cell : {0.1, 0.05}) {
       ImageImportParams params;
       params.image = test::fixture(c.file);
@@ -184,7 +191,8 @@ TEST(StlStage, DiagonalWallsStayWalls) {
 
 TEST(StlStage, NoCommaInOutputUnderDecimalCommaLocale) {
   const char* name = "de_DE.UTF-8";
-  ASSERT_NE(std::setlocale(LC_ALL, name), nullptr) << "locale " << name << " missing; run scripts/setup.sh";
+  ASSERT_NE(std::setlocale(LC_ALL, name), nullptr)
+      << "locale " << name << " missing; run scripts/setup.sh";
   std::locale::global(std::locale(name));
   test::TempDir dir;
   run(envgen_stage(), "out", dir / "e", {{"seed", "8"}, {"cell", "0.05"}, {"height", "2.5"}});
@@ -205,7 +213,8 @@ TEST(StlStage, BadOccupancyIsAnErrorAndWritesNothing) {
     run(stl_stage(), "dir", dir / "e", {{"cell", "0.1"}, {"height", "2"}});
     FAIL();
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("occupancy.png: has no free cells"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("occupancy.png: has no free cells"), std::string::npos)
+        << e.what();
   }
   EXPECT_FALSE(std::filesystem::exists(dir / "e" / "flow_volume.stl"));
   EXPECT_FALSE(std::filesystem::exists(dir / "e" / "env.json"));

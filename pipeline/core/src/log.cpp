@@ -9,8 +9,12 @@ void Log::open_file(const std::filesystem::path& path) {
   file_.open(path, std::ios::app);
 }
 
-void Log::info(const std::string& message) { write(stage_ + ": " + message); }
-void Log::warn(const std::string& message) { write(stage_ + ": warning: " + message); }
+void Log::info(const std::string& message) {
+  write(stage_ + ": " + message);
+}
+void Log::warn(const std::string& message) {
+  write(stage_ + ": warning: " + message);
+}
 
 double Log::elapsed_s() const {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();

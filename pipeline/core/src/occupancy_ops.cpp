@@ -112,7 +112,8 @@ int64_t remove_specks(OccupancyGrid& grid, int64_t min_cells) {
   std::vector<int64_t> free_sizes = sizes;
   std::vector<int> solid_labels = label_components(grid, 0, true, sizes, &border);
   for (int64_t s : free_sizes) flipped += s < min_cells;
-  for (size_t label = 0; label < sizes.size(); ++label) flipped += sizes[label] < min_cells && !border[label];
+  for (size_t label = 0; label < sizes.size(); ++label)
+    flipped += sizes[label] < min_cells && !border[label];
   for (size_t i = 0; i < grid.cells.size(); ++i) {
     if (free_labels[i] >= 0 && free_sizes[free_labels[i]] < min_cells) {
       grid.cells[i] = 0;

@@ -41,7 +41,7 @@ size_t edit_distance(const std::string& a, const std::string& b) {
 }  // namespace
 
 const std::vector<std::string>& pipeline_stage_names() {
-  static const std::vector<std::string> names = {"envgen", "stl",   "case",  "solve",
+  static const std::vector<std::string> names = {"envgen",   "stl",   "case",   "solve",
                                                  "disperse", "bench", "evolve", "dataset"};
   return names;
 }
@@ -91,7 +91,8 @@ std::string OptionSet::suggest(const std::string& unknown) const {
   return best.empty() ? std::string() : " (did you mean '" + best + "'?)";
 }
 
-bool OptionSet::parse_command_line(int argc, const char* const* argv, const std::string& description) {
+bool OptionSet::parse_command_line(int argc, const char* const* argv,
+                                   const std::string& description) {
   CLI::App app(description, fs::path(argv[0]).filename().string());
   app.set_version_flag("--version", std::string("autogdm ") + kAutogdmVersion);
   app.get_formatter()->column_width(34);
@@ -150,7 +151,8 @@ void OptionSet::apply_config_file(const fs::path& path) {
   try {
     root = YAML::LoadFile(path.string());
   } catch (const YAML::ParserException& e) {
-    throw Error(path.string() + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
+    throw Error(path.string() + ":" + std::to_string(e.mark.line + 1) +
+                ": not valid YAML: " + e.msg);
   } catch (const YAML::Exception& e) {
     throw Error(path.string() + ": cannot read config file: " + e.what());
   }
@@ -165,7 +167,6 @@ void OptionSet::apply_config_file(const fs::path& path) {
       if (section.empty() && std::find(stages.begin(), stages.end(), key) != stages.end()) {
         if (!item.second.IsMap()) throw Error(where + ": section '" + key + "' must be a map");
         continue;  // this stage's own section is applied after the flat keys
-
       }
       auto it = entries_.find(key);
       if (it == entries_.end()) {
@@ -177,8 +178,8 @@ void OptionSet::apply_config_file(const fs::path& path) {
                     option_type_name(it->second.value) + ")");
       }
       if (it->second.source == OptionSource::kCommandLine) continue;
-      OptionValue value =
-          parse_option_text(item.second.Scalar(), it->second.value, where + ": option '" + key + "'");
+      OptionValue value = parse_option_text(item.second.Scalar(), it->second.value,
+                                            where + ": option '" + key + "'");
       set(key, std::move(value), OptionSource::kConfig);
     }
   };
@@ -209,7 +210,8 @@ Json OptionSet::to_json() const {
 Json OptionSet::explicit_names() const {
   Json out = Json::array();
   for (const auto& [name, e] : entries_) {
-    if (e.spec.provenance && e.source != OptionSource::kDefault && e.source != OptionSource::kPreset) {
+    if (e.spec.provenance && e.source != OptionSource::kDefault &&
+        e.source != OptionSource::kPreset) {
       out.push_back(name);
     }
   }

@@ -21,7 +21,8 @@ std::pair<std::string_view, std::string_view> split_once(std::string_view text, 
 
 }  // namespace
 
-OptionValue parse_option_text(std::string_view text, const OptionValue& like, std::string_view what) {
+OptionValue parse_option_text(std::string_view text, const OptionValue& like,
+                              std::string_view what) {
   std::string name(what);
   return std::visit(
       Overloaded{
@@ -36,13 +37,15 @@ OptionValue parse_option_text(std::string_view text, const OptionValue& like, st
           [&](IntRange) -> OptionValue {
             auto [lo, hi] = split_once(text, ':');
             IntRange r{parse_integer(lo, name), parse_integer(hi, name)};
-            if (r.min > r.max) throw Error(name + ": range '" + std::string(text) + "' has min > max");
+            if (r.min > r.max)
+              throw Error(name + ": range '" + std::string(text) + "' has min > max");
             return r;
           },
           [&](DoubleRange) -> OptionValue {
             auto [lo, hi] = split_once(text, ':');
             DoubleRange r{parse_double(lo, name), parse_double(hi, name)};
-            if (r.min > r.max) throw Error(name + ": range '" + std::string(text) + "' has min > max");
+            if (r.min > r.max)
+              throw Error(name + ": range '" + std::string(text) + "' has min > max");
             return r;
           },
           [&](Size2) -> OptionValue {
@@ -63,9 +66,15 @@ Json option_to_json(const OptionValue& value) {
                         [](long long v) { return Json(v); },
                         [](double v) { return Json(v); },
                         [](const std::string& v) { return Json(v); },
-                        [](IntRange v) { return Json::array({v.min, v.max}); },
-                        [](DoubleRange v) { return Json::array({v.min, v.max}); },
-                        [](Size2 v) { return Json::array({v.x, v.y}); },
+                        [](IntRange v) {
+                          return Json::array({v.min, v.max});
+                        },
+                        [](DoubleRange v) {
+                          return Json::array({v.min, v.max});
+                        },
+                        [](Size2 v) {
+                          return Json::array({v.x, v.y});
+                        },
                     },
                     value);
 }
@@ -73,22 +82,23 @@ Json option_to_json(const OptionValue& value) {
 OptionValue option_from_json(const Json& json, const OptionValue& like, std::string_view what) {
   std::string name(what);
   try {
-    return std::visit(Overloaded{
-                          [&](bool) -> OptionValue { return json.get<bool>(); },
-                          [&](long long) -> OptionValue { return json.get<long long>(); },
-                          [&](double) -> OptionValue { return json.get<double>(); },
-                          [&](const std::string&) -> OptionValue { return json.get<std::string>(); },
-                          [&](IntRange) -> OptionValue {
-                            return IntRange{json.at(0).get<long long>(), json.at(1).get<long long>()};
-                          },
-                          [&](DoubleRange) -> OptionValue {
-                            return DoubleRange{json.at(0).get<double>(), json.at(1).get<double>()};
-                          },
-                          [&](Size2) -> OptionValue {
-                            return Size2{json.at(0).get<double>(), json.at(1).get<double>()};
-                          },
-                      },
-                      like);
+    return std::visit(
+        Overloaded{
+            [&](bool) -> OptionValue { return json.get<bool>(); },
+            [&](long long) -> OptionValue { return json.get<long long>(); },
+            [&](double) -> OptionValue { return json.get<double>(); },
+            [&](const std::string&) -> OptionValue { return json.get<std::string>(); },
+            [&](IntRange) -> OptionValue {
+              return IntRange{json.at(0).get<long long>(), json.at(1).get<long long>()};
+            },
+            [&](DoubleRange) -> OptionValue {
+              return DoubleRange{json.at(0).get<double>(), json.at(1).get<double>()};
+            },
+            [&](Size2) -> OptionValue {
+              return Size2{json.at(0).get<double>(), json.at(1).get<double>()};
+            },
+        },
+        like);
   } catch (const Json::exception&) {
     throw Error(name + ": recorded value " + json.dump() + " is not a " + option_type_name(like));
   }
@@ -101,8 +111,9 @@ std::string option_to_text(const OptionValue& value) {
                         [](double v) { return format_number(v); },
                         [](const std::string& v) { return v; },
                         [](IntRange v) {
-                          return v.min == v.max ? std::to_string(v.min)
-                                                : std::to_string(v.min) + ":" + std::to_string(v.max);
+                          return v.min == v.max
+                                     ? std::to_string(v.min)
+                                     : std::to_string(v.min) + ":" + std::to_string(v.max);
                         },
                         [](DoubleRange v) {
                           return v.min == v.max ? format_number(v.min)
@@ -114,8 +125,12 @@ std::string option_to_text(const OptionValue& value) {
 }
 
 std::string option_type_name(const OptionValue& value) {
-  static const char* names[] = {"boolean",           "integer",         "number",
-                                "string",            "integer range (a:b)", "number range (a:b)",
+  static const char* names[] = {"boolean",
+                                "integer",
+                                "number",
+                                "string",
+                                "integer range (a:b)",
+                                "number range (a:b)",
                                 "size (WxH metres)"};
   return names[value.index()];
 }

@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "autogdm/formats/error.hpp"
+#include "autogdm/formats/number_format.hpp"
 #include "autogdm/formats/sha256.hpp"
 #include "autogdm/pipeline/version.hpp"
 
@@ -105,7 +106,7 @@ Json run_stage(const Stage& stage, const OptionSet& options, Log& log) {
   record["result"] = result;
   env["stages"][stage.name] = record;
   write_json_file(dir / kEnvFileName, env);
-  log.info("done in " + std::to_string(log.elapsed_s()).substr(0, 5) + " s");
+  log.info("done in " + format_significant(log.elapsed_s(), 3) + " s");
   return result;
 }
 

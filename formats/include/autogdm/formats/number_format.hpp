@@ -8,6 +8,8 @@ namespace autogdm {
 // Numbers written and read with std::to_chars / std::from_chars, which ignore the process locale:
 // a user with a decimal-comma locale gets the same files as everyone else.
 std::string format_number(double value);
+// For messages: `digits` significant digits.
+std::string format_significant(double value, int digits);
 double parse_double(std::string_view text, std::string_view what);
 long long parse_integer(std::string_view text, std::string_view what);
 

@@ -11,8 +11,8 @@ namespace autogdm {
 // between two cells that touch only at a corner.
 
 struct RegionStats {
-  int64_t region_cells = 0;   // cells of the largest free region
-  int components = 0;         // free components before keeping the largest
+  int64_t region_cells = 0;  // cells of the largest free region
+  int components = 0;        // free components before keeping the largest
 };
 
 // Keeps only the largest 4-connected free region (ties: the one met first scanning from (0,0));

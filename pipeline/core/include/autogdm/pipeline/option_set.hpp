@@ -13,7 +13,8 @@ namespace autogdm {
 enum class OptionSource { kDefault, kPreset, kRecorded, kConfig, kCommandLine };
 
 struct OptionSpec {
-  std::string name;  // snake_case: config key and JSON key; "--name-with-dashes" on the command line
+  std::string
+      name;  // snake_case: config key and JSON key; "--name-with-dashes" on the command line
   std::string help;
   OptionValue default_value;
   bool positional = false;
@@ -52,8 +53,8 @@ class OptionSet {
   // Options recorded in env.json by an earlier run of this stage (only the ones set explicitly).
   void apply_record(const Json& record);
 
-  Json to_json() const;            // provenance options, every one resolved
-  Json explicit_names() const;     // those not left at their default
+  Json to_json() const;         // provenance options, every one resolved
+  Json explicit_names() const;  // those not left at their default
   std::vector<const OptionSpec*> specs() const;
 
  private:

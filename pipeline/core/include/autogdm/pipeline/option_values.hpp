@@ -24,11 +24,13 @@ struct Size2 {
   bool operator==(const Size2&) const = default;
 };
 
-using OptionValue = std::variant<bool, long long, double, std::string, IntRange, DoubleRange, Size2>;
+using OptionValue =
+    std::variant<bool, long long, double, std::string, IntRange, DoubleRange, Size2>;
 
 // One text form for the command line and config files, one JSON form for provenance records;
 // `like` selects the type. Errors name `what` (the option).
-OptionValue parse_option_text(std::string_view text, const OptionValue& like, std::string_view what);
+OptionValue parse_option_text(std::string_view text, const OptionValue& like,
+                              std::string_view what);
 OptionValue option_from_json(const Json& json, const OptionValue& like, std::string_view what);
 Json option_to_json(const OptionValue& value);
 std::string option_to_text(const OptionValue& value);
