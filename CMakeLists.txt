@@ -1,5 +1,7 @@
 cmake_minimum_required(VERSION 3.25)
-project(autogdm VERSION 0.1.0 LANGUAGES CXX)
+project(autogdm VERSION 0.1.0 LANGUAGES C CXX)
+# Before any find_package: a package config must not get to decide whether tests are built.
+include(CTest)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -19,7 +21,6 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${AUTOGDM_RUNTIME_DIR})
 add_subdirectory(formats)
 add_subdirectory(pipeline)
 
-include(CTest)
 if(BUILD_TESTING)
   add_subdirectory(tests)
 endif()
