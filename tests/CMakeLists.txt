@@ -21,6 +21,8 @@ endfunction()
 autogdm_test(formats_test unit/sha256_test.cpp unit/number_format_test.cpp unit/image_probe_test.cpp
              unit/stl_file_test.cpp)
 target_link_libraries(formats_test PRIVATE assimp::assimp autogdm_opencv)
+autogdm_test(field_file_test unit/field_file_test.cpp)
+target_link_libraries(field_file_test PRIVATE autogdm_hdf5)
 autogdm_test(options_test unit/options_test.cpp)
 autogdm_test(envgen_test unit/occupancy_ops_test.cpp unit/envgen_test.cpp unit/image_import_test.cpp)
 target_link_libraries(envgen_test PRIVATE autogdm_opencv)
