@@ -10,7 +10,9 @@ packages=(
   libcgal-dev libgmp-dev libmpfr-dev libboost-dev
   libassimp-dev libeigen3-dev
   libcli11-dev nlohmann-json3-dev libyaml-cpp-dev
+  libhdf5-dev libzstd-dev libopencv-videoio-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  python3-h5py python3-hdf5plugin python3-numpy
   locales
 )
 
@@ -42,3 +44,16 @@ fi
 jobs=$(nproc)
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DBUILD_TESTING=ON >/dev/null
 cmake --build build -j"$jobs"
+
+# The zstd HDF5 filter as a plugin in HDF5's default plugin folder, so h5py (with Debian's
+# hdf5plugin), h5dump and other HDF5 programs read autogdm's gas and wind files.
+plugin_dir="/usr/lib/$(gcc -dumpmachine)/hdf5/serial/plugins"
+if [ "$(id -u)" -eq 0 ]; then
+  mkdir -p "$plugin_dir"
+  if ! cmp -s build/hdf5-plugins/libh5zstd.so "$plugin_dir/libh5zstd.so"; then
+    install -m 0644 build/hdf5-plugins/libh5zstd.so "$plugin_dir/libh5zstd.so"
+    echo "setup: installed the zstd HDF5 filter plugin into $plugin_dir" >&2
+  fi
+else
+  echo "setup: not root; for h5py set HDF5_PLUGIN_PATH=$PWD/build/hdf5-plugins" >&2
+fi

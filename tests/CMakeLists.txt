@@ -9,7 +9,8 @@ target_include_directories(autogdm_test_support INTERFACE support)
 target_compile_definitions(autogdm_test_support INTERFACE
   AUTOGDM_FIXTURES="${CMAKE_CURRENT_SOURCE_DIR}/fixtures"
   AUTOGDM_BIN_DIR="${AUTOGDM_RUNTIME_DIR}"
-  AUTOGDM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  AUTOGDM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  AUTOGDM_HDF5_PLUGIN_DIR="${CMAKE_BINARY_DIR}/hdf5-plugins")
 target_link_libraries(autogdm_test_support INTERFACE GTest::gtest_main autogdm_stages)
 
 function(autogdm_test name)
@@ -23,6 +24,7 @@ autogdm_test(formats_test unit/sha256_test.cpp unit/number_format_test.cpp unit/
 target_link_libraries(formats_test PRIVATE assimp::assimp autogdm_opencv)
 autogdm_test(field_file_test unit/field_file_test.cpp)
 target_link_libraries(field_file_test PRIVATE autogdm_hdf5)
+add_dependencies(field_file_test h5zstd)
 autogdm_test(options_test unit/options_test.cpp)
 autogdm_test(envgen_test unit/occupancy_ops_test.cpp unit/envgen_test.cpp unit/image_import_test.cpp)
 target_link_libraries(envgen_test PRIVATE autogdm_opencv)

@@ -2,7 +2,6 @@
 
 #include <hdf5.h>
 #include <unistd.h>
-#include <zstd.h>
 
 #include <cmath>
 #include <cstdlib>
@@ -12,44 +11,11 @@
 #include "autogdm/formats/atomic_file.hpp"
 #include "autogdm/formats/error.hpp"
 #include "autogdm/formats/number_format.hpp"
+#include "zstd_filter.hpp"
 
 namespace autogdm {
 namespace fs = std::filesystem;
 namespace {
-
-// HDF5 filter 32015 as registered by the Zstandard plugin (and hdf5plugin.Zstd): a plain zstd
-// frame per chunk, cd_values[0] = compression level.
-size_t zstd_filter(unsigned flags, size_t cd_nelmts, const unsigned cd_values[], size_t nbytes,
-                   size_t* buf_size, void** buf) {
-  if (flags & H5Z_FLAG_REVERSE) {
-    unsigned long long size = ZSTD_getFrameContentSize(*buf, nbytes);
-    if (size == ZSTD_CONTENTSIZE_ERROR || size == ZSTD_CONTENTSIZE_UNKNOWN) return 0;
-    void* out = std::malloc(size ? size : 1);
-    if (!out) return 0;
-    size_t n = ZSTD_decompress(out, size, *buf, nbytes);
-    if (ZSTD_isError(n) || n != size) {
-      std::free(out);
-      return 0;
-    }
-    std::free(*buf);
-    *buf = out;
-    *buf_size = size;
-    return n;
-  }
-  int level = cd_nelmts > 0 ? int(cd_values[0]) : 3;
-  size_t bound = ZSTD_compressBound(nbytes);
-  void* out = std::malloc(bound);
-  if (!out) return 0;
-  size_t n = ZSTD_compress(out, bound, *buf, nbytes, level);
-  if (ZSTD_isError(n)) {
-    std::free(out);
-    return 0;
-  }
-  std::free(*buf);
-  *buf = out;
-  *buf_size = bound;
-  return n;
-}
 
 // The innermost messages of HDF5's error stack, then cleared.
 std::string hdf5_error_text() {
@@ -217,9 +183,7 @@ void register_zstd_filter() {
   std::call_once(once, [] {
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become exceptions with their text
     if (H5Zfilter_avail(kZstdFilterId) > 0) return;
-    static const H5Z_class2_t filter = {H5Z_CLASS_T_VERS, H5Z_filter_t(kZstdFilterId), 1, 1, "zstd", nullptr,
-                                        nullptr, zstd_filter};
-    if (H5Zregister(&filter) < 0) throw Error("cannot register the zstd HDF5 filter: " + hdf5_error_text());
+    if (H5Zregister(zstd_filter_class()) < 0) throw Error("cannot register the zstd HDF5 filter: " + hdf5_error_text());
   });
 }
 

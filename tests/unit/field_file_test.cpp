@@ -318,13 +318,16 @@ TEST(FieldSampler, CacheRespectsBudgetAndThreadsAgree) {
 }
 
 // Round trip with the Python ecosystem: h5py + hdf5plugin read our files and we read theirs.
+// Debian's hdf5plugin brings no filters of its own: h5py finds zstd through our libh5zstd.so,
+// here from the build tree (scripts/setup.sh also installs it into HDF5's default plugin folder).
 TEST(FieldFileInterop, H5pyReadsOursAndWeReadH5py) {
   test::TempDir dir;
   write_pattern(dir / "cpp.h5");
-  std::string script = std::string(AUTOGDM_SOURCE_DIR) + "/tests/interop/h5py_roundtrip.py";
-  auto check = test::run_command("/usr/bin/python3 " + script + " check " + (dir / "cpp.h5").string());
+  std::string python = "HDF5_PLUGIN_PATH=" + std::string(AUTOGDM_HDF5_PLUGIN_DIR) + " /usr/bin/python3 " +
+                       std::string(AUTOGDM_SOURCE_DIR) + "/tests/interop/h5py_roundtrip.py";
+  auto check = test::run_command(python + " check " + (dir / "cpp.h5").string());
   ASSERT_EQ(check.exit_code, 0) << check.output;
-  auto write = test::run_command("/usr/bin/python3 " + script + " write " + (dir / "py.h5").string());
+  auto write = test::run_command(python + " write " + (dir / "py.h5").string());
   ASSERT_EQ(write.exit_code, 0) << write.output;
   FieldFile file(dir / "py.h5");
   EXPECT_EQ(file.meta().occupancy, gas_meta().occupancy);
