@@ -53,6 +53,18 @@ else()
   target_link_libraries(autogdm_opencv INTERFACE ${AUTOGDM_OPENCV_IMGCODECS}
                         ${AUTOGDM_OPENCV_IMGPROC} ${AUTOGDM_OPENCV_CORE})
 endif()
+# Video (the render tool's MJPG output) only where it is used.
+add_library(autogdm_opencv_video INTERFACE)
+target_link_libraries(autogdm_opencv_video INTERFACE autogdm_opencv)
+if(OpenCV_FOUND)
+  target_link_libraries(autogdm_opencv_video INTERFACE opencv_videoio)
+else()
+  find_library(AUTOGDM_OPENCV_VIDEOIO opencv_videoio)
+  if(NOT AUTOGDM_OPENCV_VIDEOIO)
+    autogdm_missing("OpenCV videoio" libopencv-videoio-dev)
+  endif()
+  target_link_libraries(autogdm_opencv_video INTERFACE ${AUTOGDM_OPENCV_VIDEOIO})
+endif()
 
 find_package(HDF5 QUIET COMPONENTS C)
 if(NOT HDF5_FOUND)

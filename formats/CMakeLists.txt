@@ -19,3 +19,6 @@ target_link_libraries(h5zstd PRIVATE autogdm_hdf5 autogdm_zstd)
 set_target_properties(h5zstd PROPERTIES PREFIX "lib" LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/hdf5-plugins)
 set(AUTOGDM_HDF5_PLUGIN_DIR ${CMAKE_BINARY_DIR}/hdf5-plugins PARENT_SCOPE)
 install(TARGETS h5zstd LIBRARY DESTINATION lib/hdf5/plugins)
+
+add_executable(bench-gas-tensor benchmarks/gas_tensor_bench.cpp)
+target_link_libraries(bench-gas-tensor PRIVATE autogdm_formats)

@@ -19,3 +19,17 @@ add_executable(autogdm front/main.cpp)
 target_link_libraries(autogdm PRIVATE autogdm_stages)
 
 install(TARGETS autogdm autogdm-envgen autogdm-stl RUNTIME DESTINATION bin)
+
+add_library(autogdm_inspect inspect/field_summary.cpp)
+target_include_directories(autogdm_inspect PUBLIC inspect)
+target_link_libraries(autogdm_inspect PUBLIC autogdm_formats)
+add_executable(autogdm-inspect inspect/main.cpp)
+target_link_libraries(autogdm-inspect PRIVATE autogdm_inspect autogdm_pipeline_core CLI11::CLI11)
+
+add_library(autogdm_render render/field_render.cpp)
+target_include_directories(autogdm_render PUBLIC render)
+target_link_libraries(autogdm_render PUBLIC autogdm_formats autogdm_opencv_video)
+add_executable(autogdm-render render/main.cpp)
+target_link_libraries(autogdm-render PRIVATE autogdm_render autogdm_pipeline_core CLI11::CLI11)
+
+install(TARGETS autogdm-inspect autogdm-render RUNTIME DESTINATION bin)

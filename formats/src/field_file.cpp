@@ -70,8 +70,8 @@ void check_status(herr_t status, const std::string& what) {
 }
 
 Hid space(const std::vector<hsize_t>& dims, const std::vector<hsize_t>* max = nullptr) {
-  return check(H5Screate_simple(int(dims.size()), dims.data(), max ? max->data() : nullptr), H5Sclose,
-               "HDF5 dataspace");
+  return check(H5Screate_simple(int(dims.size()), dims.data(), max ? max->data() : nullptr),
+               H5Sclose, "HDF5 dataspace");
 }
 
 void write_string_attr(hid_t object, const std::string& name, const std::string& value) {
@@ -79,27 +79,33 @@ void write_string_attr(hid_t object, const std::string& name, const std::string&
   H5Tset_size(type.get(), H5T_VARIABLE);
   H5Tset_cset(type.get(), H5T_CSET_UTF8);
   Hid scalar = check(H5Screate(H5S_SCALAR), H5Sclose, "scalar space");
-  Hid attr = check(H5Acreate2(object, name.c_str(), type.get(), scalar.get(), H5P_DEFAULT, H5P_DEFAULT),
-                   H5Aclose, "attribute " + name);
+  Hid attr =
+      check(H5Acreate2(object, name.c_str(), type.get(), scalar.get(), H5P_DEFAULT, H5P_DEFAULT),
+            H5Aclose, "attribute " + name);
   const char* text = value.c_str();
   check_status(H5Awrite(attr.get(), type.get(), &text), "attribute " + name);
 }
 
 template <class T>
-void write_array_attr(hid_t object, const std::string& name, const std::vector<T>& values, hid_t type) {
+void write_array_attr(hid_t object, const std::string& name, const std::vector<T>& values,
+                      hid_t type) {
   Hid s = space({hsize_t(values.size())});
-  Hid attr = check(H5Acreate2(object, name.c_str(), type, s.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
-                   "attribute " + name);
+  Hid attr = check(H5Acreate2(object, name.c_str(), type, s.get(), H5P_DEFAULT, H5P_DEFAULT),
+                   H5Aclose, "attribute " + name);
   check_status(H5Awrite(attr.get(), type, values.data()), "attribute " + name);
 }
 
-bool has_attr(hid_t object, const std::string& name) { return H5Aexists(object, name.c_str()) > 0; }
+bool has_attr(hid_t object, const std::string& name) {
+  return H5Aexists(object, name.c_str()) > 0;
+}
 
 std::string read_string_attr(hid_t object, const std::string& name, const std::string& where) {
   if (!has_attr(object, name)) throw Error(where + ": missing attribute '" + name + "'");
-  Hid attr = check(H5Aopen(object, name.c_str(), H5P_DEFAULT), H5Aclose, where + ": attribute " + name);
+  Hid attr =
+      check(H5Aopen(object, name.c_str(), H5P_DEFAULT), H5Aclose, where + ": attribute " + name);
   Hid type = check(H5Aget_type(attr.get()), H5Tclose, where + ": attribute " + name);
-  if (H5Tget_class(type.get()) != H5T_STRING) throw Error(where + ": attribute '" + name + "' is not a string");
+  if (H5Tget_class(type.get()) != H5T_STRING)
+    throw Error(where + ": attribute '" + name + "' is not a string");
   if (H5Tis_variable_str(type.get()) > 0) {
     Hid memtype = check(H5Tcopy(H5T_C_S1), H5Tclose, "string type");
     H5Tset_size(memtype.get(), H5T_VARIABLE);
@@ -118,9 +124,11 @@ std::string read_string_attr(hid_t object, const std::string& name, const std::s
 }
 
 template <class T>
-std::vector<T> read_array_attr(hid_t object, const std::string& name, hid_t memtype, const std::string& where) {
+std::vector<T> read_array_attr(hid_t object, const std::string& name, hid_t memtype,
+                               const std::string& where) {
   if (!has_attr(object, name)) throw Error(where + ": missing attribute '" + name + "'");
-  Hid attr = check(H5Aopen(object, name.c_str(), H5P_DEFAULT), H5Aclose, where + ": attribute " + name);
+  Hid attr =
+      check(H5Aopen(object, name.c_str(), H5P_DEFAULT), H5Aclose, where + ": attribute " + name);
   Hid s = check(H5Aget_space(attr.get()), H5Sclose, "space");
   hssize_t n = H5Sget_simple_extent_npoints(s.get());
   std::vector<T> values(size_t(std::max<hssize_t>(n, 0)));
@@ -164,11 +172,12 @@ void validate(const FieldMetadata& m, const std::string& where) {
   if (g.nx <= 0 || g.ny <= 0 || g.nz <= 0) throw Error(where + ": grid shape must be positive");
   if (!(g.cell > 0) || !std::isfinite(g.cell)) throw Error(where + ": cell size must be positive");
   if (m.occupancy.size() != g.cells()) {
-    throw Error(where + ": occupancy has " + std::to_string(m.occupancy.size()) + " cells, the grid " +
-                std::to_string(g.cells()));
+    throw Error(where + ": occupancy has " + std::to_string(m.occupancy.size()) +
+                " cells, the grid " + std::to_string(g.cells()));
   }
   for (uint8_t v : m.occupancy) {
-    if (v > kCellOutlet) throw Error(where + ": occupancy value " + std::to_string(v) + " is not 0, 1 or 2");
+    if (v > kCellOutlet)
+      throw Error(where + ": occupancy value " + std::to_string(v) + " is not 0, 1 or 2");
   }
 }
 
@@ -183,7 +192,8 @@ void register_zstd_filter() {
   std::call_once(once, [] {
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become exceptions with their text
     if (H5Zfilter_avail(kZstdFilterId) > 0) return;
-    if (H5Zregister(zstd_filter_class()) < 0) throw Error("cannot register the zstd HDF5 filter: " + hdf5_error_text());
+    if (H5Zregister(zstd_filter_class()) < 0)
+      throw Error("cannot register the zstd HDF5 filter: " + hdf5_error_text());
   });
 }
 
@@ -204,9 +214,11 @@ FieldWriter::FieldWriter(fs::path path, FieldMetadata metadata, int zstd_level)
                    temp_.string() + ": cannot create HDF5 file");
   hid_t root = h_->file.get();
   write_string_attr(root, "format", field_format_name(meta_.kind));
-  write_array_attr<int32_t>(root, "format_version", {kFieldFormatMajor, kFieldFormatMinor}, H5T_NATIVE_INT32);
+  write_array_attr<int32_t>(root, "format_version", {kFieldFormatMajor, kFieldFormatMinor},
+                            H5T_NATIVE_INT32);
   write_array_attr<double>(root, "grid_cell_size", {g.cell}, H5T_NATIVE_DOUBLE);
-  write_array_attr<double>(root, "grid_origin_xyz", {g.origin[0], g.origin[1], g.origin[2]}, H5T_NATIVE_DOUBLE);
+  write_array_attr<double>(root, "grid_origin_xyz", {g.origin[0], g.origin[1], g.origin[2]},
+                           H5T_NATIVE_DOUBLE);
   write_array_attr<int64_t>(root, "grid_shape_zyx", {g.nz, g.ny, g.nx}, H5T_NATIVE_INT64);
   write_string_attr(root, "provenance", meta_.provenance.dump());
   if (meta_.kind == FieldKind::kGas) {
@@ -221,14 +233,17 @@ FieldWriter::FieldWriter(fs::path path, FieldMetadata metadata, int zstd_level)
 
   // Occupancy and cell-centre coordinates, so the file stands alone (numpy, xarray, ParaView).
   {
-    hsize_t depth = std::min<hsize_t>(hsize_t(g.nz), std::max<hsize_t>(1, (16u << 20) / (size_t(g.nx) * g.ny)));
+    hsize_t depth =
+        std::min<hsize_t>(hsize_t(g.nz), std::max<hsize_t>(1, (16u << 20) / (size_t(g.nx) * g.ny)));
     Hid dcpl = compressed_dcpl({depth, hsize_t(g.ny), hsize_t(g.nx)}, zstd_level);
     Hid s = space({hsize_t(g.nz), hsize_t(g.ny), hsize_t(g.nx)});
-    Hid d = check(H5Dcreate2(root, "occupancy", H5T_STD_U8LE, s.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
-                  H5Dclose, where + ": /occupancy");
+    Hid d = check(
+        H5Dcreate2(root, "occupancy", H5T_STD_U8LE, s.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
+        H5Dclose, where + ": /occupancy");
     write_string_attr(d.get(), "values", "0 free, 1 solid, 2 outlet");
-    check_status(H5Dwrite(d.get(), H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, meta_.occupancy.data()),
-                 where + ": /occupancy");
+    check_status(
+        H5Dwrite(d.get(), H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, meta_.occupancy.data()),
+        where + ": /occupancy");
   }
   const char* axes[3] = {"x", "y", "z"};
   int counts[3] = {g.nx, g.ny, g.nz};
@@ -236,20 +251,25 @@ FieldWriter::FieldWriter(fs::path path, FieldMetadata metadata, int zstd_level)
     std::vector<double> centres(size_t(counts[a]));
     for (int i = 0; i < counts[a]; ++i) centres[i] = g.origin[a] + (i + 0.5) * g.cell;
     Hid s = space({hsize_t(counts[a])});
-    Hid d = check(H5Dcreate2(root, axes[a], H5T_IEEE_F64LE, s.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-                  H5Dclose, where + ": /" + axes[a]);
+    Hid d = check(
+        H5Dcreate2(root, axes[a], H5T_IEEE_F64LE, s.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+        H5Dclose, where + ": /" + axes[a]);
     write_string_attr(d.get(), "units", "m");
-    check_status(H5Dwrite(d.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, centres.data()), axes[a]);
+    check_status(
+        H5Dwrite(d.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, centres.data()),
+        axes[a]);
   }
   if (meta_.kind == FieldKind::kGas && !meta_.sources.empty()) {
     std::vector<double> positions;
-    for (const GasSource& s : meta_.sources) positions.insert(positions.end(), s.position.begin(), s.position.end());
+    for (const GasSource& s : meta_.sources)
+      positions.insert(positions.end(), s.position.begin(), s.position.end());
     Hid s = space({hsize_t(meta_.sources.size()), 3});
-    Hid d = check(H5Dcreate2(root, "source_positions", H5T_IEEE_F64LE, s.get(), H5P_DEFAULT, H5P_DEFAULT,
-                             H5P_DEFAULT),
+    Hid d = check(H5Dcreate2(root, "source_positions", H5T_IEEE_F64LE, s.get(), H5P_DEFAULT,
+                             H5P_DEFAULT, H5P_DEFAULT),
                   H5Dclose, where + ": /source_positions");
-    check_status(H5Dwrite(d.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, positions.data()),
-                 "/source_positions");
+    check_status(
+        H5Dwrite(d.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, positions.data()),
+        "/source_positions");
   }
 
   std::vector<hsize_t> dims = {0, hsize_t(g.nz), hsize_t(g.ny), hsize_t(g.nx)};
@@ -263,8 +283,8 @@ FieldWriter::FieldWriter(fs::path path, FieldMetadata metadata, int zstd_level)
   Hid field_space = space(dims, &max);
   Hid dcpl = compressed_dcpl(chunk, zstd_level);
   std::string name = meta_.kind == FieldKind::kWind ? "wind" : "concentration";
-  h_->field = check(H5Dcreate2(root, name.c_str(), H5T_IEEE_F32LE, field_space.get(), H5P_DEFAULT, dcpl.get(),
-                               H5P_DEFAULT),
+  h_->field = check(H5Dcreate2(root, name.c_str(), H5T_IEEE_F32LE, field_space.get(), H5P_DEFAULT,
+                               dcpl.get(), H5P_DEFAULT),
                     H5Dclose, where + ": /" + name);
   write_string_attr(h_->field.get(), "units", meta_.kind == FieldKind::kWind ? "m/s" : "ppm");
 
@@ -273,8 +293,8 @@ FieldWriter::FieldWriter(fs::path path, FieldMetadata metadata, int zstd_level)
   Hid time_dcpl = check(H5Pcreate(H5P_DATASET_CREATE), H5Pclose, "time properties");
   H5Pset_chunk(time_dcpl.get(), 1, time_chunk);
   H5Pset_fletcher32(time_dcpl.get());
-  h_->time = check(H5Dcreate2(root, "time", H5T_IEEE_F64LE, time_space.get(), H5P_DEFAULT, time_dcpl.get(),
-                              H5P_DEFAULT),
+  h_->time = check(H5Dcreate2(root, "time", H5T_IEEE_F64LE, time_space.get(), H5P_DEFAULT,
+                              time_dcpl.get(), H5P_DEFAULT),
                    H5Dclose, where + ": /time");
   write_string_attr(h_->time.get(), "units", "s");
 }
@@ -302,8 +322,9 @@ void FieldWriter::append_frame(double time_s, std::span<const float> values) {
       size_t cell = i / size_t(meta_.components());
       const Grid3& g = meta_.grid;
       throw Error(where + " (t = " + format_number(time_s) + " s): refusing to write " +
-                  (std::isnan(values[i]) ? "NaN" : "inf") + " at cell (x " + std::to_string(cell % g.nx) +
-                  ", y " + std::to_string(cell / g.nx % g.ny) + ", z " + std::to_string(cell / g.nx / g.ny) + ")");
+                  (std::isnan(values[i]) ? "NaN" : "inf") + " at cell (x " +
+                  std::to_string(cell % g.nx) + ", y " + std::to_string(cell / g.nx % g.ny) +
+                  ", z " + std::to_string(cell / g.nx / g.ny) + ")");
     }
   }
   const Grid3& g = meta_.grid;
@@ -317,10 +338,12 @@ void FieldWriter::append_frame(double time_s, std::span<const float> values) {
   count[0] = 1;
   check_status(H5Dset_extent(h_->field.get(), dims.data()), where);
   Hid file_space = check(H5Dget_space(h_->field.get()), H5Sclose, where);
-  check_status(H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr),
+  check_status(H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, start.data(), nullptr,
+                                   count.data(), nullptr),
                where);
   Hid memory = space(count);
-  check_status(H5Dwrite(h_->field.get(), H5T_NATIVE_FLOAT, memory.get(), file_space.get(), H5P_DEFAULT, values.data()),
+  check_status(H5Dwrite(h_->field.get(), H5T_NATIVE_FLOAT, memory.get(), file_space.get(),
+                        H5P_DEFAULT, values.data()),
                where);
 
   hsize_t n = frames_ + 1, at = frames_, one = 1;
@@ -328,7 +351,8 @@ void FieldWriter::append_frame(double time_s, std::span<const float> values) {
   Hid time_space = check(H5Dget_space(h_->time.get()), H5Sclose, where);
   H5Sselect_hyperslab(time_space.get(), H5S_SELECT_SET, &at, nullptr, &one, nullptr);
   Hid time_memory = space({1});
-  check_status(H5Dwrite(h_->time.get(), H5T_NATIVE_DOUBLE, time_memory.get(), time_space.get(), H5P_DEFAULT, &time_s),
+  check_status(H5Dwrite(h_->time.get(), H5T_NATIVE_DOUBLE, time_memory.get(), time_space.get(),
+                        H5P_DEFAULT, &time_s),
                where);
   times_.push_back(time_s);
   ++frames_;
@@ -344,7 +368,8 @@ void FieldWriter::finish() {
   h_->file.reset();
   std::error_code ec;
   fs::rename(temp_, path_, ec);
-  if (ec) throw Error(path_.string() + ": cannot move the finished file into place: " + ec.message());
+  if (ec)
+    throw Error(path_.string() + ": cannot move the finished file into place: " + ec.message());
   finished_ = true;
   write_xdmf_sidecar(path_, meta_, times_);
 }
@@ -364,7 +389,9 @@ FieldFile::FieldFile(const fs::path& path) : path_(path), h_(std::make_unique<Ha
     throw Error(where + ": not an HDF5 file (expected an autogdm gas or wind file)");
   }
   hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (file < 0) throw Error(where + ": cannot open the HDF5 file (truncated or damaged?): " + hdf5_error_text());
+  if (file < 0)
+    throw Error(where +
+                ": cannot open the HDF5 file (truncated or damaged?): " + hdf5_error_text());
   h_->file = Hid(file, H5Fclose);
 
   std::string format = has_attr(file, "format") ? read_string_attr(file, "format", where) : "";
@@ -379,9 +406,10 @@ FieldFile::FieldFile(const fs::path& path) : path_(path), h_(std::make_unique<Ha
   auto version = read_array_attr<int32_t>(file, "format_version", H5T_NATIVE_INT32, where);
   if (version.size() != 2) throw Error(where + ": 'format_version' must be [major, minor]");
   if (version[0] != kFieldFormatMajor) {
-    throw Error(where + ": format version " + std::to_string(version[0]) + "." + std::to_string(version[1]) +
-                (version[0] > kFieldFormatMajor ? " is newer than" : " is not one") + " this autogdm reads (" +
-                std::to_string(kFieldFormatMajor) + ".x); " +
+    throw Error(where + ": format version " + std::to_string(version[0]) + "." +
+                std::to_string(version[1]) +
+                (version[0] > kFieldFormatMajor ? " is newer than" : " is not one") +
+                " this autogdm reads (" + std::to_string(kFieldFormatMajor) + ".x); " +
                 (version[0] > kFieldFormatMajor ? "upgrade autogdm" : "rewrite the file"));
   }
   minor_ = version[1];
@@ -398,7 +426,8 @@ FieldFile::FieldFile(const fs::path& path) : path_(path), h_(std::make_unique<Ha
   g.nz = int(shape[0]);
   g.ny = int(shape[1]);
   g.nx = int(shape[2]);
-  if (g.nx <= 0 || g.ny <= 0 || g.nz <= 0 || !(g.cell > 0)) throw Error(where + ": grid shape or cell size invalid");
+  if (g.nx <= 0 || g.ny <= 0 || g.nz <= 0 || !(g.cell > 0))
+    throw Error(where + ": grid shape or cell size invalid");
 
   auto open_dataset = [&](const std::string& name) {
     if (H5Lexists(file, name.c_str(), H5P_DEFAULT) <= 0) {
@@ -411,12 +440,15 @@ FieldFile::FieldFile(const fs::path& path) : path_(path), h_(std::make_unique<Ha
   {
     Hid occupancy = open_dataset("occupancy");
     if (dataset_dims(occupancy.get()) != grid_dims) {
-      throw Error(where + ": shape mismatch: /occupancy is " + dims_text(dataset_dims(occupancy.get())) +
-                  " but the grid is " + dims_text(grid_dims) + " (z x y x x)");
+      throw Error(where + ": shape mismatch: /occupancy is " +
+                  dims_text(dataset_dims(occupancy.get())) + " but the grid is " +
+                  dims_text(grid_dims) + " (z x y x x)");
     }
     meta_.occupancy.resize(g.cells());
-    if (H5Dread(occupancy.get(), H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, meta_.occupancy.data()) < 0) {
-      throw Error(where + ": cannot read /occupancy (checksum error or damaged data): " + hdf5_error_text());
+    if (H5Dread(occupancy.get(), H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT,
+                meta_.occupancy.data()) < 0) {
+      throw Error(where + ": cannot read /occupancy (checksum error or damaged data): " +
+                  hdf5_error_text());
     }
   }
   std::string field_name = meta_.kind == FieldKind::kWind ? "wind" : "concentration";
@@ -426,15 +458,16 @@ FieldFile::FieldFile(const fs::path& path) : path_(path), h_(std::make_unique<Ha
   if (meta_.kind == FieldKind::kWind) expected.push_back(3);
   if (!dims.empty()) expected[0] = dims[0];
   if (dims != expected) {
-    throw Error(where + ": shape mismatch: /" + field_name + " is " + dims_text(dims) + ", expected " +
-                dims_text(expected) + " (t x z x y x x" + (meta_.kind == FieldKind::kWind ? " x 3)" : ")") +
+    throw Error(where + ": shape mismatch: /" + field_name + " is " + dims_text(dims) +
+                ", expected " + dims_text(expected) + " (t x z x y x x" +
+                (meta_.kind == FieldKind::kWind ? " x 3)" : ")") +
                 " to match the grid and /occupancy");
   }
   Hid time = open_dataset("time");
   std::vector<hsize_t> time_dims = dataset_dims(time.get());
   if (time_dims.size() != 1 || time_dims[0] != dims[0]) {
-    throw Error(where + ": /time has " + dims_text(time_dims) + " entries but /" + field_name + " has " +
-                std::to_string(dims[0]) + " frames");
+    throw Error(where + ": /time has " + dims_text(time_dims) + " entries but /" + field_name +
+                " has " + std::to_string(dims[0]) + " frames");
   }
   times_.resize(size_t(dims[0]));
   if (H5Dread(time.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, times_.data()) < 0) {
@@ -443,8 +476,8 @@ FieldFile::FieldFile(const fs::path& path) : path_(path), h_(std::make_unique<Ha
   if (has_attr(file, "frames")) {
     auto frames = read_array_attr<int64_t>(file, "frames", H5T_NATIVE_INT64, where);
     if (frames.size() != 1 || frames[0] != int64_t(times_.size())) {
-      throw Error(where + ": says it holds " + std::to_string(frames.empty() ? -1 : frames[0]) + " frames but has " +
-                  std::to_string(times_.size()) + " (an unfinished write?)");
+      throw Error(where + ": says it holds " + std::to_string(frames.empty() ? -1 : frames[0]) +
+                  " frames but has " + std::to_string(times_.size()) + " (an unfinished write?)");
     }
   } else {
     throw Error(where + ": has no 'frames' attribute: the writer never finished it");
@@ -477,8 +510,10 @@ std::string FieldFile::field_dataset() const {
 
 std::vector<float> FieldFile::read_frame(size_t k) const {
   const Grid3& g = meta_.grid;
-  std::string where = path_.string() + ": dataset " + field_dataset() + " frame " + std::to_string(k);
-  if (k >= times_.size()) throw Error(where + " does not exist (" + std::to_string(times_.size()) + " frames)");
+  std::string where =
+      path_.string() + ": dataset " + field_dataset() + " frame " + std::to_string(k);
+  if (k >= times_.size())
+    throw Error(where + " does not exist (" + std::to_string(times_.size()) + " frames)");
   std::vector<hsize_t> start = {hsize_t(k), 0, 0, 0};
   std::vector<hsize_t> count = {1, hsize_t(g.nz), hsize_t(g.ny), hsize_t(g.nx)};
   if (meta_.kind == FieldKind::kWind) {
@@ -487,12 +522,16 @@ std::vector<float> FieldFile::read_frame(size_t k) const {
   }
   std::vector<float> values(meta_.frame_values());
   Hid file_space = check(H5Dget_space(h_->field.get()), H5Sclose, where);
-  H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
+  H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(),
+                      nullptr);
   Hid memory = space(count);
-  if (H5Dread(h_->field.get(), H5T_NATIVE_FLOAT, memory.get(), file_space.get(), H5P_DEFAULT, values.data()) < 0) {
+  if (H5Dread(h_->field.get(), H5T_NATIVE_FLOAT, memory.get(), file_space.get(), H5P_DEFAULT,
+              values.data()) < 0) {
     std::string text = hdf5_error_text();
-    bool checksum = text.find("checksum") != std::string::npos || text.find("Fletcher") != std::string::npos;
-    throw Error(where + (checksum ? ": checksum error, the file is damaged (" : ": cannot read (") + text + ")");
+    bool checksum =
+        text.find("checksum") != std::string::npos || text.find("Fletcher") != std::string::npos;
+    throw Error(where + (checksum ? ": checksum error, the file is damaged (" : ": cannot read (") +
+                text + ")");
   }
   return values;
 }
@@ -511,15 +550,19 @@ std::vector<DatasetStorage> FieldFile::storage() const {
 }
 
 // ---------------------------------------------------------------------------------------------
-void write_xdmf_sidecar(const fs::path& h5_path, const FieldMetadata& meta, const std::vector<double>& times) {
+void write_xdmf_sidecar(const fs::path& h5_path, const FieldMetadata& meta,
+                        const std::vector<double>& times) {
   const Grid3& g = meta.grid;
   bool wind = meta.kind == FieldKind::kWind;
   std::string file = h5_path.filename().string();
-  std::string cells = std::to_string(g.nz) + " " + std::to_string(g.ny) + " " + std::to_string(g.nx);
-  std::string nodes = std::to_string(g.nz + 1) + " " + std::to_string(g.ny + 1) + " " + std::to_string(g.nx + 1);
+  std::string cells =
+      std::to_string(g.nz) + " " + std::to_string(g.ny) + " " + std::to_string(g.nx);
+  std::string nodes =
+      std::to_string(g.nz + 1) + " " + std::to_string(g.ny + 1) + " " + std::to_string(g.nx + 1);
   std::string all = std::to_string(times.size()) + " " + cells + (wind ? " 3" : "");
   std::string x;
-  x += "<?xml version=\"1.0\" ?>\n<!-- ParaView: open this file; the HDF5 reader needs the zstd filter\n"
+  x += "<?xml version=\"1.0\" ?>\n<!-- ParaView: open this file; the HDF5 reader needs the zstd "
+       "filter\n"
        "     (e.g. HDF5_PLUGIN_PATH set to hdf5plugin's plugin folder). -->\n";
   x += "<Xdmf Version=\"3.0\">\n <Domain>\n";
   x += "  <Grid Name=\"" + std::string(wind ? "wind" : "gas") +
@@ -531,21 +574,24 @@ void write_xdmf_sidecar(const fs::path& h5_path, const FieldMetadata& meta, cons
     x += "    <Geometry GeometryType=\"ORIGIN_DXDYDZ\">\n";
     x += "     <DataItem Dimensions=\"3\" Format=\"XML\">" + format_number(g.origin[2]) + " " +
          format_number(g.origin[1]) + " " + format_number(g.origin[0]) + "</DataItem>\n";
-    x += "     <DataItem Dimensions=\"3\" Format=\"XML\">" + format_number(g.cell) + " " + format_number(g.cell) +
-         " " + format_number(g.cell) + "</DataItem>\n    </Geometry>\n";
+    x += "     <DataItem Dimensions=\"3\" Format=\"XML\">" + format_number(g.cell) + " " +
+         format_number(g.cell) + " " + format_number(g.cell) + "</DataItem>\n    </Geometry>\n";
     std::string rank = wind ? "5" : "4";
     std::string start = std::to_string(k) + " 0 0 0" + (wind ? " 0" : "");
     std::string stride = wind ? "1 1 1 1 1" : "1 1 1 1";
     std::string count = "1 " + cells + (wind ? " 3" : "");
-    x += "    <Attribute Name=\"" + std::string(wind ? "wind" : "concentration") + "\" AttributeType=\"" +
-         (wind ? "Vector" : "Scalar") + "\" Center=\"Cell\">\n";
-    x += "     <DataItem ItemType=\"HyperSlab\" Dimensions=\"" + cells + (wind ? " 3" : "") + "\">\n";
-    x += "      <DataItem Dimensions=\"3 " + rank + "\" Format=\"XML\">" + start + " " + stride + " " + count +
-         "</DataItem>\n";
-    x += "      <DataItem Dimensions=\"" + all + "\" NumberType=\"Float\" Precision=\"4\" Format=\"HDF\">" + file +
-         ":/" + (wind ? "wind" : "concentration") + "</DataItem>\n     </DataItem>\n    </Attribute>\n";
+    x += "    <Attribute Name=\"" + std::string(wind ? "wind" : "concentration") +
+         "\" AttributeType=\"" + (wind ? "Vector" : "Scalar") + "\" Center=\"Cell\">\n";
+    x += "     <DataItem ItemType=\"HyperSlab\" Dimensions=\"" + cells + (wind ? " 3" : "") +
+         "\">\n";
+    x += "      <DataItem Dimensions=\"3 " + rank + "\" Format=\"XML\">" + start + " " + stride +
+         " " + count + "</DataItem>\n";
+    x += "      <DataItem Dimensions=\"" + all +
+         "\" NumberType=\"Float\" Precision=\"4\" Format=\"HDF\">" + file + ":/" +
+         (wind ? "wind" : "concentration") + "</DataItem>\n     </DataItem>\n    </Attribute>\n";
     x += "    <Attribute Name=\"occupancy\" AttributeType=\"Scalar\" Center=\"Cell\">\n";
-    x += "     <DataItem Dimensions=\"" + cells + "\" NumberType=\"UChar\" Precision=\"1\" Format=\"HDF\">" + file +
+    x += "     <DataItem Dimensions=\"" + cells +
+         "\" NumberType=\"UChar\" Precision=\"1\" Format=\"HDF\">" + file +
          ":/occupancy</DataItem>\n    </Attribute>\n   </Grid>\n";
   }
   x += "  </Grid>\n </Domain>\n</Xdmf>\n";

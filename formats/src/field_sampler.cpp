@@ -5,7 +5,8 @@
 
 namespace autogdm {
 
-FieldSampler::FieldSampler(std::shared_ptr<const FieldFile> file, size_t cache_bytes) : file_(std::move(file)) {
+FieldSampler::FieldSampler(std::shared_ptr<const FieldFile> file, size_t cache_bytes)
+    : file_(std::move(file)) {
   size_t frame_bytes = file_->meta().frame_values() * sizeof(float);
   cache_frames_ = std::max<size_t>(1, cache_bytes / std::max<size_t>(frame_bytes, 1));
 }
@@ -40,11 +41,13 @@ std::shared_ptr<const std::vector<float>> FieldSampler::frame(size_t k) const {
   return values;
 }
 
-float FieldSampler::spatial(const std::vector<float>& f, double x, double y, double z, int component) const {
+float FieldSampler::spatial(const std::vector<float>& f, double x, double y, double z,
+                            int component) const {
   const Grid3& g = file_->meta().grid;
   int components = file_->meta().components();
   // Continuous index of the point relative to cell centres.
-  double u[3] = {(x - g.origin[0]) / g.cell - 0.5, (y - g.origin[1]) / g.cell - 0.5, (z - g.origin[2]) / g.cell - 0.5};
+  double u[3] = {(x - g.origin[0]) / g.cell - 0.5, (y - g.origin[1]) / g.cell - 0.5,
+                 (z - g.origin[2]) / g.cell - 0.5};
   int n[3] = {g.nx, g.ny, g.nz};
   int lo[3];
   double w[3];
@@ -71,20 +74,25 @@ float FieldSampler::spatial(const std::vector<float>& f, double x, double y, dou
   return float(result);
 }
 
-float FieldSampler::value(double x, double y, double z, double t, TimeMode mode, int component) const {
+float FieldSampler::value(double x, double y, double z, double t, TimeMode mode,
+                          int component) const {
   const std::vector<double>& times = file_->times();
   auto after = std::upper_bound(times.begin(), times.end(), t);
   size_t k1 = size_t(after - times.begin());
-  if (k1 == 0) return spatial(*frame(0), x, y, z, component);
-  size_t k0 = k1 - 1;
-  if (mode == TimeMode::kHold || k1 == times.size()) return spatial(*frame(k0), x, y, z, component);
+  size_t k0 = k1 == 0 ? 0 : k1 - 1;
+  bool blend = mode == TimeMode::kLinear && k1 > 0 && k1 < times.size();
+  // In-memory mode reads the frames directly: no lock, no reference counting.
+  std::shared_ptr<const std::vector<float>> held0, held1;
+  const std::vector<float>& f0 = all_.empty() ? *(held0 = frame(k0)) : *all_[k0];
+  float a = spatial(f0, x, y, z, component);
+  if (!blend) return a;
+  const std::vector<float>& f1 = all_.empty() ? *(held1 = frame(k1)) : *all_[k1];
   double w = (t - times[k0]) / (times[k1] - times[k0]);
-  float a = spatial(*frame(k0), x, y, z, component);
-  float b = spatial(*frame(k1), x, y, z, component);
-  return float((1 - w) * a + w * b);
+  return float((1 - w) * a + w * spatial(f1, x, y, z, component));
 }
 
-std::array<float, 3> FieldSampler::wind(double x, double y, double z, double t, TimeMode mode) const {
+std::array<float, 3> FieldSampler::wind(double x, double y, double z, double t,
+                                        TimeMode mode) const {
   return {value(x, y, z, t, mode, 0), value(x, y, z, t, mode, 1), value(x, y, z, t, mode, 2)};
 }
 

@@ -8,8 +8,8 @@
 namespace autogdm {
 namespace {
 
-size_t zstd_filter(unsigned flags, size_t cd_nelmts, const unsigned cd_values[], size_t nbytes, size_t* buf_size,
-                   void** buf) {
+size_t zstd_filter(unsigned flags, size_t cd_nelmts, const unsigned cd_values[], size_t nbytes,
+                   size_t* buf_size, void** buf) {
   if (flags & H5Z_FLAG_REVERSE) {
     unsigned long long size = ZSTD_getFrameContentSize(*buf, nbytes);
     if (size == ZSTD_CONTENTSIZE_ERROR || size == ZSTD_CONTENTSIZE_UNKNOWN) return 0;
@@ -40,11 +40,13 @@ size_t zstd_filter(unsigned flags, size_t cd_nelmts, const unsigned cd_values[],
   return n;
 }
 
-const H5Z_class2_t kZstdClass = {H5Z_CLASS_T_VERS, H5Z_filter_t(32015), 1, 1, "zstd (autogdm)", nullptr, nullptr,
-                                 zstd_filter};
+const H5Z_class2_t kZstdClass = {
+    H5Z_CLASS_T_VERS, H5Z_filter_t(32015), 1, 1, "zstd (autogdm)", nullptr, nullptr, zstd_filter};
 
 }  // namespace
 
-const void* zstd_filter_class() { return &kZstdClass; }
+const void* zstd_filter_class() {
+  return &kZstdClass;
+}
 
 }  // namespace autogdm

@@ -61,7 +61,9 @@ std::string error_of(const std::function<void()>& f) {
   return "no error";
 }
 
-bool has(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+bool has(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
 
 // Edits a finished file with the HDF5 C API, to make the damaged files a reader must refuse.
 void edit(const std::filesystem::path& path, const std::function<void(hid_t)>& change) {
@@ -159,9 +161,11 @@ TEST(FieldFile, RefusesNanInfAndBadFrames) {
   EXPECT_TRUE(has(message, "refusing to write NaN at cell (x 3, y 2, z 1)")) << message;
   frame[gas_meta().grid.index(3, 2, 1)] = INFINITY;
   EXPECT_TRUE(has(error_of([&] { writer.append_frame(0, frame); }), "inf"));
-  EXPECT_TRUE(has(error_of([&] { writer.append_frame(0, std::vector<float>(7)); }), "has 7 values"));
+  EXPECT_TRUE(
+      has(error_of([&] { writer.append_frame(0, std::vector<float>(7)); }), "has 7 values"));
   writer.append_frame(1, pattern_frame(0));
-  EXPECT_TRUE(has(error_of([&] { writer.append_frame(1, pattern_frame(0)); }), "not after the previous"));
+  EXPECT_TRUE(
+      has(error_of([&] { writer.append_frame(1, pattern_frame(0)); }), "not after the previous"));
   FieldMetadata bad = gas_meta();
   bad.occupancy.pop_back();
   EXPECT_TRUE(has(error_of([&] { FieldWriter w(dir / "b.h5", bad); }), "occupancy has"));
@@ -194,7 +198,8 @@ TEST(FieldFile, RefusesFilesThatAreNotOurs) {
 
   write_pattern(dir / "missing.h5");
   edit(dir / "missing.h5", [](hid_t f) { H5Ldelete(f, "concentration", H5P_DEFAULT); });
-  EXPECT_TRUE(has(error_of([&] { FieldFile f(dir / "missing.h5"); }), "missing dataset /concentration"));
+  EXPECT_TRUE(
+      has(error_of([&] { FieldFile f(dir / "missing.h5"); }), "missing dataset /concentration"));
 
   write_pattern(dir / "shape.h5");
   edit(dir / "shape.h5", [](hid_t f) {
@@ -258,7 +263,9 @@ TEST(FieldFile, FlippedByteInAChunkIsAChecksumErrorNamingTheFrame) {
 TEST(FieldSampler, TrilinearIsExactOnLinearFieldsAndTimeModes) {
   test::TempDir dir;
   FieldMetadata m = gas_meta();
-  auto linear = [](double x, double y, double z, double t) { return 1 + 2 * x + 3 * y - 4 * z + 10 * t; };
+  auto linear = [](double x, double y, double z, double t) {
+    return 1 + 2 * x + 3 * y - 4 * z + 10 * t;
+  };
   {
     FieldWriter writer(dir / "lin.h5", m);
     for (int t = 0; t < 3; ++t) {
@@ -266,7 +273,8 @@ TEST(FieldSampler, TrilinearIsExactOnLinearFieldsAndTimeModes) {
       for (int z = 0; z < kNz; ++z)
         for (int y = 0; y < kNy; ++y)
           for (int x = 0; x < kNx; ++x)
-            frame[m.grid.index(x, y, z)] = float(linear((x + 0.5) * 0.1, (y + 0.5) * 0.1, (z + 0.5) * 0.1, t));
+            frame[m.grid.index(x, y, z)] =
+                float(linear((x + 0.5) * 0.1, (y + 0.5) * 0.1, (z + 0.5) * 0.1, t));
       writer.append_frame(t, frame);
     }
     writer.finish();
@@ -280,7 +288,8 @@ TEST(FieldSampler, TrilinearIsExactOnLinearFieldsAndTimeModes) {
         EXPECT_NEAR(sampler.value(x, y, z, 1.75, TimeMode::kLinear), linear(x, y, z, 1.75), 1e-4);
       }
   // Outside the grid: nearest edge value; after the last frame: the last frame.
-  EXPECT_NEAR(sampler.value(-1, 0.05, 0.05, 9, TimeMode::kLinear), linear(0.05, 0.05, 0.05, 2), 1e-4);
+  EXPECT_NEAR(sampler.value(-1, 0.05, 0.05, 9, TimeMode::kLinear), linear(0.05, 0.05, 0.05, 2),
+              1e-4);
 }
 
 TEST(FieldSampler, CacheRespectsBudgetAndThreadsAgree) {
@@ -298,14 +307,17 @@ TEST(FieldSampler, CacheRespectsBudgetAndThreadsAgree) {
   EXPECT_EQ(big.cache_misses(), size_t(kNt));
 
   std::vector<double> expected;
-  for (int i = 0; i < 400; ++i) expected.push_back(big.value(i % 12 * 0.1, i % 9 * 0.1, 0.2, i % 5, TimeMode::kLinear));
+  for (int i = 0; i < 400; ++i)
+    expected.push_back(big.value(i % 12 * 0.1, i % 9 * 0.1, 0.2, i % 5, TimeMode::kLinear));
   FieldSampler shared(file, frame_bytes);
   std::vector<std::thread> threads;
   std::atomic<int> wrong{0};
   for (int k = 0; k < 4; ++k) {
     threads.emplace_back([&] {
       for (int i = 0; i < 400; ++i) {
-        if (shared.value(i % 12 * 0.1, i % 9 * 0.1, 0.2, i % 5, TimeMode::kLinear) != float(expected[i])) ++wrong;
+        if (shared.value(i % 12 * 0.1, i % 9 * 0.1, 0.2, i % 5, TimeMode::kLinear) !=
+            float(expected[i]))
+          ++wrong;
       }
     });
   }
@@ -313,7 +325,8 @@ TEST(FieldSampler, CacheRespectsBudgetAndThreadsAgree) {
   EXPECT_EQ(wrong.load(), 0);
   FieldSampler memory(file);
   memory.load_all();
-  EXPECT_EQ(memory.value(0.45, 0.35, 0.25, 2, TimeMode::kHold), big.value(0.45, 0.35, 0.25, 2, TimeMode::kHold));
+  EXPECT_EQ(memory.value(0.45, 0.35, 0.25, 2, TimeMode::kHold),
+            big.value(0.45, 0.35, 0.25, 2, TimeMode::kHold));
   EXPECT_EQ(memory.cache_misses(), 0u);
 }
 
@@ -323,8 +336,9 @@ TEST(FieldSampler, CacheRespectsBudgetAndThreadsAgree) {
 TEST(FieldFileInterop, H5pyReadsOursAndWeReadH5py) {
   test::TempDir dir;
   write_pattern(dir / "cpp.h5");
-  std::string python = "HDF5_PLUGIN_PATH=" + std::string(AUTOGDM_HDF5_PLUGIN_DIR) + " /usr/bin/python3 " +
-                       std::string(AUTOGDM_SOURCE_DIR) + "/tests/interop/h5py_roundtrip.py";
+  std::string python = "HDF5_PLUGIN_PATH=" + std::string(AUTOGDM_HDF5_PLUGIN_DIR) +
+                       " /usr/bin/python3 " + std::string(AUTOGDM_SOURCE_DIR) +
+                       "/tests/interop/h5py_roundtrip.py";
   auto check = test::run_command(python + " check " + (dir / "cpp.h5").string());
   ASSERT_EQ(check.exit_code, 0) << check.output;
   auto write = test::run_command(python + " write " + (dir / "py.h5").string());

@@ -38,17 +38,17 @@ struct Grid3 {
 
 struct GasSource {
   std::string shape = "point";          // point, sphere or box
-  std::array<double, 3> position{};      // centre, metres
-  std::array<double, 3> size{0, 0, 0};   // sphere: radius in size[0]; box: edge lengths
+  std::array<double, 3> position{};     // centre, metres
+  std::array<double, 3> size{0, 0, 0};  // sphere: radius in size[0]; box: edge lengths
 };
 
 struct FieldMetadata {
   FieldKind kind = FieldKind::kGas;
   Grid3 grid;
-  std::vector<uint8_t> occupancy;  // CellState per cell, grid order
-  std::string gas;                 // gas files: the gas's name
-  std::vector<GasSource> sources;  // gas files
-  Json release = Json::object();   // gas files: release parameters
+  std::vector<uint8_t> occupancy;    // CellState per cell, grid order
+  std::string gas;                   // gas files: the gas's name
+  std::vector<GasSource> sources;    // gas files
+  Json release = Json::object();     // gas files: release parameters
   Json provenance = Json::object();  // resolved options of every stage, tool and solver versions
   int components() const { return kind == FieldKind::kWind ? 3 : 1; }
   size_t frame_values() const { return grid.cells() * size_t(components()); }

@@ -23,7 +23,8 @@ enum class TimeMode {
 // load_all(). Safe to call from many threads.
 class FieldSampler {
  public:
-  explicit FieldSampler(std::shared_ptr<const FieldFile> file, size_t cache_bytes = size_t(256) << 20);
+  explicit FieldSampler(std::shared_ptr<const FieldFile> file, size_t cache_bytes = size_t(256)
+                                                                                    << 20);
 
   void load_all();
   std::shared_ptr<const std::vector<float>> frame(size_t k) const;
@@ -41,7 +42,8 @@ class FieldSampler {
   std::vector<std::shared_ptr<const std::vector<float>>> all_;
   mutable std::mutex mutex_;
   mutable std::list<size_t> lru_;
-  mutable std::unordered_map<size_t, std::pair<std::shared_ptr<const std::vector<float>>, std::list<size_t>::iterator>>
+  mutable std::unordered_map<
+      size_t, std::pair<std::shared_ptr<const std::vector<float>>, std::list<size_t>::iterator>>
       cache_;
   mutable std::atomic<size_t> misses_{0};
 };
