@@ -33,3 +33,10 @@ add_executable(autogdm-render render/main.cpp)
 target_link_libraries(autogdm-render PRIVATE autogdm_render autogdm_pipeline_core CLI11::CLI11)
 
 install(TARGETS autogdm-inspect autogdm-render RUNTIME DESTINATION bin)
+
+add_library(autogdm_disperse disperse/disperse_stage.cpp disperse/filament_engine.cpp disperse/source_placement.cpp)
+target_include_directories(autogdm_disperse PUBLIC disperse)
+target_link_libraries(autogdm_disperse PUBLIC autogdm_pipeline_core)
+add_executable(autogdm-disperse disperse/main.cpp)
+target_link_libraries(autogdm-disperse PRIVATE autogdm_disperse)
+install(TARGETS autogdm-disperse RUNTIME DESTINATION bin)

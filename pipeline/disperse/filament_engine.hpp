@@ -1,0 +1,93 @@
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "autogdm/formats/field_file.hpp"
+
+namespace autogdm {
+
+// Parameters of the filament model (REFERENCE.md section 3, GADEN's model). Units as named.
+struct FilamentParams {
+  double dt_s = 0.1;
+  double ppm0 = 100;              // concentration at a new filament's centre
+  double sigma0_cm = 10;          // initial filament width
+  double gamma_cm2_per_s = 10;    // sigma^2 grows by gamma per second
+  double diffusivity_m2_per_s = 0.002;  // turbulent random walk: std sqrt(2 K dt) per axis
+  double cutoff_sigmas = 3;       // a filament stamps only cells within this many sigma per axis
+  double temperature_k = 298;
+  double pressure_atm = 1;
+  bool trilinear_wind = true;     // false: nearest cell, as GADEN
+  bool buoyancy = false;
+  double specific_gravity = 1.0;  // gas density over air density
+  double buoyancy_time_s = 1.0;
+  uint64_t seed = 1;
+  int threads = 1;
+};
+
+struct ReleaseSource {
+  GasSource shape;
+  double filaments_per_s = 100;
+  bool poisson = false;  // random count per step (mean rate * dt) instead of the fractional accumulator
+};
+
+struct Filament {
+  double x, y, z;
+  double birth_s;
+  uint64_t id;
+};
+
+struct FilamentCounts {
+  uint64_t released = 0;
+  uint64_t removed_at_outlet = 0;
+  uint64_t filament_steps = 0;
+  size_t alive = 0;
+};
+
+// Moles of air per cm^3 at the given temperature and pressure (R = 82.057338 cm^3 atm / (mol K)).
+double air_moles_per_cm3(double temperature_k, double pressure_atm);
+
+// The filament engine: releases, moves (wind + random walk + optional buoyancy, sliding along
+// walls, removed in outlet cells) and renders filaments on the wind grid. Results depend on the
+// seed only, never on the thread count: every filament has its own random stream keyed by its id
+// and the step, and each cell sums its contributions in filament order.
+class FilamentEngine {
+ public:
+  FilamentEngine(const FieldMetadata& wind_meta, FilamentParams params, std::vector<ReleaseSource> sources);
+
+  // Advances by one dt in the given wind frame ((z, y, x, 3) floats on the grid).
+  void step(const std::vector<float>& wind);
+  // Concentration in ppm on the grid, zero in solid cells and behind walls.
+  std::vector<float> render() const;
+
+  double time_s() const { return double(steps_) * p_.dt_s; }
+  int substeps() const { return substeps_; }
+  const FilamentCounts& counts() const { return counts_; }
+  const std::vector<Filament>& filaments() const { return filaments_; }
+  double moles_per_filament() const { return moles_per_filament_; }
+  double sigma_m(const Filament& f) const;
+  // Sets how many substeps a step takes so no move exceeds half a cell at this wind speed.
+  void plan_substeps(double max_wind_speed);
+
+ private:
+  bool solid_or_outside(int i, int j, int k) const;
+  uint8_t state_at(double x, double y, double z, int& i, int& j, int& k) const;
+  bool visible(int i0, int j0, int k0, int i1, int j1, int k1) const;
+  bool box_has_solid(int i0, int i1, int j0, int j1, int k0, int k1) const;
+
+  Grid3 grid_;
+  std::vector<uint8_t> occupancy_;
+  std::vector<uint32_t> solid_prefix_;  // 3-D prefix sums of solid cells, (nz+1)(ny+1)(nx+1)
+  FilamentParams p_;
+  std::vector<ReleaseSource> sources_;
+  std::vector<double> accumulators_;
+  std::vector<Filament> filaments_;
+  FilamentCounts counts_;
+  uint64_t steps_ = 0;
+  uint64_t next_id_ = 0;
+  int substeps_ = 1;
+  double moles_per_filament_ = 0;
+};
+
+}  // namespace autogdm
