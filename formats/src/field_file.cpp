@@ -1,6 +1,7 @@
 #include "autogdm/formats/field_file.hpp"
 
 #include <hdf5.h>
+#include <malloc.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -191,6 +192,11 @@ void register_zstd_filter() {
   static std::once_flag once;
   std::call_once(once, [] {
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become exceptions with their text
+    // HDF5 allocates a fresh buffer per chunk; with glibc's defaults every frame-sized buffer is
+    // a new mmap, and page faults then took more time than compressing (measured: 2-3x slower
+    // writes). Keep such buffers on the heap instead.
+    mallopt(M_MMAP_THRESHOLD, 64 << 20);
+    mallopt(M_TRIM_THRESHOLD, 256 << 20);
     if (H5Zfilter_avail(kZstdFilterId) > 0) return;
     if (H5Zregister(zstd_filter_class()) < 0)
       throw Error("cannot register the zstd HDF5 filter: " + hdf5_error_text());

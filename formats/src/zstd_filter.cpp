@@ -4,6 +4,8 @@
 #include <zstd.h>
 
 #include <cstdlib>
+#include <cstring>
+#include <vector>
 
 namespace autogdm {
 namespace {
@@ -15,7 +17,8 @@ size_t zstd_filter(unsigned flags, size_t cd_nelmts, const unsigned cd_values[],
     if (size == ZSTD_CONTENTSIZE_ERROR || size == ZSTD_CONTENTSIZE_UNKNOWN) return 0;
     void* out = std::malloc(size ? size : 1);
     if (!out) return 0;
-    size_t n = ZSTD_decompress(out, size, *buf, nbytes);
+    thread_local ZSTD_DCtx* context = ZSTD_createDCtx();
+    size_t n = ZSTD_decompressDCtx(context, out, size, *buf, nbytes);
     if (ZSTD_isError(n) || n != size) {
       std::free(out);
       return 0;
@@ -25,18 +28,20 @@ size_t zstd_filter(unsigned flags, size_t cd_nelmts, const unsigned cd_values[],
     *buf_size = size;
     return n;
   }
+  // Compress into a reused scratch buffer and hand HDF5 an exact-size copy: a fresh worst-case
+  // buffer per chunk costs page faults that dominate writing sparse frames.
   int level = cd_nelmts > 0 ? int(cd_values[0]) : 3;
-  size_t bound = ZSTD_compressBound(nbytes);
-  void* out = std::malloc(bound);
+  thread_local std::vector<char> scratch;
+  thread_local ZSTD_CCtx* context = ZSTD_createCCtx();
+  scratch.resize(ZSTD_compressBound(nbytes));
+  size_t n = ZSTD_compressCCtx(context, scratch.data(), scratch.size(), *buf, nbytes, level);
+  if (ZSTD_isError(n)) return 0;
+  void* out = std::malloc(n);
   if (!out) return 0;
-  size_t n = ZSTD_compress(out, bound, *buf, nbytes, level);
-  if (ZSTD_isError(n)) {
-    std::free(out);
-    return 0;
-  }
+  std::memcpy(out, scratch.data(), n);
   std::free(*buf);
   *buf = out;
-  *buf_size = bound;
+  *buf_size = n;
   return n;
 }
 

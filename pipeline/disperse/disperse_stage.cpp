@@ -19,7 +19,7 @@ namespace {
 // Specific gravity (density relative to air) of gases users ask for.
 const std::map<std::string, double>& gases() {
   static const std::map<std::string, double> table = {
-      {"ethanol", 1.59}, {"methane", 0.554}, {"acetone", 2.00},  {"ammonia", 0.597},
+      {"ethanol", 1.59},    {"methane", 0.554},       {"acetone", 2.00}, {"ammonia", 0.597},
       {"hydrogen", 0.0696}, {"carbon_dioxide", 1.52}, {"propane", 1.55}, {"nitrogen", 0.967}};
   return table;
 }
@@ -30,35 +30,46 @@ void declare(OptionSet& o) {
   o.declare({"dt", "time step in seconds (sub-stepped when a move would pass half a cell)", 0.1});
   o.declare({"sim_time", "simulated seconds", 70.0});
   o.declare({"save_dt", "seconds between concentration frames (a whole number of steps)", 1.0});
-  o.declare({"filaments_per_s", "release rate; MIN:MAX draws one rate per run (AutoGDM)", DoubleRange{100, 100}});
-  o.declare({"poisson_release", "random filament count per step (Poisson) instead of a steady rate", false});
+  o.declare({"filaments_per_s", "release rate; MIN:MAX draws one rate per run (AutoGDM)",
+             DoubleRange{100, 100}});
+  o.declare({"poisson_release", "random filament count per step (Poisson) instead of a steady rate",
+             false});
   o.declare({"ppm0", "concentration at a new filament's centre, ppm", 100.0});
   o.declare({"sigma0_cm", "initial filament width in cm", 10.0});
   o.declare({"gamma_cm2_per_s", "growth of sigma^2 in cm^2 per second", 10.0});
-  o.declare({"diffusivity", "turbulent diffusivity K in m^2/s: random walk of std sqrt(2 K dt) per axis; "
-                            "GADEN's noise_std s at its dt d maps to K = (10 s)^2 d / 2 (0.002 for 0.02, 0.1 s)",
+  o.declare({"diffusivity",
+             "turbulent diffusivity K in m^2/s: random walk of std sqrt(2 K dt) per axis; "
+             "GADEN's noise_std s at its dt d maps to K = (10 s)^2 d / 2 (0.002 for 0.02, 0.1 s)",
              0.002});
   o.declare({"cutoff_sigmas", "a filament adds only within this many sigma per axis", 3.0});
   o.declare({"temperature_k", "air temperature", 298.0});
   o.declare({"pressure_atm", "air pressure", 1.0});
-  o.declare({"gas", "ethanol, methane, acetone, ammonia, hydrogen, carbon_dioxide, propane, nitrogen",
+  o.declare({"gas",
+             "ethanol, methane, acetone, ammonia, hydrogen, carbon_dioxide, propane, nitrogen",
              std::string("ethanol")});
-  o.declare({"buoyancy", "vertical drift from the gas's density (off, as the GADEN 2.x runs of AutoGDM)", false});
-  o.declare({"buoyancy_time_s", "buoyancy: time over which reduced gravity accelerates a filament", 1.0});
-  o.declare({"wind_interpolation", "trilinear, or nearest (GADEN's lookup)", std::string("trilinear")});
+  o.declare({"buoyancy",
+             "vertical drift from the gas's density (off, as the GADEN 2.x runs of AutoGDM)",
+             false});
+  o.declare(
+      {"buoyancy_time_s", "buoyancy: time over which reduced gravity accelerates a filament", 1.0});
+  o.declare(
+      {"wind_interpolation", "trilinear, or nearest (GADEN's lookup)", std::string("trilinear")});
   o.declare({"wind_loop", "a time-varying wind loops (else holds its last frame)", true});
-  o.declare({"sources", "random, random:N, or ;-separated point:x,y,z sphere:x,y,z,r box:x,y,z,sx,sy,sz",
+  o.declare({"sources",
+             "random, random:N, or ;-separated point:x,y,z sphere:x,y,z,r box:x,y,z,sx,sy,sz",
              std::string("random")});
   o.declare({"source_height", "random sources: height in metres", 0.5});
-  o.declare({"source_clearance", "random sources: least horizontal distance to a wall, metres", 0.3});
-  o.declare({"threads", "worker threads; 0 = all cores (results are the same for any count)", 0LL, false, false,
-             false});
+  o.declare(
+      {"source_clearance", "random sources: least horizontal distance to a wall, metres", 0.3});
+  o.declare({"threads", "worker threads; 0 = all cores (results are the same for any count)", 0LL,
+             false, false, false});
   o.declare({"zstd_level", "compression level of gas.h5", 3LL});
 }
 
 void resolve(OptionSet& o) {
   if (!gases().count(o.get<std::string>("gas"))) {
-    throw Error("--gas '" + o.get<std::string>("gas") + "' is unknown; known: ethanol, methane, acetone, ammonia, "
+    throw Error("--gas '" + o.get<std::string>("gas") +
+                "' is unknown; known: ethanol, methane, acetone, ammonia, "
                 "hydrogen, carbon_dioxide, propane, nitrogen");
   }
   const std::string& interpolation = o.get<std::string>("wind_interpolation");
@@ -66,12 +77,15 @@ void resolve(OptionSet& o) {
     throw Error("--wind-interpolation must be trilinear or nearest, not '" + interpolation + "'");
   }
   double dt = o.get<double>("dt"), save = o.get<double>("save_dt"), sim = o.get<double>("sim_time");
-  if (!(dt > 0) || !(save > 0) || !(sim > 0)) throw Error("--dt, --save-dt and --sim-time must be positive");
+  if (!(dt > 0) || !(save > 0) || !(sim > 0))
+    throw Error("--dt, --save-dt and --sim-time must be positive");
   double ratio = save / dt;
   if (std::abs(ratio - std::round(ratio)) > 1e-6 || ratio < 1) {
-    throw Error("--save-dt " + format_number(save) + " s must be a whole number of --dt " + format_number(dt) + " s");
+    throw Error("--save-dt " + format_number(save) + " s must be a whole number of --dt " +
+                format_number(dt) + " s");
   }
-  if (o.get<DoubleRange>("filaments_per_s").min <= 0) throw Error("--filaments-per-s must be positive");
+  if (o.get<DoubleRange>("filaments_per_s").min <= 0)
+    throw Error("--filaments-per-s must be positive");
   if (o.get<double>("sigma0_cm") <= 0) throw Error("--sigma0-cm must be positive");
   if (o.get<double>("gamma_cm2_per_s") < 0) throw Error("--gamma-cm2-per-s cannot be negative");
   if (o.get<double>("ppm0") <= 0) throw Error("--ppm0 must be positive");
@@ -95,22 +109,26 @@ void check_against_environment(const fs::path& dir, const FieldMetadata& wind) {
 Json run(const fs::path& dir, const OptionSet& o, Log& log) {
   fs::path wind_path = dir / "wind.h5";
   FieldFile wind(wind_path);
-  if (wind.meta().kind != FieldKind::kWind) throw Error(wind_path.string() + ": is a gas file, not a wind file");
+  if (wind.meta().kind != FieldKind::kWind)
+    throw Error(wind_path.string() + ": is a gas file, not a wind file");
   check_against_environment(dir, wind.meta());
   std::vector<std::vector<float>> wind_frames;
   double max_speed = 0;
   for (size_t k = 0; k < wind.frame_count(); ++k) {
     std::vector<float> frame = wind.read_frame(k);
     for (size_t c = 0; c < frame.size(); c += 3) {
-      if (!std::isfinite(frame[c]) || !std::isfinite(frame[c + 1]) || !std::isfinite(frame[c + 2])) {
+      if (!std::isfinite(frame[c]) || !std::isfinite(frame[c + 1]) ||
+          !std::isfinite(frame[c + 2])) {
         size_t cell = c / 3;
-        throw Error(wind_path.string() + ": frame " + std::to_string(k) + " has a non-finite velocity at cell (x " +
+        throw Error(wind_path.string() + ": frame " + std::to_string(k) +
+                    " has a non-finite velocity at cell (x " +
                     std::to_string(cell % wind.meta().grid.nx) + ", y " +
                     std::to_string(cell / wind.meta().grid.nx % wind.meta().grid.ny) + ", z " +
                     std::to_string(cell / wind.meta().grid.nx / wind.meta().grid.ny) + ")");
       }
-      max_speed = std::max(max_speed, std::sqrt(double(frame[c]) * frame[c] + double(frame[c + 1]) * frame[c + 1] +
-                                                double(frame[c + 2]) * frame[c + 2]));
+      max_speed = std::max(
+          max_speed, std::sqrt(double(frame[c]) * frame[c] + double(frame[c + 1]) * frame[c + 1] +
+                               double(frame[c + 2]) * frame[c + 2]));
     }
     wind_frames.push_back(std::move(frame));
   }
@@ -130,21 +148,24 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
   p.specific_gravity = gases().at(o.get<std::string>("gas"));
   p.buoyancy_time_s = o.get<double>("buoyancy_time_s");
   p.seed = seed;
-  p.threads = o.get<long long>("threads") > 0 ? int(o.get<long long>("threads")) : default_threads();
+  p.threads =
+      o.get<long long>("threads") > 0 ? int(o.get<long long>("threads")) : default_threads();
 
   DoubleRange rates = o.get<DoubleRange>("filaments_per_s");
   Rng rate_rng(mix_seed(seed, 0x7a7e));
   double rate = rates.min == rates.max ? rates.min : rate_rng.uniform(rates.min, rates.max);
-  std::vector<GasSource> shapes = place_sources(o.get<std::string>("sources"), wind.meta(),
-                                                o.get<double>("source_height"), o.get<double>("source_clearance"), seed);
+  std::vector<GasSource> shapes =
+      place_sources(o.get<std::string>("sources"), wind.meta(), o.get<double>("source_height"),
+                    o.get<double>("source_clearance"), seed);
   std::vector<ReleaseSource> sources;
   for (const GasSource& s : shapes) sources.push_back({s, rate, o.get<bool>("poisson_release")});
 
   FilamentEngine engine(wind.meta(), p, sources);
   engine.plan_substeps(max_speed);
   if (engine.substeps() > 1) {
-    log.info("dt " + format_number(p.dt_s) + " s moves up to " + format_significant(max_speed * p.dt_s, 3) +
-             " m at the largest wind speed " + format_significant(max_speed, 3) + " m/s: each step is split into " +
+    log.info("dt " + format_number(p.dt_s) + " s moves up to " +
+             format_significant(max_speed * p.dt_s, 3) + " m at the largest wind speed " +
+             format_significant(max_speed, 3) + " m/s: each step is split into " +
              std::to_string(engine.substeps()) + " substeps so no move passes half a cell");
   }
 
@@ -182,8 +203,9 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
       double period = wind_span + (wind_times[1] - wind_times[0]);
       local = std::fmod(local, period);
     }
-    size_t k = size_t(std::upper_bound(wind_times.begin(), wind_times.end(), wind_times.front() + local + 1e-9) -
-                      wind_times.begin());
+    size_t k = size_t(
+        std::upper_bound(wind_times.begin(), wind_times.end(), wind_times.front() + local + 1e-9) -
+        wind_times.begin());
     return wind_frames[k == 0 ? 0 : k - 1];
   };
 
@@ -196,12 +218,15 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
     if (s % per_save == 0) {
       auto render_start = std::chrono::steady_clock::now();
       std::vector<float> frame = engine.render();
-      render_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - render_start).count();
+      render_s +=
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - render_start).count();
       writer.append_frame(double(s) * p.dt_s, frame);
-      double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      double elapsed =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       if ((s / per_save) % 10 == 0 || s == steps) {
-        log.info("t = " + format_significant(double(s) * p.dt_s, 4) + " / " + format_significant(sim_time, 4) +
-                 " s, " + std::to_string(engine.counts().alive) + " filaments, ETA " +
+        log.info("t = " + format_significant(double(s) * p.dt_s, 4) + " / " +
+                 format_significant(sim_time, 4) + " s, " + std::to_string(engine.counts().alive) +
+                 " filaments, ETA " +
                  format_significant(elapsed * double(steps - s) / double(s), 2) + " s");
       }
     }
@@ -209,10 +234,12 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
   writer.finish();
   double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const FilamentCounts& c = engine.counts();
-  log.info("released " + std::to_string(c.released) + " filaments, " + std::to_string(c.removed_at_outlet) +
-           " left through outlets, " + std::to_string(c.alive) + " alive; " + std::to_string(writer.frames()) +
-           " frames; " + format_significant(double(c.filament_steps) / std::max(elapsed - render_s, 1e-9) / 1e6, 3) +
-           " M filament-steps/s on " + std::to_string(p.threads) + " threads");
+  log.info(
+      "released " + std::to_string(c.released) + " filaments, " +
+      std::to_string(c.removed_at_outlet) + " left through outlets, " + std::to_string(c.alive) +
+      " alive; " + std::to_string(writer.frames()) + " frames; " +
+      format_significant(double(c.filament_steps) / std::max(elapsed - render_s, 1e-9) / 1e6, 3) +
+      " M filament-steps/s on " + std::to_string(p.threads) + " threads");
   return {{"released", c.released},
           {"removed_at_outlet", c.removed_at_outlet},
           {"alive_at_end", c.alive},
@@ -231,15 +258,15 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
 }  // namespace
 
 const Stage& disperse_stage() {
-  static const Stage stage{
-      "disperse",
-      "autogdm disperse: release gas filaments into wind.h5 and write concentration frames to gas.h5",
-      "dir",
-      declare,
-      resolve,
-      [](const OptionSet&) { return std::vector<fs::path>{"wind.h5"}; },
-      {"gas.h5", "gas.xdmf"},
-      run};
+  static const Stage stage{"disperse",
+                           "autogdm disperse: release gas filaments into wind.h5 and write "
+                           "concentration frames to gas.h5",
+                           "dir",
+                           declare,
+                           resolve,
+                           [](const OptionSet&) { return std::vector<fs::path>{"wind.h5"}; },
+                           {"gas.h5", "gas.xdmf"},
+                           run};
   return stage;
 }
 

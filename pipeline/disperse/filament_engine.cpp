@@ -10,7 +10,7 @@
 namespace autogdm {
 namespace {
 
-constexpr double kTwoPi = 6.283185307179586;
+constexpr double kTwoPi = 6.283185307179586;  // for the moles of a Gaussian filament
 constexpr double kGravity = 9.80665;
 
 // A counter-based stream: the draws of a filament at a step depend only on (seed, id, step).
@@ -23,11 +23,17 @@ class Stream {
       has_spare_ = false;
       return spare_;
     }
-    double u = uniform(), v = uniform();
-    double r = std::sqrt(-2 * std::log(1 - u));
-    spare_ = r * std::sin(kTwoPi * v);
+    // Marsaglia's polar method: one log and one square root per pair, no trigonometry.
+    double u, v, s;
+    do {
+      u = 2 * uniform() - 1;
+      v = 2 * uniform() - 1;
+      s = u * u + v * v;
+    } while (s >= 1 || s == 0);
+    double f = std::sqrt(-2 * std::log(s) / s);
+    spare_ = v * f;
     has_spare_ = true;
-    return r * std::cos(kTwoPi * v);
+    return u * f;
   }
 
  private:
@@ -46,14 +52,19 @@ double air_moles_per_cm3(double temperature_k, double pressure_atm) {
 
 FilamentEngine::FilamentEngine(const FieldMetadata& wind_meta, FilamentParams params,
                                std::vector<ReleaseSource> sources)
-    : grid_(wind_meta.grid), occupancy_(wind_meta.occupancy), p_(params), sources_(std::move(sources)) {
+    : grid_(wind_meta.grid),
+      occupancy_(wind_meta.occupancy),
+      p_(params),
+      sources_(std::move(sources)) {
   if (!(p_.dt_s > 0)) throw Error("--dt must be positive");
   if (!(p_.sigma0_cm > 0)) throw Error("--sigma0-cm must be positive");
   if (p_.gamma_cm2_per_s < 0) throw Error("--gamma-cm2-per-s cannot be negative");
   if (p_.diffusivity_m2_per_s < 0) throw Error("--diffusivity cannot be negative");
   if (!(p_.ppm0 > 0)) throw Error("--ppm0 must be positive");
   if (!(p_.cutoff_sigmas > 0)) throw Error("--cutoff-sigmas must be positive");
-  if (!(p_.temperature_k > 0) || !(p_.pressure_atm > 0)) throw Error("temperature and pressure must be positive");
+  if (!(p_.temperature_k > 0) || !(p_.pressure_atm > 0))
+    throw Error("temperature and pressure must be positive");
+  pool_ = std::make_unique<ThreadPool>(p_.threads);
   accumulators_.assign(sources_.size(), 0.0);
   for (const ReleaseSource& s : sources_) {
     if (!(s.filaments_per_s > 0)) throw Error("--filaments-per-s must be positive");
@@ -69,16 +80,106 @@ FilamentEngine::FilamentEngine(const FieldMetadata& wind_meta, FilamentParams pa
   for (int k = 1; k <= g.nz; ++k)
     for (int j = 1; j <= g.ny; ++j)
       for (int i = 1; i <= g.nx; ++i) {
-        at(i, j, k) = uint32_t(occupancy_[g.index(i - 1, j - 1, k - 1)] == kCellSolid) + at(i - 1, j, k) +
-                      at(i, j - 1, k) + at(i, j, k - 1) - at(i - 1, j - 1, k) - at(i - 1, j, k - 1) -
-                      at(i, j - 1, k - 1) + at(i - 1, j - 1, k - 1);
+        at(i, j, k) = uint32_t(occupancy_[g.index(i - 1, j - 1, k - 1)] == kCellSolid) +
+                      at(i - 1, j, k) + at(i, j - 1, k) + at(i, j, k - 1) - at(i - 1, j - 1, k) -
+                      at(i - 1, j, k - 1) - at(i, j - 1, k - 1) + at(i - 1, j - 1, k - 1);
       }
+  extruded_ = true;
+  solid_columns_.assign(size_t(g.nx) * g.ny, 0);
+  for (int j = 0; j < g.ny && extruded_; ++j)
+    for (int i = 0; i < g.nx && extruded_; ++i) {
+      bool solid = occupancy_[g.index(i, j, 0)] == kCellSolid;
+      solid_columns_[size_t(j) * g.nx + i] = solid;
+      for (int k = 1; k < g.nz; ++k) {
+        if ((occupancy_[g.index(i, j, k)] == kCellSolid) != solid) {
+          extruded_ = false;
+          break;
+        }
+      }
+    }
 }
 
 void FilamentEngine::plan_substeps(double max_wind_speed) {
-  double reach = max_wind_speed * p_.dt_s + 3 * std::sqrt(2 * p_.diffusivity_m2_per_s * p_.dt_s);
-  if (p_.buoyancy) reach += std::abs(1 - p_.specific_gravity) * kGravity * p_.buoyancy_time_s * p_.dt_s;
-  substeps_ = std::max(1, int(std::ceil(reach / (0.5 * grid_.cell))));
+  // Advection accuracy: the wind is sampled again at least every cell of travel. Walls are safe
+  // anyway: move() splits any single move that would pass a cell.
+  substeps_ = std::max(1, int(std::ceil(max_wind_speed * p_.dt_s / grid_.cell - 1e-9)));
+}
+
+void FilamentEngine::sample_wind(const std::vector<float>& wind, double x, double y, double z,
+                                 double out[3]) const {
+  const Grid3& g = grid_;
+  double u[3] = {(x - g.origin[0]) / g.cell - 0.5, (y - g.origin[1]) / g.cell - 0.5,
+                 (z - g.origin[2]) / g.cell - 0.5};
+  int n[3] = {g.nx, g.ny, g.nz};
+  if (!p_.trilinear_wind) {
+    int i = std::clamp(int(std::floor(u[0] + 0.5)), 0, g.nx - 1);
+    int j = std::clamp(int(std::floor(u[1] + 0.5)), 0, g.ny - 1);
+    int k = std::clamp(int(std::floor(u[2] + 0.5)), 0, g.nz - 1);
+    const float* w = &wind[3 * g.index(i, j, k)];
+    out[0] = w[0];
+    out[1] = w[1];
+    out[2] = w[2];
+    return;
+  }
+  int lo[3], hi[3];
+  double w[3];
+  for (int a = 0; a < 3; ++a) {
+    double v = std::clamp(u[a], 0.0, double(n[a] - 1));
+    lo[a] = int(v);
+    hi[a] = std::min(lo[a] + 1, n[a] - 1);
+    w[a] = v - lo[a];
+  }
+  out[0] = out[1] = out[2] = 0;
+  for (int dk = 0; dk < 2; ++dk) {
+    double wk = dk ? w[2] : 1 - w[2];
+    if (wk == 0) continue;
+    for (int dj = 0; dj < 2; ++dj) {
+      double wjk = wk * (dj ? w[1] : 1 - w[1]);
+      if (wjk == 0) continue;
+      for (int di = 0; di < 2; ++di) {
+        double weight = wjk * (di ? w[0] : 1 - w[0]);
+        if (weight == 0) continue;
+        const float* v =
+            &wind[3 * g.index(di ? hi[0] : lo[0], dj ? hi[1] : lo[1], dk ? hi[2] : lo[2])];
+        out[0] += weight * v[0];
+        out[1] += weight * v[1];
+        out[2] += weight * v[2];
+      }
+    }
+  }
+}
+
+bool FilamentEngine::move(Filament& f, const double d[3]) const {
+  double longest = std::max({std::abs(d[0]), std::abs(d[1]), std::abs(d[2])});
+  int pieces = std::max(1, int(std::ceil(longest / (0.9 * grid_.cell))));
+  double piece[3] = {d[0] / pieces, d[1] / pieces, d[2] / pieces};
+  for (int n = 0; n < pieces; ++n) {
+    int i, j, k;
+    uint8_t state = state_at(f.x + piece[0], f.y + piece[1], f.z + piece[2], i, j, k);
+    if (state != kCellSolid) {
+      f.x += piece[0];
+      f.y += piece[1];
+      f.z += piece[2];
+    } else {
+      // Slide: keep the components of the move that do not enter a wall.
+      double pos[3] = {f.x, f.y, f.z};
+      state = kCellFree;
+      for (int a = 0; a < 3; ++a) {
+        double trial[3] = {pos[0], pos[1], pos[2]};
+        trial[a] += piece[a];
+        uint8_t s = state_at(trial[0], trial[1], trial[2], i, j, k);
+        if (s != kCellSolid) {
+          pos[a] = trial[a];
+          if (s == kCellOutlet) state = kCellOutlet;
+        }
+      }
+      f.x = pos[0];
+      f.y = pos[1];
+      f.z = pos[2];
+    }
+    if (state == kCellOutlet) return true;
+  }
+  return false;
 }
 
 bool FilamentEngine::solid_or_outside(int i, int j, int k) const {
@@ -100,7 +201,6 @@ double FilamentEngine::sigma_m(const Filament& f) const {
 }
 
 void FilamentEngine::step(const std::vector<float>& wind) {
-  const Grid3& g = grid_;
   // Release, in source order, with ids in release order.
   for (size_t s = 0; s < sources_.size(); ++s) {
     const ReleaseSource& src = sources_[s];
@@ -120,7 +220,8 @@ void FilamentEngine::step(const std::vector<float>& wind) {
       accumulators_[s] -= count;
     }
     for (int n = 0; n < count; ++n) {
-      Filament f{src.shape.position[0], src.shape.position[1], src.shape.position[2], time_s(), next_id_++};
+      Filament f{src.shape.position[0], src.shape.position[1], src.shape.position[2], time_s(),
+                 next_id_++};
       Stream place(p_.seed, kReleaseStream + 0x1000 + f.id, 0);
       if (src.shape.shape == "box") {
         f.x += (place.uniform() - 0.5) * src.shape.size[0];
@@ -148,77 +249,28 @@ void FilamentEngine::step(const std::vector<float>& wind) {
     }
   }
 
-  // Move every filament; a removed one gets a NaN x and is dropped below, keeping the order.
+  // Move every filament; each thread takes a fixed share, each filament its own random stream.
   double dt = p_.dt_s / substeps_;
   double walk = std::sqrt(2 * p_.diffusivity_m2_per_s * dt);
-  auto wind_at = [&](double x, double y, double z, int c) -> double {
-    double u[3] = {(x - g.origin[0]) / g.cell - 0.5, (y - g.origin[1]) / g.cell - 0.5,
-                   (z - g.origin[2]) / g.cell - 0.5};
-    int n[3] = {g.nx, g.ny, g.nz};
-    if (!p_.trilinear_wind) {
-      int i = std::clamp(int(std::floor(u[0] + 0.5)), 0, g.nx - 1);
-      int j = std::clamp(int(std::floor(u[1] + 0.5)), 0, g.ny - 1);
-      int k = std::clamp(int(std::floor(u[2] + 0.5)), 0, g.nz - 1);
-      return wind[3 * g.index(i, j, k) + c];
-    }
-    int lo[3];
-    double w[3];
-    for (int a = 0; a < 3; ++a) {
-      double v = std::clamp(u[a], 0.0, double(n[a] - 1));
-      lo[a] = std::min(int(v), std::max(n[a] - 2, 0));
-      w[a] = n[a] > 1 ? v - lo[a] : 0;
-    }
-    double sum = 0;
-    for (int dk = 0; dk < 2; ++dk)
-      for (int dj = 0; dj < 2; ++dj)
-        for (int di = 0; di < 2; ++di) {
-          double weight = (di ? w[0] : 1 - w[0]) * (dj ? w[1] : 1 - w[1]) * (dk ? w[2] : 1 - w[2]);
-          if (weight == 0) continue;
-          int i = std::min(lo[0] + di, g.nx - 1), j = std::min(lo[1] + dj, g.ny - 1), k = std::min(lo[2] + dk, g.nz - 1);
-          sum += weight * wind[3 * g.index(i, j, k) + c];
-        }
-    return sum;
-  };
   std::vector<uint8_t> removed(filaments_.size(), 0);
   int threads = std::max(1, p_.threads);
   size_t n = filaments_.size();
-  run_threads(threads, [&](int t) {
+  pool_->run([&](int t) {
     size_t begin = n * size_t(t) / size_t(threads), end = n * size_t(t + 1) / size_t(threads);
     for (size_t f = begin; f < end; ++f) {
       Filament& fil = filaments_[f];
       Stream noise(p_.seed, fil.id, steps_);
       for (int s = 0; s < substeps_; ++s) {
-        double d[3] = {wind_at(fil.x, fil.y, fil.z, 0) * dt + walk * noise.normal(),
-                       wind_at(fil.x, fil.y, fil.z, 1) * dt + walk * noise.normal(),
-                       wind_at(fil.x, fil.y, fil.z, 2) * dt + walk * noise.normal()};
+        double u[3];
+        sample_wind(wind, fil.x, fil.y, fil.z, u);
+        double d[3] = {u[0] * dt + walk * noise.normal(), u[1] * dt + walk * noise.normal(),
+                       u[2] * dt + walk * noise.normal()};
         if (p_.buoyancy) {
           double sigma_ratio = p_.sigma0_cm / 100.0 / sigma_m(fil);
           double mole_fraction = p_.ppm0 * 1e-6 * sigma_ratio * sigma_ratio * sigma_ratio;
           d[2] += kGravity * (1 - p_.specific_gravity) * mole_fraction * p_.buoyancy_time_s * dt;
         }
-        double pos[3] = {fil.x + d[0], fil.y + d[1], fil.z + d[2]};
-        int i, j, k;
-        uint8_t state = state_at(pos[0], pos[1], pos[2], i, j, k);
-        if (state == kCellSolid) {
-          // Slide: keep the components of the move that do not enter a wall.
-          pos[0] = fil.x;
-          pos[1] = fil.y;
-          pos[2] = fil.z;
-          for (int a = 0; a < 3; ++a) {
-            double trial[3] = {pos[0], pos[1], pos[2]};
-            trial[a] += d[a];
-            uint8_t s_a = state_at(trial[0], trial[1], trial[2], i, j, k);
-            if (s_a != kCellSolid) {
-              pos[a] = trial[a];
-              if (s_a == kCellOutlet) state = kCellOutlet;
-            }
-          }
-          if (state != kCellOutlet) state = kCellFree;
-        }
-        fil.x = pos[0];
-        fil.y = pos[1];
-        fil.z = pos[2];
-        if (state == kCellOutlet) {
+        if (move(fil, d)) {
           removed[f] = 1;
           break;
         }
@@ -241,12 +293,14 @@ void FilamentEngine::step(const std::vector<float>& wind) {
 
 bool FilamentEngine::box_has_solid(int i0, int i1, int j0, int j1, int k0, int k1) const {
   const Grid3& g = grid_;
-  auto at = [&](int i, int j, int k) { return int64_t(solid_prefix_[(size_t(k) * (g.ny + 1) + j) * (g.nx + 1) + i]); };
+  auto at = [&](int i, int j, int k) {
+    return int64_t(solid_prefix_[(size_t(k) * (g.ny + 1) + j) * (g.nx + 1) + i]);
+  };
   ++i1;
   ++j1;
   ++k1;
-  int64_t sum = at(i1, j1, k1) - at(i0, j1, k1) - at(i1, j0, k1) - at(i1, j1, k0) + at(i0, j0, k1) + at(i0, j1, k0) +
-                at(i1, j0, k0) - at(i0, j0, k0);
+  int64_t sum = at(i1, j1, k1) - at(i0, j1, k1) - at(i1, j0, k1) - at(i1, j1, k0) + at(i0, j0, k1) +
+                at(i0, j1, k0) + at(i1, j0, k0) - at(i0, j0, k0);
   return sum > 0;
 }
 
@@ -275,55 +329,125 @@ bool FilamentEngine::visible(int i0, int j0, int k0, int i1, int j1, int k1) con
 std::vector<float> FilamentEngine::render() const {
   const Grid3& g = grid_;
   std::vector<float> frame(g.cells(), 0.0f);
-  // Rows of y are dealt to threads in fixed bands; within a band, filaments add in their order,
+  int threads = std::max(1, p_.threads);
+  double now = time_s();
+
+  // Pass 1, per filament: its box, separable Gaussian weights and, near walls, what it sees.
+  struct Stamp {
+    int i0 = 0, i1 = -1, j0 = 0, j1 = -1, k0 = 0, k1 = -1;
+    float peak = 0;
+    bool masked = false;
+    std::vector<float> ex, ey, ez;
+    std::vector<uint8_t> seen;  // (j - j0, i - i0), only when masked
+  };
+  std::vector<Stamp> stamps(filaments_.size());
+  size_t n = filaments_.size();
+  pool_->run([&](int t) {
+    size_t begin = n * size_t(t) / size_t(threads), end = n * size_t(t + 1) / size_t(threads);
+    for (size_t index = begin; index < end; ++index) {
+      const Filament& f = filaments_[index];
+      Stamp& st = stamps[index];
+      double age = std::max(0.0, now - f.birth_s);
+      double sigma = std::sqrt(p_.sigma0_cm * p_.sigma0_cm + p_.gamma_cm2_per_s * age) / 100.0;
+      double reach = p_.cutoff_sigmas * sigma;
+      auto range = [&](double centre, double origin, int count, int& lo, int& hi) {
+        lo = std::max(0, int(std::ceil((centre - reach - origin) / g.cell - 0.5)));
+        hi = std::min(count - 1, int(std::floor((centre + reach - origin) / g.cell - 0.5)));
+      };
+      range(f.x, g.origin[0], g.nx, st.i0, st.i1);
+      range(f.y, g.origin[1], g.ny, st.j0, st.j1);
+      range(f.z, g.origin[2], g.nz, st.k0, st.k1);
+      if (st.i0 > st.i1 || st.j0 > st.j1 || st.k0 > st.k1) {
+        st.j1 = -1;
+        continue;
+      }
+      double inv = 1.0 / (2 * sigma * sigma);
+      auto weights = [&](std::vector<float>& w, int lo, int hi, double centre, double origin) {
+        w.resize(size_t(hi - lo + 1));
+        for (int c = lo; c <= hi; ++c) {
+          double d = origin + (c + 0.5) * g.cell - centre;
+          w[size_t(c - lo)] = float(std::exp(-d * d * inv));
+        }
+      };
+      weights(st.ex, st.i0, st.i1, f.x, g.origin[0]);
+      weights(st.ey, st.j0, st.j1, f.y, g.origin[1]);
+      weights(st.ez, st.k0, st.k1, f.z, g.origin[2]);
+      st.peak = float(p_.ppm0 * std::pow(p_.sigma0_cm / 100.0 / sigma, 3));
+      st.masked = box_has_solid(st.i0, st.i1, st.j0, st.j1, st.k0, st.k1);
+      if (!st.masked || !extruded_) continue;
+      // Line of sight in plan (the walls are the same at every height), grown outward from the
+      // filament ring by ring: a cell is seen when it is free and the cell one step back towards
+      // the filament on the digital line is seen. A diagonal step also needs one of its two side
+      // cells free, so sight never slips between walls that touch at a corner.
+      int i0 = st.i0, i1 = st.i1, j0 = st.j0, j1 = st.j1;
+      int bw = i1 - i0 + 1;
+      st.seen.assign(size_t(bw) * size_t(j1 - j0 + 1), 0);
+      auto solid = [&](int i, int j) { return bool(solid_columns_[size_t(j) * g.nx + i]); };
+      auto cell = [&](int i, int j) -> uint8_t& { return st.seen[size_t(j - j0) * bw + (i - i0)]; };
+      auto inside = [&](int i, int j) { return i >= i0 && i <= i1 && j >= j0 && j <= j1; };
+      int ci = std::clamp(int(std::floor((f.x - g.origin[0]) / g.cell)), i0, i1);
+      int cj = std::clamp(int(std::floor((f.y - g.origin[1]) / g.cell)), j0, j1);
+      if (!solid(ci, cj)) cell(ci, cj) = 1;
+      int rings = std::max({ci - i0, i1 - ci, cj - j0, j1 - cj});
+      auto visit = [&](int i, int j, int m) {
+        if (!inside(i, j) || solid(i, j)) return;
+        int pi = ci + int(std::lround(double(i - ci) * (m - 1) / m));
+        int pj = cj + int(std::lround(double(j - cj) * (m - 1) / m));
+        if (!cell(pi, pj)) return;
+        if (pi != i && pj != j && solid(pi, j) && solid(i, pj)) return;
+        cell(i, j) = 1;
+      };
+      for (int m = 1; m <= rings; ++m) {
+        for (int i = ci - m; i <= ci + m; ++i) {
+          visit(i, cj - m, m);
+          visit(i, cj + m, m);
+        }
+        for (int j = cj - m + 1; j <= cj + m - 1; ++j) {
+          visit(ci - m, j, m);
+          visit(ci + m, j, m);
+        }
+      }
+    }
+  });
+
+  // Pass 2: rows of y are dealt to threads in bands; within a band filaments add in their order,
   // so every cell's sum is the same whatever the thread count.
   constexpr int kBand = 4;
   int bands = (g.ny + kBand - 1) / kBand;
-  int threads = std::max(1, p_.threads);
-  double now = time_s();
-  run_threads(threads, [&](int t) {
-    std::vector<double> ex, ey, ez;
+  pool_->run([&](int t) {
+    std::vector<float> seen_row;
     for (int band = t; band < bands; band += threads) {
       int row0 = band * kBand, row1 = std::min(g.ny, row0 + kBand) - 1;
-      for (const Filament& f : filaments_) {
-        double age = std::max(0.0, now - f.birth_s);
-        double sigma = std::sqrt(p_.sigma0_cm * p_.sigma0_cm + p_.gamma_cm2_per_s * age) / 100.0;
-        double reach = p_.cutoff_sigmas * sigma;
-        auto range = [&](double centre, double origin, int count, int& lo, int& hi) {
-          lo = std::max(0, int(std::ceil((centre - reach - origin) / g.cell - 0.5)));
-          hi = std::min(count - 1, int(std::floor((centre + reach - origin) / g.cell - 0.5)));
-        };
-        int i0, i1, j0, j1, k0, k1;
-        range(f.y, g.origin[1], g.ny, j0, j1);
-        if (j1 < row0 || j0 > row1 || j0 > j1) continue;
-        range(f.x, g.origin[0], g.nx, i0, i1);
-        range(f.z, g.origin[2], g.nz, k0, k1);
-        if (i0 > i1 || k0 > k1) continue;
-        double inv = 1.0 / (2 * sigma * sigma);
-        auto weights = [&](std::vector<double>& w, int lo, int hi, double centre, double origin) {
-          w.resize(size_t(hi - lo + 1));
-          for (int c = lo; c <= hi; ++c) {
-            double d = origin + (c + 0.5) * g.cell - centre;
-            w[size_t(c - lo)] = std::exp(-d * d * inv);
-          }
-        };
-        weights(ex, i0, i1, f.x, g.origin[0]);
-        weights(ey, j0, j1, f.y, g.origin[1]);
-        weights(ez, k0, k1, f.z, g.origin[2]);
-        double peak = p_.ppm0 * std::pow(p_.sigma0_cm / 100.0 / sigma, 3);
-        bool walls_near = box_has_solid(i0, i1, j0, j1, k0, k1);
+      for (size_t index = 0; index < n; ++index) {
+        const Stamp& st = stamps[index];
+        if (st.j1 < row0 || st.j0 > row1) continue;
+        const Filament& f = filaments_[index];
+        int width = st.i1 - st.i0 + 1;
         int fi = std::clamp(int(std::floor((f.x - g.origin[0]) / g.cell)), 0, g.nx - 1);
         int fj = std::clamp(int(std::floor((f.y - g.origin[1]) / g.cell)), 0, g.ny - 1);
         int fk = std::clamp(int(std::floor((f.z - g.origin[2]) / g.cell)), 0, g.nz - 1);
-        for (int k = k0; k <= k1; ++k) {
-          double wz = peak * ez[size_t(k - k0)];
-          for (int j = std::max(j0, row0); j <= std::min(j1, row1); ++j) {
-            double wyz = wz * ey[size_t(j - j0)];
-            float* row = &frame[g.index(0, j, k)];
-            const uint8_t* occ = &occupancy_[g.index(0, j, k)];
-            for (int i = i0; i <= i1; ++i) {
-              if (walls_near && (occ[i] == kCellSolid || !visible(fi, fj, fk, i, j, k))) continue;
-              row[i] += float(wyz * ex[size_t(i - i0)]);
+        seen_row.resize(size_t(width));
+        for (int j = std::max(st.j0, row0); j <= std::min(st.j1, row1); ++j) {
+          float wy = st.peak * st.ey[size_t(j - st.j0)];
+          if (st.masked && extruded_) {
+            const uint8_t* s = &st.seen[size_t(j - st.j0) * width];
+            for (int i = 0; i < width; ++i) seen_row[size_t(i)] = s[i] ? 1.0f : 0.0f;
+          }
+          for (int k = st.k0; k <= st.k1; ++k) {
+            float w = wy * st.ez[size_t(k - st.k0)];
+            float* row = &frame[g.index(st.i0, j, k)];
+            const float* wx = st.ex.data();
+            if (!st.masked) {
+              for (int i = 0; i < width; ++i) row[i] += w * wx[i];
+            } else if (extruded_) {
+              const float* m = seen_row.data();
+              for (int i = 0; i < width; ++i) row[i] += w * wx[i] * m[i];
+            } else {
+              const uint8_t* occ = &occupancy_[g.index(st.i0, j, k)];
+              for (int i = 0; i < width; ++i) {
+                if (occ[i] == kCellSolid || !visible(fi, fj, fk, st.i0 + i, j, k)) continue;
+                row[i] += w * wx[i];
+              }
             }
           }
         }

@@ -1,24 +1,26 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "autogdm/formats/field_file.hpp"
+#include "autogdm/pipeline/parallel.hpp"
 
 namespace autogdm {
 
 // Parameters of the filament model (REFERENCE.md section 3, GADEN's model). Units as named.
 struct FilamentParams {
   double dt_s = 0.1;
-  double ppm0 = 100;              // concentration at a new filament's centre
-  double sigma0_cm = 10;          // initial filament width
-  double gamma_cm2_per_s = 10;    // sigma^2 grows by gamma per second
+  double ppm0 = 100;                    // concentration at a new filament's centre
+  double sigma0_cm = 10;                // initial filament width
+  double gamma_cm2_per_s = 10;          // sigma^2 grows by gamma per second
   double diffusivity_m2_per_s = 0.002;  // turbulent random walk: std sqrt(2 K dt) per axis
-  double cutoff_sigmas = 3;       // a filament stamps only cells within this many sigma per axis
+  double cutoff_sigmas = 3;  // a filament stamps only cells within this many sigma per axis
   double temperature_k = 298;
   double pressure_atm = 1;
-  bool trilinear_wind = true;     // false: nearest cell, as GADEN
+  bool trilinear_wind = true;  // false: nearest cell, as GADEN
   bool buoyancy = false;
   double specific_gravity = 1.0;  // gas density over air density
   double buoyancy_time_s = 1.0;
@@ -29,7 +31,8 @@ struct FilamentParams {
 struct ReleaseSource {
   GasSource shape;
   double filaments_per_s = 100;
-  bool poisson = false;  // random count per step (mean rate * dt) instead of the fractional accumulator
+  bool poisson =
+      false;  // random count per step (mean rate * dt) instead of the fractional accumulator
 };
 
 struct Filament {
@@ -54,7 +57,8 @@ double air_moles_per_cm3(double temperature_k, double pressure_atm);
 // and the step, and each cell sums its contributions in filament order.
 class FilamentEngine {
  public:
-  FilamentEngine(const FieldMetadata& wind_meta, FilamentParams params, std::vector<ReleaseSource> sources);
+  FilamentEngine(const FieldMetadata& wind_meta, FilamentParams params,
+                 std::vector<ReleaseSource> sources);
 
   // Advances by one dt in the given wind frame ((z, y, x, 3) floats on the grid).
   void step(const std::vector<float>& wind);
@@ -75,10 +79,17 @@ class FilamentEngine {
   uint8_t state_at(double x, double y, double z, int& i, int& j, int& k) const;
   bool visible(int i0, int j0, int k0, int i1, int j1, int k1) const;
   bool box_has_solid(int i0, int i1, int j0, int j1, int k0, int k1) const;
+  void sample_wind(const std::vector<float>& wind, double x, double y, double z,
+                   double out[3]) const;
+  // Moves by d, split so no piece passes a cell, sliding along walls; true when it reached an
+  // outlet.
+  bool move(Filament& f, const double d[3]) const;
 
   Grid3 grid_;
   std::vector<uint8_t> occupancy_;
   std::vector<uint32_t> solid_prefix_;  // 3-D prefix sums of solid cells, (nz+1)(ny+1)(nx+1)
+  bool extruded_ = false;               // every column is solid at all heights or at none
+  std::vector<uint8_t> solid_columns_;  // (y, x), when extruded
   FilamentParams p_;
   std::vector<ReleaseSource> sources_;
   std::vector<double> accumulators_;
@@ -88,6 +99,7 @@ class FilamentEngine {
   uint64_t next_id_ = 0;
   int substeps_ = 1;
   double moles_per_filament_ = 0;
+  std::unique_ptr<ThreadPool> pool_;
 };
 
 }  // namespace autogdm

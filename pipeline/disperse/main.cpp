@@ -1,3 +1,5 @@
 #include "disperse_stage.hpp"
 
-int main(int argc, char** argv) { return autogdm::stage_main(autogdm::disperse_stage(), argc, argv); }
+int main(int argc, char** argv) {
+  return autogdm::stage_main(autogdm::disperse_stage(), argc, argv);
+}

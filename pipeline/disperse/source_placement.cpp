@@ -68,8 +68,9 @@ void check_inside(const GasSource& s, const FieldMetadata& m, const std::string&
   for (int a = 0; a < 3; ++a) {
     idx[a] = int(std::floor((s.position[a] - g.origin[a]) / g.cell));
     if (idx[a] < 0 || idx[a] >= n[a]) {
-      throw Error("--sources '" + item + "': the position is outside the domain (" + format_number(g.origin[a]) +
-                  " .. " + format_number(g.origin[a] + n[a] * g.cell) + " m along " + std::string(1, "xyz"[a]) + ")");
+      throw Error("--sources '" + item + "': the position is outside the domain (" +
+                  format_number(g.origin[a]) + " .. " + format_number(g.origin[a] + n[a] * g.cell) +
+                  " m along " + std::string(1, "xyz"[a]) + ")");
     }
   }
   if (m.occupancy[g.index(idx[0], idx[1], idx[2])] == kCellSolid) {
@@ -79,8 +80,8 @@ void check_inside(const GasSource& s, const FieldMetadata& m, const std::string&
 
 }  // namespace
 
-std::vector<GasSource> place_sources(const std::string& spec, const FieldMetadata& wind, double height,
-                                     double clearance, uint64_t seed) {
+std::vector<GasSource> place_sources(const std::string& spec, const FieldMetadata& wind,
+                                     double height, double clearance, uint64_t seed) {
   std::vector<GasSource> sources;
   std::stringstream items(spec);
   std::string item;
@@ -99,12 +100,14 @@ std::vector<GasSource> place_sources(const std::string& spec, const FieldMetadat
     size_t expected = kind == "point" ? 3 : kind == "sphere" ? 4 : kind == "box" ? 6 : 0;
     if (expected == 0) throw Error("--sources: '" + kind + "' is not point, sphere, box or random");
     if (v.size() != expected) {
-      throw Error("--sources '" + item + "': " + kind + " needs " + std::to_string(expected) + " numbers");
+      throw Error("--sources '" + item + "': " + kind + " needs " + std::to_string(expected) +
+                  " numbers");
     }
     s.position = {v[0], v[1], v[2]};
     if (kind == "sphere") s.size = {v[3], 0, 0};
     if (kind == "box") s.size = {v[3], v[4], v[5]};
-    if (s.size[0] < 0 || s.size[1] < 0 || s.size[2] < 0) throw Error("--sources '" + item + "': negative size");
+    if (s.size[0] < 0 || s.size[1] < 0 || s.size[2] < 0)
+      throw Error("--sources '" + item + "': negative size");
     check_inside(s, wind, item);
     sources.push_back(s);
   }
@@ -123,7 +126,8 @@ std::vector<GasSource> place_sources(const std::string& spec, const FieldMetadat
         bool clear = true;
         for (int b = j - r; b <= j + r && clear; ++b)
           for (int a = i - r; a <= i + r && clear; ++a) {
-            clear = a >= 0 && b >= 0 && a < g.nx && b < g.ny && wind.occupancy[g.index(a, b, k)] == kCellFree;
+            clear = a >= 0 && b >= 0 && a < g.nx && b < g.ny &&
+                    wind.occupancy[g.index(a, b, k)] == kCellFree;
           }
         if (clear) candidates.push_back(g.index(i, j, 0));
       }
@@ -135,7 +139,10 @@ std::vector<GasSource> place_sources(const std::string& spec, const FieldMetadat
     for (int n = 0; n < random_count; ++n) {
       size_t c = candidates[size_t(rng.uniform_int(0, int64_t(candidates.size()) - 1))];
       int i = int(c % g.nx), j = int(c / g.nx % g.ny);
-      sources.push_back({"point", {g.origin[0] + (i + 0.5) * g.cell, g.origin[1] + (j + 0.5) * g.cell, height}, {}});
+      sources.push_back(
+          {"point",
+           {g.origin[0] + (i + 0.5) * g.cell, g.origin[1] + (j + 0.5) * g.cell, height},
+           {}});
     }
   }
   if (sources.empty()) throw Error("--sources '" + spec + "' names no source");

@@ -11,7 +11,7 @@ namespace autogdm {
 // (metres). Random sources are drawn (seeded) at `height` among free cells of the region that
 // reaches an outlet (so the plume can develop and leave), at least `clearance` metres from any
 // wall horizontally. Throws for a source inside a wall or outside the grid, or no place to draw.
-std::vector<GasSource> place_sources(const std::string& spec, const FieldMetadata& wind, double height,
-                                     double clearance, uint64_t seed);
+std::vector<GasSource> place_sources(const std::string& spec, const FieldMetadata& wind,
+                                     double height, double clearance, uint64_t seed);
 
 }  // namespace autogdm
