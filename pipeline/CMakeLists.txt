@@ -12,13 +12,6 @@ target_link_libraries(autogdm_stl PUBLIC autogdm_pipeline_core PRIVATE CGAL::CGA
 add_executable(autogdm-stl stl/main.cpp)
 target_link_libraries(autogdm-stl PRIVATE autogdm_stl)
 
-add_library(autogdm_stages front/stage_registry.cpp front/run_command.cpp)
-target_include_directories(autogdm_stages PUBLIC front)
-target_link_libraries(autogdm_stages PUBLIC autogdm_envgen autogdm_stl PRIVATE CLI11::CLI11)
-add_executable(autogdm front/main.cpp)
-target_link_libraries(autogdm PRIVATE autogdm_stages)
-
-install(TARGETS autogdm autogdm-envgen autogdm-stl RUNTIME DESTINATION bin)
 
 add_library(autogdm_inspect inspect/field_summary.cpp)
 target_include_directories(autogdm_inspect PUBLIC inspect)
@@ -42,3 +35,11 @@ target_link_libraries(autogdm-disperse PRIVATE autogdm_disperse)
 install(TARGETS autogdm-disperse RUNTIME DESTINATION bin)
 add_executable(bench-disperse disperse/benchmarks/disperse_bench.cpp)
 target_link_libraries(bench-disperse PRIVATE autogdm_disperse)
+
+add_library(autogdm_stages front/stage_registry.cpp front/run_command.cpp)
+target_include_directories(autogdm_stages PUBLIC front)
+target_link_libraries(autogdm_stages PUBLIC autogdm_envgen autogdm_stl autogdm_disperse PRIVATE CLI11::CLI11)
+add_executable(autogdm front/main.cpp)
+target_link_libraries(autogdm PRIVATE autogdm_stages)
+
+install(TARGETS autogdm autogdm-envgen autogdm-stl RUNTIME DESTINATION bin)

@@ -42,6 +42,17 @@ int run_command(int argc, char** argv) {
       if (!record.is_null()) options.apply_record(record);
       if (!config.empty()) options.apply_config_file(config);
       stage.resolve(options);
+      // A stage whose input no earlier stage here writes (wind.h5 until the solve stage lands)
+      // ends the run, saying what to bring.
+      for (const fs::path& input : stage.inputs(options)) {
+        if (input.is_relative() && !fs::exists(fs::path(dir) / input)) {
+          std::cerr << "autogdm run: " << label << ": stopped: it needs "
+                    << (fs::path(dir) / input).string()
+                    << ", which no stage before it writes yet; put one there (docs/format.md) and "
+                       "run again\n";
+          return 0;
+        }
+      }
       std::string why;
       if (!force && stage_up_to_date(stage, options, &why)) {
         std::cerr << "autogdm run: " << label << ": up to date, skipped\n";

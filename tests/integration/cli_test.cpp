@@ -3,6 +3,8 @@
 
 #include <fstream>
 
+#include "autogdm/formats/field_file.hpp"
+#include "autogdm/formats/occupancy_image.hpp"
 #include "test_support.hpp"
 
 namespace autogdm {
@@ -114,13 +116,14 @@ TEST(Cli, RunSkipsUpToDateStagesAndRedoesChangedOnes) {
   std::ofstream(dir / "c.yaml") << "envgen:\n  seed: 3\n  preset: office\nstl:\n  binary: false\n";
   auto first = run_command("autogdm run " + e + " --config " + (dir / "c.yaml").string());
   ASSERT_EQ(first.exit_code, 0) << first.output;
-  EXPECT_TRUE(has(first.output, "[1/2] envgen: running"));
-  EXPECT_TRUE(has(first.output, "[2/2] stl: running"));
+  EXPECT_TRUE(has(first.output, "[1/3] envgen: running"));
+  EXPECT_TRUE(has(first.output, "[2/3] stl: running"));
+  EXPECT_TRUE(has(first.output, "[3/3] disperse: stopped: it needs")) << first.output;
   std::string stl_before = test::read_text(dir / "e" / "flow_volume.stl");
 
   auto second = run_command("autogdm run " + e + " --config " + (dir / "c.yaml").string());
-  EXPECT_TRUE(has(second.output, "[1/2] envgen: up to date, skipped")) << second.output;
-  EXPECT_TRUE(has(second.output, "[2/2] stl: up to date, skipped")) << second.output;
+  EXPECT_TRUE(has(second.output, "[1/3] envgen: up to date, skipped")) << second.output;
+  EXPECT_TRUE(has(second.output, "[2/3] stl: up to date, skipped")) << second.output;
   // Without the config the recorded options stand.
   auto third = run_command("autogdm run " + e);
   EXPECT_TRUE(has(third.output, "envgen: up to date")) << third.output;
@@ -137,6 +140,45 @@ TEST(Cli, RunSkipsUpToDateStagesAndRedoesChangedOnes) {
   EXPECT_TRUE(has(changed.output, "envgen: running (options changed)")) << changed.output;
   EXPECT_TRUE(has(changed.output, "stl: running (inputs changed)")) << changed.output;
   EXPECT_NE(test::read_text(dir / "e" / "flow_volume.stl"), stl_before);
+}
+
+// With a wind.h5 from elsewhere (a user's own CFD) the run goes on through disperse.
+TEST(Cli, RunDispersesThroughABroughtWindField) {
+  test::TempDir dir;
+  std::string e = (dir / "e").string();
+  std::ofstream(dir / "c.yaml")
+      << "envgen:\n  seed: 2\n  size: 4x3\n  rooms: 1\n  boxes: 0\n  short_walls: 0\n"
+      << "disperse:\n  sim_time: 5\n  sources: point:1,1.5,0.5\n";
+  ASSERT_EQ(run_command("autogdm run " + e + " --config " + (dir / "c.yaml").string()).exit_code,
+            0);
+  Json envgen = read_json_file(dir / "e" / "env.json")["stages"]["envgen"]["result"]["grid"];
+  FieldMetadata wind;
+  wind.kind = FieldKind::kWind;
+  wind.grid = {0.1, {0, 0, 0}, envgen["width"].get<int>(), envgen["height"].get<int>(), 20};
+  OccupancyGrid plan = read_occupancy_png(dir / "e" / "occupancy.png");
+  for (int k = 0; k < 20; ++k)
+    for (int j = 0; j < plan.height; ++j)
+      for (int i = 0; i < plan.width; ++i)
+        wind.occupancy.push_back(plan.is_free(i, j) ? kCellFree : kCellSolid);
+  std::vector<float> frame(wind.frame_values(), 0.0f);
+  for (size_t c = 0; c < wind.grid.cells(); ++c) {
+    if (wind.occupancy[c] == kCellFree) frame[3 * c] = 0.3f;
+  }
+  {
+    FieldWriter writer(dir / "e" / "wind.h5", wind);
+    writer.append_frame(0, frame);
+    writer.finish();
+  }
+  auto result = run_command("autogdm run " + e + " --config " + (dir / "c.yaml").string());
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_TRUE(has(result.output, "[1/3] envgen: up to date")) << result.output;
+  EXPECT_TRUE(has(result.output, "[3/3] disperse: running")) << result.output;
+  FieldFile gas(dir / "e" / "gas.h5");
+  EXPECT_EQ(gas.frame_count(), 6u);
+  EXPECT_EQ(gas.meta().sources[0].position[0], 1.0);
+  EXPECT_TRUE(gas.meta().provenance["environment"].contains("envgen"));
+  auto again = run_command("autogdm run " + e + " --config " + (dir / "c.yaml").string());
+  EXPECT_TRUE(has(again.output, "[3/3] disperse: up to date, skipped")) << again.output;
 }
 
 TEST(Cli, StageFailureInRunNamesTheStage) {
