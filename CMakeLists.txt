@@ -19,6 +19,7 @@ set(AUTOGDM_RUNTIME_DIR ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${AUTOGDM_RUNTIME_DIR})
 
 add_subdirectory(formats)
+add_subdirectory(solver-adapters)
 add_subdirectory(pipeline)
 
 if(BUILD_TESTING)

@@ -1,6 +1,8 @@
 #include "stage_registry.hpp"
 
+#include "../case/case_stage.hpp"
 #include "../disperse/disperse_stage.hpp"
+#include "../solve/solve_stage.hpp"
 #include "../envgen/envgen_stage.hpp"
 #include "../stl/stl_stage.hpp"
 

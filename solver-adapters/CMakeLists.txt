@@ -1,0 +1,3 @@
+add_library(autogdm_openfoam openfoam/openfoam_case.cpp openfoam/process.cpp openfoam/foam_fields.cpp)
+target_include_directories(autogdm_openfoam PUBLIC openfoam)
+target_link_libraries(autogdm_openfoam PUBLIC autogdm_formats)

@@ -1,0 +1,41 @@
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace autogdm {
+
+// Everything needed to write an OpenFOAM v1912 case for the flow volume: mesh (blockMesh +
+// snappyHexMesh on flow_volume.stl), boundary conditions, a steady simpleFoam k-epsilon solve or a
+// transient pimpleFoam one. The case runs with plain OpenFOAM commands (see case/README).
+struct FoamCaseSpec {
+  std::filesystem::path case_dir;
+  std::filesystem::path stl;               // flow_volume.stl with one solid per surface
+  std::vector<std::string> patches;        // every solid name in the STL
+  std::string inlet, outlet;
+  double inlet_speed = 1.0;                // m/s into the domain
+  double k_inlet = 0, epsilon_inlet = 0;   // from intensity and length scale
+  std::array<double, 3> box_min{}, box_max{};
+  double background_cell = 0.2;
+  int surface_level = 1;
+  std::array<double, 3> location_in_mesh{};
+  double nu = 1e-5;
+  // Solver
+  std::string solver = "simpleFoam";       // or pimpleFoam
+  int iterations = 400;                    // simpleFoam
+  double residual = 1e-3;                  // simpleFoam: stop when all initial residuals are below
+  double end_time = 10, delta_t = 0.01, write_interval = 1, max_courant = 5;  // pimpleFoam
+  int processors = 1;
+};
+
+// Inlet turbulence from intensity I and length scale L: k = 1.5 (U I)^2,
+// epsilon = C_mu^(3/4) k^(3/2) / L with C_mu = 0.09.
+void set_inlet_turbulence(FoamCaseSpec& spec, double intensity, double length_scale);
+
+void write_openfoam_case(const FoamCaseSpec& spec);
+// Rewrites system/controlDict, fvSchemes, fvSolution and decomposeParDict for spec.solver.
+void write_solver_dictionaries(const FoamCaseSpec& spec);
+
+}  // namespace autogdm
