@@ -1,14 +1,17 @@
 #!/usr/bin/env bash
-# The main job on a fresh machine: install, build, then run the pipeline on one small generated
-# environment and say where its files are.
+# The main job on a fresh machine: install, build, then run the whole pipeline (generate, mesh,
+# solve, disperse) on one generated environment and show what came out.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 out=${1:-demo-output/env-0}
 rm -rf "$out"
 build/bin/autogdm run "$out" --config datasets/presets/demo.yaml
+build/bin/autogdm render "$out" --out "$out/pics" > /dev/null
 echo
-echo "environment folder: $out"
-for f in env.json occupancy.png flow_volume.stl walls.stl; do
-  printf '  %-16s %8d bytes\n' "$f" "$(stat -c %s "$out/$f")"
+build/bin/autogdm inspect "$out/gas.h5"
+echo
+echo "environment folder: $out (pictures in $out/pics)"
+for f in env.json occupancy.png flow_volume.stl boundaries.json wind.h5 gas.h5; do
+  printf '  %-16s %10d bytes\n' "$f" "$(stat -c %s "$out/$f")"
 done

@@ -37,3 +37,6 @@ target_link_libraries(field_tools_test PRIVATE autogdm_opencv_video)
 add_dependencies(field_tools_test autogdm autogdm-inspect autogdm-render)
 autogdm_test(disperse_test unit/disperse_test.cpp)
 target_link_libraries(disperse_test PRIVATE autogdm_disperse autogdm_hdf5)
+# Real OpenFOAM runs (tiny cases); they need the openfoam package (scripts/setup.sh).
+autogdm_test(solve_test integration/solve_test.cpp)
+target_link_libraries(solve_test PRIVATE autogdm_solve)

@@ -14,26 +14,32 @@ namespace fs = std::filesystem;
 namespace {
 
 void declare(OptionSet& o) {
-  o.declare({"dir", "environment folder holding flow_volume.stl", std::string(), true, true, false});
+  o.declare(
+      {"dir", "environment folder holding flow_volume.stl", std::string(), true, true, false});
   o.declare({"seed", "random seed of the boundary choice and inlet speed", 1LL});
-  o.declare({"candidates", "inlet/outlet candidates: the n largest vertical surfaces by area", 10LL});
+  o.declare(
+      {"candidates", "inlet/outlet candidates: the n largest vertical surfaces by area", 10LL});
   o.declare({"inlet", "surface to use as inlet (e.g. wall_3); empty = drawn", std::string()});
   o.declare({"outlet", "surface to use as outlet; empty = drawn", std::string()});
-  o.declare({"inlet_speed", "inlet speed in m/s, or MIN:MAX drawn per environment", DoubleRange{1.0, 1.0}});
+  o.declare({"inlet_speed", "inlet speed in m/s, or MIN:MAX drawn per environment",
+             DoubleRange{1.0, 1.0}});
   o.declare({"turbulence_intensity", "inlet turbulence intensity I (k = 1.5 (U I)^2)", 0.05});
-  o.declare({"length_scale", "inlet turbulence length scale L in m (epsilon = Cmu^0.75 k^1.5 / L)", 0.1});
+  o.declare(
+      {"length_scale", "inlet turbulence length scale L in m (epsilon = Cmu^0.75 k^1.5 / L)", 0.1});
   o.declare({"background_cell", "blockMesh cell size in m", 0.2});
   o.declare({"surface_level", "snappyHexMesh refinement level at the surfaces", 1LL});
 }
 
 void resolve(OptionSet& o) {
-  if (o.get<long long>("candidates") < 2) throw Error("--candidates must be at least 2 (an inlet and an outlet)");
+  if (o.get<long long>("candidates") < 2)
+    throw Error("--candidates must be at least 2 (an inlet and an outlet)");
   if (o.get<DoubleRange>("inlet_speed").min <= 0) throw Error("--inlet-speed must be positive");
   if (o.get<double>("background_cell") <= 0) throw Error("--background-cell must be positive");
   if (o.get<long long>("surface_level") < 0 || o.get<long long>("surface_level") > 4) {
     throw Error("--surface-level must be within 0..4");
   }
-  if (!o.get<std::string>("inlet").empty() && o.get<std::string>("inlet") == o.get<std::string>("outlet")) {
+  if (!o.get<std::string>("inlet").empty() &&
+      o.get<std::string>("inlet") == o.get<std::string>("outlet")) {
     throw Error("--inlet and --outlet name the same surface '" + o.get<std::string>("inlet") + "'");
   }
 }
@@ -66,14 +72,16 @@ std::array<double, 3> location_in_mesh(const OccupancyGrid& grid, double cell, d
   }
   if (best < 0) throw Error("occupancy.png has no free cell for snappyHexMesh's locationInMesh");
   int x = best % grid.width, y = best / grid.width;
-  return {(x + 0.5) * cell + 0.0123 * cell, (y + 0.5) * cell + 0.0137 * cell, 0.5 * height + 0.0111};
+  return {(x + 0.5) * cell + 0.0123 * cell, (y + 0.5) * cell + 0.0137 * cell,
+          0.5 * height + 0.0111};
 }
 
 }  // namespace
 
 CaseChoice choose_case(const fs::path& dir, const OptionSet& o, int attempt) {
   Json stl = stage_record(dir, "stl");
-  if (stl.is_null()) throw Error((dir / kEnvFileName).string() + ": no stl record; run autogdm stl first");
+  if (stl.is_null())
+    throw Error((dir / kEnvFileName).string() + ": no stl record; run autogdm stl first");
   const Json& result = stl["result"];
   double height = result["height_m"].get<double>(), cell = result["cell"].get<double>();
   struct Candidate {
@@ -81,11 +89,15 @@ CaseChoice choose_case(const fs::path& dir, const OptionSet& o, int attempt) {
     double area;
   };
   std::vector<Candidate> walls;
-  for (const Json& w : result["walls"]) walls.push_back({w["name"].get<std::string>(), w["area_m2"].get<double>()});
+  for (const Json& w : result["walls"])
+    walls.push_back({w["name"].get<std::string>(), w["area_m2"].get<double>()});
   // Largest first; equal areas in name order, so the ranking is deterministic.
-  std::stable_sort(walls.begin(), walls.end(), [](const Candidate& a, const Candidate& b) { return a.area > b.area; });
+  std::stable_sort(walls.begin(), walls.end(),
+                   [](const Candidate& a, const Candidate& b) { return a.area > b.area; });
   size_t n = std::min<size_t>(walls.size(), size_t(o.get<long long>("candidates")));
-  if (n < 2) throw Error((dir / "flow_volume.stl").string() + ": fewer than two vertical surfaces to choose from");
+  if (n < 2)
+    throw Error((dir / "flow_volume.stl").string() +
+                ": fewer than two vertical surfaces to choose from");
   std::vector<Candidate> candidates(walls.begin(), walls.begin() + long(n));
 
   uint64_t seed = uint64_t(o.get<long long>("seed"));
@@ -99,7 +111,8 @@ CaseChoice choose_case(const fs::path& dir, const OptionSet& o, int attempt) {
   std::string inlet = o.get<std::string>("inlet"), outlet = o.get<std::string>("outlet");
   for (const std::string& name : {inlet, outlet}) {
     if (!name.empty() && !known(name)) {
-      throw Error("--inlet/--outlet '" + name + "' is not a vertical surface of flow_volume.stl (wall_0 .. wall_" +
+      throw Error("--inlet/--outlet '" + name +
+                  "' is not a vertical surface of flow_volume.stl (wall_0 .. wall_" +
                   std::to_string(walls.size() - 1) + ")");
     }
   }
@@ -139,7 +152,8 @@ CaseChoice choose_case(const fs::path& dir, const OptionSet& o, int attempt) {
   // The background box starts one background cell outside the volume, on the cell lattice, so
   // refined cells line up with the walls.
   spec.box_min = {-b, -b, -b};
-  spec.box_max = {std::ceil(grid.width * cell / b - 1e-9) * b + b, std::ceil(grid.height * cell / b - 1e-9) * b + b,
+  spec.box_max = {std::ceil(grid.width * cell / b - 1e-9) * b + b,
+                  std::ceil(grid.height * cell / b - 1e-9) * b + b,
                   std::ceil(height / b - 1e-9) * b + b};
   spec.background_cell = b;
   spec.surface_level = int(o.get<long long>("surface_level"));
@@ -172,8 +186,9 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
   write_openfoam_case(choice.spec);
   write_json_file(dir / "boundaries.json", choice.boundaries);
   log.info("case/: inlet " + choice.spec.inlet + " at " + format_number(choice.spec.inlet_speed) +
-           " m/s, outlet " + choice.spec.outlet + ", " + std::to_string(choice.spec.patches.size()) +
-           " surfaces; locationInMesh (" + format_significant(choice.spec.location_in_mesh[0], 4) + ", " +
+           " m/s, outlet " + choice.spec.outlet + ", " +
+           std::to_string(choice.spec.patches.size()) + " surfaces; locationInMesh (" +
+           format_significant(choice.spec.location_in_mesh[0], 4) + ", " +
            format_significant(choice.spec.location_in_mesh[1], 4) + ", " +
            format_significant(choice.spec.location_in_mesh[2], 4) + ")");
   return choice.boundaries;
@@ -182,16 +197,17 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
 }  // namespace
 
 const Stage& case_stage() {
-  static const Stage stage{"case",
-                           "autogdm case: choose inlet and outlet and write a complete OpenFOAM case in case/",
-                           "dir",
-                           declare,
-                           resolve,
-                           [](const OptionSet&) {
-                             return std::vector<fs::path>{"flow_volume.stl", "occupancy.png"};
-                           },
-                           {"boundaries.json", "case/system/snappyHexMeshDict", "case/system/controlDict", "case/0/U"},
-                           run};
+  static const Stage stage{
+      "case",
+      "autogdm case: choose inlet and outlet and write a complete OpenFOAM case in case/",
+      "dir",
+      declare,
+      resolve,
+      [](const OptionSet&) {
+        return std::vector<fs::path>{"flow_volume.stl", "occupancy.png"};
+      },
+      {"boundaries.json", "case/system/snappyHexMeshDict", "case/system/controlDict", "case/0/U"},
+      run};
   return stage;
 }
 

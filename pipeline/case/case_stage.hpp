@@ -13,6 +13,7 @@ struct CaseChoice {
   FoamCaseSpec spec;
   Json boundaries;  // what boundaries.json records
 };
-CaseChoice choose_case(const std::filesystem::path& dir, const OptionSet& case_options, int attempt);
+CaseChoice choose_case(const std::filesystem::path& dir, const OptionSet& case_options,
+                       int attempt);
 
 }  // namespace autogdm

@@ -1,8 +1,8 @@
 #include "solve_stage.hpp"
 
 #include <algorithm>
-#include <csignal>
 #include <cmath>
+#include <csignal>
 #include <deque>
 #include <fstream>
 #include <regex>
@@ -21,7 +21,8 @@ namespace autogdm {
 namespace fs = std::filesystem;
 
 std::vector<float> resample_to_grid(const Grid3& g, const std::vector<uint8_t>& occupancy,
-                                    const std::vector<std::array<double, 3>>& centres, const std::vector<double>& volumes,
+                                    const std::vector<std::array<double, 3>>& centres,
+                                    const std::vector<double>& volumes,
                                     const std::vector<std::array<double, 3>>& velocity) {
   std::vector<double> sum(g.cells() * 3, 0.0), weight(g.cells(), 0.0);
   for (size_t c = 0; c < centres.size(); ++c) {
@@ -70,7 +71,8 @@ namespace {
 void declare(OptionSet& o) {
   o.declare({"dir", "environment folder holding case/", std::string(), true, true, false});
   o.declare({"np", "processes (decomposePar + mpirun -np N + reconstructPar when > 1)", 1LL});
-  o.declare({"solver", "simpleFoam (steady, default) or pimpleFoam (time-resolved)", std::string("simpleFoam")});
+  o.declare({"solver", "simpleFoam (steady, default) or pimpleFoam (time-resolved)",
+             std::string("simpleFoam")});
   o.declare({"iterations", "simpleFoam: most iterations", 600LL});
   o.declare({"residual", "simpleFoam: converged when every initial residual is below this", 1e-3});
   o.declare({"end_time", "pimpleFoam: simulated seconds", 10.0});
@@ -78,11 +80,13 @@ void declare(OptionSet& o) {
   o.declare({"delta_t", "pimpleFoam: first time step in seconds", 0.01});
   o.declare({"max_courant", "pimpleFoam: largest Courant number of the adjustable time step", 5.0});
   o.declare({"adjust_time_step", "pimpleFoam: adjust the time step to max_courant", true});
-  o.declare({"step_budget_s", "wall-time limit of each OpenFOAM step; the step is killed past it", 600.0});
+  o.declare({"step_budget_s", "wall-time limit of each OpenFOAM step; the step is killed past it",
+             600.0});
   o.declare({"attempts", "boundary pairs to try when the solve diverges", 3LL});
   o.declare({"export_only", "only export an existing, finished case (see --case)", false});
-  o.declare({"case", "with --export-only: the OpenFOAM case folder (default DIR/case)", std::string(), false, false,
-             false});
+  o.declare({"case",
+             "with --export-only: the OpenFOAM case folder (default DIR/cfd, else DIR/case)",
+             std::string(), false, false, false});
   o.declare({"cell", "export grid cell in m; 0 = the environment's cell", 0.0});
 }
 
@@ -97,10 +101,11 @@ void resolve(OptionSet& o) {
 }
 
 const std::map<std::string, std::string>& foam_env() {
-  static const std::map<std::string, std::string> env = {{"WM_PROJECT_DIR", "/usr/share/openfoam"},
-                                                         {"OMPI_ALLOW_RUN_AS_ROOT", "1"},
-                                                         {"OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1"},
-                                                         {"OMPI_MCA_rmaps_base_oversubscribe", "1"}};
+  static const std::map<std::string, std::string> env = {
+      {"WM_PROJECT_DIR", "/usr/share/openfoam"},
+      {"OMPI_ALLOW_RUN_AS_ROOT", "1"},
+      {"OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1"},
+      {"OMPI_MCA_rmaps_base_oversubscribe", "1"}};
   return env;
 }
 
@@ -130,12 +135,14 @@ struct Runner {
   Json steps = Json::array();
 
   // Runs one OpenFOAM step; throws a StepFailure (as an Error with the kind in front) on failure.
-  std::string run(const std::string& name, std::vector<std::string> args, const std::string& kind_on_fail) {
+  std::string run(const std::string& name, std::vector<std::string> args,
+                  const std::string& kind_on_fail) {
     fs::path log_path = logs / (name + ".log");
     fs::remove(log_path);
     ProcessResult r = run_process(args, case_dir, log_path, budget, foam_env());
     std::string text = read_text(log_path);
-    steps.push_back({{"step", name}, {"seconds", r.seconds}, {"exit_code", r.exit_code}, {"signal", r.signal}});
+    steps.push_back(
+        {{"step", name}, {"seconds", r.seconds}, {"exit_code", r.exit_code}, {"signal", r.signal}});
     log.info(name + ": " + format_significant(r.seconds, 3) + " s");
     if (r.timed_out) {
       throw StepFailure{"timed_out", name + " ran past its budget of " + format_number(budget) +
@@ -144,15 +151,18 @@ struct Runner {
     // The banner says "Floating point exception trapping enabled"; a trapped one prints the
     // handler in its stack trace.
     bool fpe = r.signal == SIGFPE || text.find("sigFpe::sigHandler") != std::string::npos;
-    bool nan = std::regex_search(text, std::regex("residual = -?nan|= nan|\\bnan\\b", std::regex::icase));
+    bool nan =
+        std::regex_search(text, std::regex("residual = -?nan|= nan|\\bnan\\b", std::regex::icase));
     if (fpe || nan) {
-      throw StepFailure{"diverged", name + " diverged (" + (fpe ? "floating point exception" : "NaN in the solution") +
+      throw StepFailure{"diverged", name + " diverged (" +
+                                        (fpe ? "floating point exception" : "NaN in the solution") +
                                         "; log: " + log_path.string() + ")"};
     }
     if (r.exit_code != 0) {
-      throw StepFailure{kind_on_fail, name + " failed with exit status " + std::to_string(r.exit_code) +
-                                          (r.signal ? " (signal " + std::to_string(r.signal) + ")" : "") +
-                                          "; last lines of " + log_path.string() + ":\n" + tail(text, 8)};
+      throw StepFailure{kind_on_fail,
+                        name + " failed with exit status " + std::to_string(r.exit_code) +
+                            (r.signal ? " (signal " + std::to_string(r.signal) + ")" : "") +
+                            "; last lines of " + log_path.string() + ":\n" + tail(text, 8)};
     }
     return text;
   }
@@ -172,7 +182,8 @@ std::string latest_time(const fs::path& case_dir) {
       name = n;
     }
   }
-  if (name.empty() || best <= 0) throw Error(case_dir.string() + ": no solution time folder (the solve wrote nothing)");
+  if (name.empty() || best <= 0)
+    throw Error(case_dir.string() + ": no solution time folder (the solve wrote nothing)");
   return name;
 }
 
@@ -197,7 +208,8 @@ double patch_flow(const std::string& text, const std::string& patch) {
   std::regex re("sum\\(" + patch + "\\) of phi = ([-+0-9.eE]+)");
   double value = 0;
   bool found = false;
-  for (auto it = std::sregex_iterator(text.begin(), text.end(), re); it != std::sregex_iterator(); ++it) {
+  for (auto it = std::sregex_iterator(text.begin(), text.end(), re); it != std::sregex_iterator();
+       ++it) {
     value = std::stod((*it)[1].str());
     found = true;
   }
@@ -214,12 +226,15 @@ struct Residuals {
 Residuals parse_residuals(const std::string& text) {
   Residuals r;
   std::regex time_re("\nTime = ([0-9.eE+-]+)");
-  for (auto it = std::sregex_iterator(text.begin(), text.end(), time_re); it != std::sregex_iterator(); ++it) ++r.iterations;
+  for (auto it = std::sregex_iterator(text.begin(), text.end(), time_re);
+       it != std::sregex_iterator(); ++it)
+    ++r.iterations;
   std::regex res_re("Initial residual = ([-+0-9.eE]+|nan)");
   // The largest initial residual of the last iteration.
   size_t last = text.rfind("\nTime = ");
   std::string tail_text = last == std::string::npos ? text : text.substr(last);
-  for (auto it = std::sregex_iterator(tail_text.begin(), tail_text.end(), res_re); it != std::sregex_iterator(); ++it) {
+  for (auto it = std::sregex_iterator(tail_text.begin(), tail_text.end(), res_re);
+       it != std::sregex_iterator(); ++it) {
     r.last_max = std::max(r.last_max, std::stod((*it)[1].str()));
   }
   r.converged = text.find("solution converged") != std::string::npos;
@@ -228,7 +243,8 @@ Residuals parse_residuals(const std::string& text) {
 
 Grid3 export_grid(const fs::path& dir, const OptionSet& o, OccupancyGrid& plan, double& height) {
   Json envgen = stage_record(dir, "envgen");
-  if (envgen.is_null()) throw Error((dir / kEnvFileName).string() + ": no envgen record (grid and height)");
+  if (envgen.is_null())
+    throw Error((dir / kEnvFileName).string() + ": no envgen record (grid and height)");
   const Json& grid = envgen["result"]["grid"];
   double cell = grid["cell"].get<double>();
   height = grid["height_m"].get<double>();
@@ -243,7 +259,8 @@ Grid3 export_grid(const fs::path& dir, const OptionSet& o, OccupancyGrid& plan, 
 }
 
 // Extruded occupancy on the export grid, with the free cells along the outlet surface marked.
-std::vector<uint8_t> export_occupancy(const Grid3& g, const OccupancyGrid& plan, double plan_cell, const Json& outlet) {
+std::vector<uint8_t> export_occupancy(const Grid3& g, const OccupancyGrid& plan, double plan_cell,
+                                      const Json& outlet) {
   std::vector<uint8_t> occ(g.cells(), kCellSolid);
   for (int k = 0; k < g.nz; ++k)
     for (int j = 0; j < g.ny; ++j)
@@ -253,7 +270,8 @@ std::vector<uint8_t> export_occupancy(const Grid3& g, const OccupancyGrid& plan,
         if (plan.is_free(pi, pj)) occ[g.index(i, j, k)] = kCellFree;
       }
   if (outlet.is_object()) {
-    double x0 = outlet["from"][0], y0 = outlet["from"][1], x1 = outlet["to"][0], y1 = outlet["to"][1];
+    double x0 = outlet["from"][0], y0 = outlet["from"][1], x1 = outlet["to"][0],
+           y1 = outlet["to"][1];
     double nx = outlet["outward_normal"][0], ny = outlet["outward_normal"][1];
     double length = std::hypot(x1 - x0, y1 - y0);
     int samples = std::max(1, int(std::ceil(length / (0.5 * g.cell))));
@@ -292,17 +310,22 @@ Json export_wind(const fs::path& dir, const fs::path& case_dir, const OptionSet&
   meta.grid = g;
   meta.occupancy = export_occupancy(g, plan, plan_cell, find_wall(dir, outlet));
   Json env = read_json_file(dir / kEnvFileName);
-  meta.provenance = {{"environment", env.value("stages", Json::object())},
-                     {"boundaries", boundaries},
-                     {"solve", o.to_json()},
-                     {"solver", {{"name", "OpenFOAM"}, {"version", "v1912"}, {"application", o.get<std::string>("solver")}}},
-                     {"tool", {{"name", "autogdm"}, {"version", kAutogdmVersion}}}};
+  meta.provenance = {
+      {"environment", env.value("stages", Json::object())},
+      {"boundaries", boundaries},
+      {"solve", o.to_json()},
+      {"solver",
+       {{"name", "OpenFOAM"}, {"version", "v1912"}, {"application", o.get<std::string>("solver")}}},
+      {"tool", {{"name", "autogdm"}, {"version", kAutogdmVersion}}}};
   std::vector<std::string> times = time_folders(case_dir);
-  if (o.get<std::string>("solver") == "simpleFoam" || o.get<bool>("export_only")) times = {latest_time(case_dir)};
+  if (o.get<std::string>("solver") == "simpleFoam" || o.get<bool>("export_only"))
+    times = {latest_time(case_dir)};
   if (times.empty()) throw Error(case_dir.string() + ": no solution time folder to export");
   std::string last = times.back();
-  runner.run("writeCellCentres", {"postProcess", "-func", "writeCellCentres", "-time", last}, "failed");
-  runner.run("writeCellVolumes", {"postProcess", "-func", "writeCellVolumes", "-time", last}, "failed");
+  runner.run("writeCellCentres", {"postProcess", "-func", "writeCellCentres", "-time", last},
+             "failed");
+  runner.run("writeCellVolumes", {"postProcess", "-func", "writeCellVolumes", "-time", last},
+             "failed");
   auto centres = read_foam_vectors(case_dir / last / "C");
   auto volumes = read_foam_scalars(case_dir / last / "V", centres.size());
   FieldWriter writer(dir / "wind.h5", meta);
@@ -310,19 +333,21 @@ Json export_wind(const fs::path& dir, const fs::path& case_dir, const OptionSet&
   for (const std::string& t : times) {
     auto velocity = read_foam_vectors(case_dir / t / "U", centres.size());
     if (velocity.size() != centres.size()) {
-      throw Error((case_dir / t / "U").string() + ": " + std::to_string(velocity.size()) + " values for " +
-                  std::to_string(centres.size()) + " cells");
+      throw Error((case_dir / t / "U").string() + ": " + std::to_string(velocity.size()) +
+                  " values for " + std::to_string(centres.size()) + " cells");
     }
     std::vector<float> frame = resample_to_grid(g, meta.occupancy, centres, volumes, velocity);
     for (size_t c = 0; c < g.cells(); ++c) {
-      max_speed = std::max(max_speed, std::hypot(double(frame[3 * c]), double(frame[3 * c + 1]), double(frame[3 * c + 2])));
+      max_speed = std::max(max_speed, std::hypot(double(frame[3 * c]), double(frame[3 * c + 1]),
+                                                 double(frame[3 * c + 2])));
     }
     writer.append_frame(times.size() == 1 ? 0.0 : std::stod(t), frame);
   }
   writer.finish();
-  log.info("wind.h5: " + std::to_string(g.nx) + " x " + std::to_string(g.ny) + " x " + std::to_string(g.nz) +
-           " cells of " + format_number(g.cell) + " m from " + std::to_string(centres.size()) + " CFD cells, " +
-           std::to_string(times.size()) + " frame(s), largest speed " + format_significant(max_speed, 3) + " m/s");
+  log.info("wind.h5: " + std::to_string(g.nx) + " x " + std::to_string(g.ny) + " x " +
+           std::to_string(g.nz) + " cells of " + format_number(g.cell) + " m from " +
+           std::to_string(centres.size()) + " CFD cells, " + std::to_string(times.size()) +
+           " frame(s), largest speed " + format_significant(max_speed, 3) + " m/s");
   return {{"cfd_cells", centres.size()}, {"frames", times.size()}, {"max_speed", max_speed}};
 }
 
@@ -334,12 +359,16 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
     write_json_file(dir / "status.json", status);
   };
   double budget = o.get<double>("step_budget_s");
-  fs::path case_dir = o.get<std::string>("case").empty() ? dir / "case" : fs::path(o.get<std::string>("case"));
+  fs::path case_dir =
+      o.get<std::string>("case").empty() ? dir / "case" : fs::path(o.get<std::string>("case"));
   fs::remove(dir / "wind.h5");  // a failed solve must not leave an old flow behind
 
   if (o.get<bool>("export_only")) {
+    // By default the solve stage's own finished copy, else case/.
+    if (o.get<std::string>("case").empty() && fs::exists(dir / "cfd")) case_dir = dir / "cfd";
     Runner runner{case_dir, logs, budget, log};
-    Json boundaries = fs::exists(dir / "boundaries.json") ? read_json_file(dir / "boundaries.json") : Json::object();
+    Json boundaries = fs::exists(dir / "boundaries.json") ? read_json_file(dir / "boundaries.json")
+                                                          : Json::object();
     Json result = export_wind(dir, case_dir, o, runner, boundaries, log);
     status["attempts"].push_back({{"outcome", "exported"}, {"steps", runner.steps}});
     write_status("exported");
@@ -347,7 +376,8 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
   }
 
   Json case_record = stage_record(dir, "case");
-  if (case_record.is_null()) throw Error((dir / kEnvFileName).string() + ": no case record; run autogdm case first");
+  if (case_record.is_null())
+    throw Error((dir / kEnvFileName).string() + ": no case record; run autogdm case first");
   OptionSet case_options("case");
   case_stage().declare(case_options);
   case_options.set("dir", dir.string(), OptionSource::kCommandLine);
@@ -355,8 +385,12 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
   long long attempts = o.get<long long>("attempts");
   std::string last_reason;
   for (int attempt = 0; attempt < attempts; ++attempt) {
+    // The solve works on its own copy, cfd/, so case/ stays as the case stage wrote it (and as a
+    // user may have edited it); a retry writes the copy for another boundary pair.
     CaseChoice choice = choose_case(dir, case_options, attempt);
     FoamCaseSpec& spec = choice.spec;
+    fs::path work = dir / "cfd";
+    spec.case_dir = work;
     spec.solver = o.get<std::string>("solver");
     spec.iterations = int(o.get<long long>("iterations"));
     spec.residual = o.get<double>("residual");
@@ -365,27 +399,34 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
     spec.delta_t = o.get<double>("delta_t");
     spec.max_courant = o.get<bool>("adjust_time_step") ? o.get<double>("max_courant") : 1e9;
     spec.processors = int(o.get<long long>("np"));
-    fs::remove_all(case_dir);
-    write_openfoam_case(spec);
-    if (!o.get<bool>("adjust_time_step")) {
-      // A fixed step: drop the adjustable-step entries.
-      std::string control = read_text(case_dir / "system" / "controlDict");
-      control = std::regex_replace(control, std::regex("adjustTimeStep  yes;"), "adjustTimeStep  no;");
-      write_file_atomic(case_dir / "system" / "controlDict", control);
+    fs::remove_all(work);
+    if (attempt == 0) {
+      fs::copy(case_dir, work, fs::copy_options::recursive);
+      write_solver_dictionaries(spec);
+    } else {
+      write_openfoam_case(spec);
     }
-    write_json_file(dir / "boundaries.json", choice.boundaries);
-    Json record = {{"attempt", attempt + 1}, {"inlet", spec.inlet}, {"outlet", spec.outlet},
+    if (!o.get<bool>("adjust_time_step")) {
+      std::string control = read_text(work / "system" / "controlDict");
+      control =
+          std::regex_replace(control, std::regex("adjustTimeStep  yes;"), "adjustTimeStep  no;");
+      write_file_atomic(work / "system" / "controlDict", control);
+    }
+    Json record = {{"attempt", attempt + 1},
+                   {"inlet", spec.inlet},
+                   {"outlet", spec.outlet},
                    {"inlet_speed", spec.inlet_speed}};
-    log.info("attempt " + std::to_string(attempt + 1) + " of " + std::to_string(attempts) + ": inlet " + spec.inlet +
-             ", outlet " + spec.outlet);
-    Runner runner{case_dir, logs, budget, log};
+    log.info("attempt " + std::to_string(attempt + 1) + " of " + std::to_string(attempts) +
+             ": inlet " + spec.inlet + ", outlet " + spec.outlet);
+    Runner runner{work, logs, budget, log};
     try {
       runner.run("blockMesh", {"blockMesh"}, "mesh_failed");
       runner.run("surfaceFeatureExtract", {"surfaceFeatureExtract"}, "mesh_failed");
       runner.run("snappyHexMesh", {"snappyHexMesh", "-overwrite"}, "mesh_failed");
       std::string check = runner.run("checkMesh", {"checkMesh"}, "mesh_failed");
       if (check.find("Mesh OK.") == std::string::npos) {
-        throw StepFailure{"mesh_failed", "checkMesh did not report the mesh OK (log: " + (logs / "checkMesh.log").string() + ")"};
+        throw StepFailure{"mesh_failed", "checkMesh did not report the mesh OK (log: " +
+                                             (logs / "checkMesh.log").string() + ")"};
       }
       std::smatch cells;
       std::regex_search(check, cells, std::regex("cells:\\s+([0-9]+)"));
@@ -393,9 +434,11 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
       std::string solver_log;
       if (spec.processors > 1) {
         runner.run("decomposePar", {"decomposePar", "-force"}, "failed");
-        solver_log = runner.run(spec.solver, {"mpirun", "-np", std::to_string(spec.processors), spec.solver, "-parallel"},
-                                "failed");
-        runner.run("reconstructPar", {"reconstructPar", spec.solver == "simpleFoam" ? "-latestTime" : "-newTimes"},
+        solver_log = runner.run(
+            spec.solver,
+            {"mpirun", "-np", std::to_string(spec.processors), spec.solver, "-parallel"}, "failed");
+        runner.run("reconstructPar",
+                   {"reconstructPar", spec.solver == "simpleFoam" ? "-latestTime" : "-newTimes"},
                    "failed");
       } else {
         solver_log = runner.run(spec.solver, {spec.solver}, "failed");
@@ -405,35 +448,41 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
       record["final_residual"] = residuals.last_max;
       record["converged"] = residuals.converged;
       if (residuals.last_max > 1e2) {
-        throw StepFailure{"diverged", spec.solver + " diverged: residuals grew to " + format_significant(residuals.last_max, 3)};
+        throw StepFailure{"diverged", spec.solver + " diverged: residuals grew to " +
+                                          format_significant(residuals.last_max, 3)};
       }
-      std::string last = latest_time(case_dir);
-      std::string in = runner.run("flowRateInlet", {"postProcess", "-func", "flowRatePatch(name=" + spec.inlet + ")",
-                                                    "-time", last},
-                                  "failed");
-      std::string out = runner.run("flowRateOutlet", {"postProcess", "-func", "flowRatePatch(name=" + spec.outlet + ")",
-                                                      "-time", last},
-                                   "failed");
+      std::string last = latest_time(work);
+      std::string in = runner.run(
+          "flowRateInlet",
+          {"postProcess", "-func", "flowRatePatch(name=" + spec.inlet + ")", "-time", last},
+          "failed");
+      std::string out = runner.run(
+          "flowRateOutlet",
+          {"postProcess", "-func", "flowRatePatch(name=" + spec.outlet + ")", "-time", last},
+          "failed");
       double q_in = patch_flow(in, spec.inlet), q_out = patch_flow(out, spec.outlet);
       double area = choice.boundaries["inlet_area_m2"].get<double>();
       record["inlet_flow_m3_per_s"] = q_in;
       record["outlet_flow_m3_per_s"] = q_out;
       record["mean_inlet_normal_speed"] = area > 0 ? -q_in / area : 0;
-      Json exported = export_wind(dir, case_dir, o, runner, choice.boundaries, log);
+      Json exported = export_wind(dir, work, o, runner, choice.boundaries, log);
       double max_speed = exported["max_speed"].get<double>();
       if (!std::isfinite(max_speed) || max_speed > 20 * spec.inlet_speed) {
         fs::remove(dir / "wind.h5");
-        throw StepFailure{"diverged", "the exported flow reaches " + format_significant(max_speed, 3) +
-                                          " m/s, far above the inlet speed " + format_number(spec.inlet_speed) + " m/s"};
+        throw StepFailure{"diverged", "the exported flow reaches " +
+                                          format_significant(max_speed, 3) +
+                                          " m/s, far above the inlet speed " +
+                                          format_number(spec.inlet_speed) + " m/s"};
       }
       record["outcome"] = "solved";
       record["steps"] = runner.steps;
       record["export"] = exported;
       status["attempts"].push_back(record);
       write_status("solved");
-      log.info("flow in " + format_significant(-q_in, 4) + " m^3/s, out " + format_significant(q_out, 4) +
-               " m^3/s; mean inlet speed " + format_significant(record["mean_inlet_normal_speed"].get<double>(), 4) +
-               " m/s; " + std::to_string(residuals.iterations) + " iterations" +
+      log.info("flow in " + format_significant(-q_in, 4) + " m^3/s, out " +
+               format_significant(q_out, 4) + " m^3/s; mean inlet speed " +
+               format_significant(record["mean_inlet_normal_speed"].get<double>(), 4) + " m/s; " +
+               std::to_string(residuals.iterations) + " iterations" +
                (residuals.converged ? " (converged)" : " (stopped at --iterations)"));
       Json result = record;
       result.erase("steps");
@@ -445,8 +494,10 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
       status["attempts"].push_back(record);
       write_status(failure.kind);
       last_reason = failure.kind + ": " + failure.reason;
-      log.warn("attempt " + std::to_string(attempt + 1) + " " + failure.kind + ": " + failure.reason);
-      if (failure.kind != "diverged") break;  // another boundary pair fixes divergence, not a broken mesh
+      log.warn("attempt " + std::to_string(attempt + 1) + " " + failure.kind + ": " +
+               failure.reason);
+      if (failure.kind != "diverged")
+        break;  // another boundary pair fixes divergence, not a broken mesh
     }
   }
   throw Error("solve failed (" + (dir / "status.json").string() + "): " + last_reason);
@@ -455,18 +506,19 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
 }  // namespace
 
 const Stage& solve_stage() {
-  static const Stage stage{"solve",
-                           "autogdm solve: mesh and solve the OpenFOAM case, export the flow to wind.h5",
-                           "dir",
-                           declare,
-                           resolve,
-                           [](const OptionSet& o) {
-                             if (o.get<bool>("export_only")) return std::vector<fs::path>{};
-                             return std::vector<fs::path>{"case/system/snappyHexMeshDict", "case/0/U",
-                                                          "boundaries.json"};
-                           },
-                           {"wind.h5", "wind.xdmf", "status.json"},
-                           run};
+  static const Stage stage{
+      "solve",
+      "autogdm solve: mesh and solve the OpenFOAM case, export the flow to wind.h5",
+      "dir",
+      declare,
+      resolve,
+      [](const OptionSet& o) {
+        if (o.get<bool>("export_only")) return std::vector<fs::path>{};
+        return std::vector<fs::path>{"case/system/snappyHexMeshDict", "case/system/controlDict",
+                                     "case/0/U", "boundaries.json"};
+      },
+      {"wind.h5", "wind.xdmf", "status.json"},
+      run};
   return stage;
 }
 

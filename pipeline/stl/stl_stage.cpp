@@ -103,7 +103,9 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
 
   Json walls = Json::array();
   for (const WallSegment& w : flow.volume.walls) {
-    double length = std::hypot(double(w.to.x - w.from.x), double(w.to.y - w.from.y)) * cell;
+    // Walls run along the axes: the length is a whole number of cells.
+    double length =
+        lattice_to_metres(std::abs(w.to.x - w.from.x) + std::abs(w.to.y - w.from.y), cell);
     // Outward normal: to the right of from -> to.
     double nx = double(w.to.y - w.from.y), ny = -double(w.to.x - w.from.x);
     double norm = std::hypot(nx, ny);

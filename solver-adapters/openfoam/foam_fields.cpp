@@ -14,7 +14,9 @@ class Cursor {
  public:
   Cursor(const std::string& text, const std::filesystem::path& path) : t_(text), path_(path) {}
   void skip() {
-    while (p_ < t_.size() && (std::isspace(static_cast<unsigned char>(t_[p_])) || t_[p_] == '(' || t_[p_] == ')')) ++p_;
+    while (p_ < t_.size() &&
+           (std::isspace(static_cast<unsigned char>(t_[p_])) || t_[p_] == '(' || t_[p_] == ')'))
+      ++p_;
   }
   double number() {
     skip();
@@ -76,7 +78,8 @@ std::vector<std::array<double, N>> read_field(const std::filesystem::path& path,
 
 }  // namespace
 
-std::vector<std::array<double, 3>> read_foam_vectors(const std::filesystem::path& path, size_t cells) {
+std::vector<std::array<double, 3>> read_foam_vectors(const std::filesystem::path& path,
+                                                     size_t cells) {
   return read_field<3>(path, cells);
 }
 

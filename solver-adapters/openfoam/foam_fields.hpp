@@ -8,7 +8,8 @@ namespace autogdm {
 
 // The internalField of an ASCII OpenFOAM field file (volScalarField or volVectorField), uniform or
 // nonuniform; `cells` gives the length of a uniform field. Throws naming the file on bad input.
-std::vector<std::array<double, 3>> read_foam_vectors(const std::filesystem::path& path, size_t cells = 0);
+std::vector<std::array<double, 3>> read_foam_vectors(const std::filesystem::path& path,
+                                                     size_t cells = 0);
 std::vector<double> read_foam_scalars(const std::filesystem::path& path, size_t cells = 0);
 
 }  // namespace autogdm

@@ -10,19 +10,25 @@ namespace autogdm {
 namespace fs = std::filesystem;
 namespace {
 
-std::string header(const std::string& cls, const std::string& object, const std::string& location = "") {
-  std::string h = "/*--------------------------------*- C++ -*----------------------------------*\\\n"
-                  "  Written by autogdm for OpenFOAM v1912\n"
-                  "\\*---------------------------------------------------------------------------*/\n"
-                  "FoamFile\n{\n    version     2.0;\n    format      ascii;\n    class       " +
-                  cls + ";\n";
+std::string header(const std::string& cls, const std::string& object,
+                   const std::string& location = "") {
+  std::string h =
+      "/*--------------------------------*- C++ -*----------------------------------*\\\n"
+      "  Written by autogdm for OpenFOAM v1912\n"
+      "\\*---------------------------------------------------------------------------*/\n"
+      "FoamFile\n{\n    version     2.0;\n    format      ascii;\n    class       " +
+      cls + ";\n";
   if (!location.empty()) h += "    location    \"" + location + "\";\n";
   h += "    object      " + object + ";\n}\n\n";
   return h;
 }
 
-std::string n(double v) { return format_number(v); }
-std::string vec(const std::array<double, 3>& v) { return "(" + n(v[0]) + " " + n(v[1]) + " " + n(v[2]) + ")"; }
+std::string n(double v) {
+  return format_number(v);
+}
+std::string vec(const std::array<double, 3>& v) {
+  return "(" + n(v[0]) + " " + n(v[1]) + " " + n(v[2]) + ")";
+}
 
 void put(const fs::path& path, const std::string& text) {
   fs::create_directories(path.parent_path());
@@ -32,7 +38,8 @@ void put(const fs::path& path, const std::string& text) {
 std::string block_mesh(const FoamCaseSpec& s) {
   const auto &a = s.box_min, &b = s.box_max;
   int cells[3];
-  for (int k = 0; k < 3; ++k) cells[k] = std::max(1, int(std::lround((b[k] - a[k]) / s.background_cell)));
+  for (int k = 0; k < 3; ++k)
+    cells[k] = std::max(1, int(std::lround((b[k] - a[k]) / s.background_cell)));
   std::string t = header("dictionary", "blockMeshDict", "system");
   t += "convertToMeters 1;\n\nvertices\n(\n";
   for (int z = 0; z < 2; ++z) {
@@ -42,51 +49,62 @@ std::string block_mesh(const FoamCaseSpec& s) {
     t += "    (" + n(b[0]) + " " + n(b[1]) + " " + n(zz) + ")\n";
     t += "    (" + n(a[0]) + " " + n(b[1]) + " " + n(zz) + ")\n";
   }
-  t += ");\n\nblocks\n(\n    hex (0 1 2 3 4 5 6 7) (" + std::to_string(cells[0]) + " " + std::to_string(cells[1]) +
-       " " + std::to_string(cells[2]) + ") simpleGrading (1 1 1)\n);\n\nedges ();\n\n";
+  t += ");\n\nblocks\n(\n    hex (0 1 2 3 4 5 6 7) (" + std::to_string(cells[0]) + " " +
+       std::to_string(cells[1]) + " " + std::to_string(cells[2]) +
+       ") simpleGrading (1 1 1)\n);\n\nedges ();\n\n";
   t += "boundary\n(\n    background\n    {\n        type patch;\n        faces\n        (\n"
-       "            (3 7 6 2) (0 4 7 3) (2 6 5 1) (1 5 4 0) (0 3 2 1) (4 5 6 7)\n        );\n    }\n);\n";
+       "            (3 7 6 2) (0 4 7 3) (2 6 5 1) (1 5 4 0) (0 3 2 1) (4 5 6 7)\n        );\n    "
+       "}\n);\n";
   return t;
 }
 
 std::string snappy(const FoamCaseSpec& s) {
   std::string stl = s.stl.filename().string();
   std::string base = s.stl.stem().string();
-  std::string level = "(" + std::to_string(s.surface_level) + " " + std::to_string(s.surface_level) + ")";
+  std::string level =
+      "(" + std::to_string(s.surface_level) + " " + std::to_string(s.surface_level) + ")";
   std::string t = header("dictionary", "snappyHexMeshDict", "system");
   t += "castellatedMesh true;\nsnap            true;\naddLayers       false;\n\n";
-  t += "geometry\n{\n    " + stl + "\n    {\n        type triSurfaceMesh;\n        name flow;\n        regions\n        {\n";
+  t += "geometry\n{\n    " + stl +
+       "\n    {\n        type triSurfaceMesh;\n        name flow;\n        regions\n        {\n";
   for (const std::string& p : s.patches) t += "            " + p + " { name " + p + "; }\n";
   t += "        }\n    }\n}\n\n";
   t += "castellatedMeshControls\n{\n    maxLocalCells 2000000;\n    maxGlobalCells 4000000;\n"
        "    minRefinementCells 0;\n    maxLoadUnbalance 0.10;\n    nCellsBetweenLevels 2;\n";
-  t += "    features\n    (\n        { file \"" + base + ".eMesh\"; level " + std::to_string(s.surface_level) +
-       "; }\n    );\n";
+  t += "    features\n    (\n        { file \"" + base + ".eMesh\"; level " +
+       std::to_string(s.surface_level) + "; }\n    );\n";
   t += "    refinementSurfaces\n    {\n        flow\n        {\n            level " + level +
        ";\n            patchInfo { type wall; }\n            regions\n            {\n";
   for (const std::string& p : s.patches) {
     bool open = p == s.inlet || p == s.outlet;
-    t += "                " + p + " { level " + level + "; patchInfo { type " + (open ? "patch" : "wall") + "; } }\n";
+    t += "                " + p + " { level " + level + "; patchInfo { type " +
+         (open ? "patch" : "wall") + "; } }\n";
   }
   t += "            }\n        }\n    }\n    resolveFeatureAngle 80;\n    refinementRegions {}\n";
-  t += "    locationInMesh " + vec(s.location_in_mesh) + ";\n    allowFreeStandingZoneFaces true;\n}\n\n";
-  t += "snapControls\n{\n    nSmoothPatch 3;\n    tolerance 2.0;\n    nSolveIter 30;\n    nRelaxIter 5;\n"
+  t += "    locationInMesh " + vec(s.location_in_mesh) +
+       ";\n    allowFreeStandingZoneFaces true;\n}\n\n";
+  t += "snapControls\n{\n    nSmoothPatch 3;\n    tolerance 2.0;\n    nSolveIter 30;\n    "
+       "nRelaxIter 5;\n"
        "    nFeatureSnapIter 10;\n    implicitFeatureSnap false;\n    explicitFeatureSnap true;\n"
        "    multiRegionFeatureSnap false;\n}\n\n";
   t += "addLayersControls\n{\n    relativeSizes true;\n    layers {}\n    expansionRatio 1.0;\n"
        "    finalLayerThickness 0.3;\n    minThickness 0.1;\n    nGrow 0;\n    featureAngle 60;\n"
-       "    nRelaxIter 3;\n    nSmoothSurfaceNormals 1;\n    nSmoothNormals 3;\n    nSmoothThickness 10;\n"
-       "    maxFaceThicknessRatio 0.5;\n    maxThicknessToMedialRatio 0.3;\n    minMedialAxisAngle 90;\n"
+       "    nRelaxIter 3;\n    nSmoothSurfaceNormals 1;\n    nSmoothNormals 3;\n    "
+       "nSmoothThickness 10;\n"
+       "    maxFaceThicknessRatio 0.5;\n    maxThicknessToMedialRatio 0.3;\n    minMedialAxisAngle "
+       "90;\n"
        "    nBufferCellsNoExtrude 0;\n    nLayerIter 50;\n}\n\n";
-  t += "meshQualityControls\n{\n    #includeEtc \"caseDicts/meshQualityDict\"\n    nSmoothScale 4;\n"
-       "    errorReduction 0.75;\n}\n\nmergeTolerance 1e-6;\n";
+  t +=
+      "meshQualityControls\n{\n    #includeEtc \"caseDicts/meshQualityDict\"\n    nSmoothScale 4;\n"
+      "    errorReduction 0.75;\n}\n\nmergeTolerance 1e-6;\n";
   return t;
 }
 
 std::string feature_extract(const FoamCaseSpec& s) {
   std::string t = header("dictionary", "surfaceFeatureExtractDict", "system");
   t += s.stl.filename().string() +
-       "\n{\n    extractionMethod extractFromSurface;\n    extractFromSurfaceCoeffs { includedAngle 120; }\n"
+       "\n{\n    extractionMethod extractFromSurface;\n    extractFromSurfaceCoeffs { "
+       "includedAngle 120; }\n"
        "    subsetFeatures { nonManifoldEdges no; openEdges yes; }\n    writeObj no;\n}\n";
   return t;
 }
@@ -95,7 +113,8 @@ std::string field(const std::string& cls, const std::string& object, const std::
                   const std::string& internal, const std::string& walls, const std::string& inlet,
                   const std::string& outlet, const FoamCaseSpec& s) {
   std::string t = header(cls, object, "0");
-  t += "dimensions      " + dimensions + ";\n\ninternalField   " + internal + ";\n\nboundaryField\n{\n";
+  t += "dimensions      " + dimensions + ";\n\ninternalField   " + internal +
+       ";\n\nboundaryField\n{\n";
   t += "    \".*\"\n    {\n        " + walls + "\n    }\n";
   t += "    " + s.inlet + "\n    {\n        " + inlet + "\n    }\n";
   t += "    " + s.outlet + "\n    {\n        " + outlet + "\n    }\n}\n";
@@ -113,16 +132,20 @@ void write_solver_dictionaries(const FoamCaseSpec& s) {
   fs::path sys = s.case_dir / "system";
   bool steady = s.solver == "simpleFoam";
   std::string c = header("dictionary", "controlDict", "system");
-  c += "application     " + s.solver + ";\nstartFrom       latestTime;\nstartTime       0;\nstopAt          endTime;\n";
+  c += "application     " + s.solver +
+       ";\nstartFrom       latestTime;\nstartTime       0;\nstopAt          endTime;\n";
   if (steady) {
-    c += "endTime         " + std::to_string(s.iterations) + ";\ndeltaT          1;\nwriteControl    timeStep;\n"
-         "writeInterval   " + std::to_string(s.iterations) + ";\n";
+    c += "endTime         " + std::to_string(s.iterations) +
+         ";\ndeltaT          1;\nwriteControl    timeStep;\n"
+         "writeInterval   " +
+         std::to_string(s.iterations) + ";\n";
   } else {
     c += "endTime         " + n(s.end_time) + ";\ndeltaT          " + n(s.delta_t) +
          ";\nwriteControl    adjustableRunTime;\nwriteInterval   " + n(s.write_interval) +
          ";\nadjustTimeStep  yes;\nmaxCo           " + n(s.max_courant) + ";\nmaxDeltaT       1;\n";
   }
-  c += "purgeWrite      0;\nwriteFormat     ascii;\nwritePrecision  8;\nwriteCompression off;\ntimeFormat      general;\n"
+  c += "purgeWrite      0;\nwriteFormat     ascii;\nwritePrecision  8;\nwriteCompression "
+       "off;\ntimeFormat      general;\n"
        "timePrecision   8;\nrunTimeModifiable false;\n";
   put(sys / "controlDict", c);
 
@@ -130,72 +153,96 @@ void write_solver_dictionaries(const FoamCaseSpec& s) {
   schemes += std::string("ddtSchemes { default ") + (steady ? "steadyState" : "Euler") + "; }\n";
   schemes += "gradSchemes { default Gauss linear; grad(U) cellLimited Gauss linear 1; }\n";
   std::string bounded = steady ? "bounded " : "";  // steady convection needs the bounded form
-  schemes += "divSchemes\n{\n    default none;\n    div(phi,U) " + bounded + "Gauss linearUpwind grad(U);\n"
-             "    div(phi,k) " + bounded + "Gauss upwind;\n    div(phi,epsilon) " + bounded + "Gauss upwind;\n"
+  schemes += "divSchemes\n{\n    default none;\n    div(phi,U) " + bounded +
+             "Gauss linearUpwind grad(U);\n"
+             "    div(phi,k) " +
+             bounded + "Gauss upwind;\n    div(phi,epsilon) " + bounded +
+             "Gauss upwind;\n"
              "    div((nuEff*dev2(T(grad(U))))) Gauss linear;\n}\n";
-  schemes += "laplacianSchemes { default Gauss linear limited corrected 0.5; }\n"
-             "interpolationSchemes { default linear; }\nsnGradSchemes { default limited corrected 0.5; }\n"
-             "wallDist { method meshWave; }\n";
+  schemes +=
+      "laplacianSchemes { default Gauss linear limited corrected 0.5; }\n"
+      "interpolationSchemes { default linear; }\nsnGradSchemes { default limited corrected 0.5; }\n"
+      "wallDist { method meshWave; }\n";
   put(sys / "fvSchemes", schemes);
 
   std::string solution = header("dictionary", "fvSolution", "system");
-  solution += "solvers\n{\n    p { solver GAMG; smoother GaussSeidel; tolerance 1e-7; relTol 0.05; }\n"
-              "    pFinal { $p; relTol 0; }\n"
-              "    \"(U|k|epsilon)\" { solver smoothSolver; smoother symGaussSeidel; tolerance 1e-7; relTol 0.1; }\n"
-              "    \"(U|k|epsilon)Final\" { $U; relTol 0; }\n}\n";
+  solution +=
+      "solvers\n{\n    p { solver GAMG; smoother GaussSeidel; tolerance 1e-7; relTol 0.05; }\n"
+      "    pFinal { $p; relTol 0; }\n"
+      "    \"(U|k|epsilon)\" { solver smoothSolver; smoother symGaussSeidel; tolerance 1e-7; "
+      "relTol 0.1; }\n"
+      "    \"(U|k|epsilon)Final\" { $U; relTol 0; }\n}\n";
   if (steady) {
-    solution += "SIMPLE\n{\n    nNonOrthogonalCorrectors 0;\n    consistent yes;\n    residualControl\n    {\n"
-                "        p " + n(s.residual) + ";\n        U " + n(s.residual) + ";\n        \"(k|epsilon)\" " +
-                n(s.residual) + ";\n    }\n}\n";
+    solution +=
+        "SIMPLE\n{\n    nNonOrthogonalCorrectors 0;\n    consistent yes;\n    residualControl\n    "
+        "{\n"
+        "        p " +
+        n(s.residual) + ";\n        U " + n(s.residual) + ";\n        \"(k|epsilon)\" " +
+        n(s.residual) + ";\n    }\n}\n";
     solution += "relaxationFactors\n{\n    equations { U 0.9; \".*\" 0.7; }\n}\n";
   } else {
-    solution += "PIMPLE\n{\n    nOuterCorrectors 1;\n    nCorrectors 2;\n    nNonOrthogonalCorrectors 0;\n}\n";
+    solution +=
+        "PIMPLE\n{\n    nOuterCorrectors 1;\n    nCorrectors 2;\n    nNonOrthogonalCorrectors "
+        "0;\n}\n";
   }
   put(sys / "fvSolution", solution);
 
   std::string decompose = header("dictionary", "decomposeParDict", "system");
   decompose += "numberOfSubdomains " + std::to_string(std::max(1, s.processors)) +
-               ";\nmethod simple;\nsimpleCoeffs\n{\n    n (" + std::to_string(std::max(1, s.processors)) +
-               " 1 1);\n    delta 0.001;\n}\n";
+               ";\nmethod simple;\nsimpleCoeffs\n{\n    n (" +
+               std::to_string(std::max(1, s.processors)) + " 1 1);\n    delta 0.001;\n}\n";
   put(sys / "decomposeParDict", decompose);
 }
 
 void write_openfoam_case(const FoamCaseSpec& s) {
-  if (s.inlet == s.outlet) throw Error("inlet and outlet must be different surfaces, both are " + s.inlet);
+  if (s.inlet == s.outlet)
+    throw Error("inlet and outlet must be different surfaces, both are " + s.inlet);
   fs::path dir = s.case_dir;
   fs::create_directories(dir / "constant" / "triSurface");
-  fs::copy_file(s.stl, dir / "constant" / "triSurface" / s.stl.filename(), fs::copy_options::overwrite_existing);
+  fs::copy_file(s.stl, dir / "constant" / "triSurface" / s.stl.filename(),
+                fs::copy_options::overwrite_existing);
   put(dir / "system" / "blockMeshDict", block_mesh(s));
   put(dir / "system" / "snappyHexMeshDict", snappy(s));
   put(dir / "system" / "surfaceFeatureExtractDict", feature_extract(s));
   write_solver_dictionaries(s);
   put(dir / "constant" / "transportProperties",
-      header("dictionary", "transportProperties", "constant") + "transportModel  Newtonian;\n\nnu              " +
-          n(s.nu) + ";\n");
+      header("dictionary", "transportProperties", "constant") +
+          "transportModel  Newtonian;\n\nnu              " + n(s.nu) + ";\n");
   put(dir / "constant" / "turbulenceProperties",
       header("dictionary", "turbulenceProperties", "constant") +
-          "simulationType RAS;\n\nRAS\n{\n    RASModel        kEpsilon;\n    turbulence      on;\n    printCoeffs     off;\n}\n");
+          "simulationType RAS;\n\nRAS\n{\n    RASModel        kEpsilon;\n    turbulence      on;\n "
+          "   printCoeffs     off;\n}\n");
   std::string k = n(s.k_inlet), eps = n(s.epsilon_inlet);
   // OpenFOAM's patch normals point out of the domain: a negative refValue blows air in.
-  put(dir / "0" / "U", field("volVectorField", "U", "[0 1 -1 0 0 0 0]", "uniform (0 0 0)", "type noSlip;",
-                             "type surfaceNormalFixedValue; refValue uniform " + n(-s.inlet_speed) + ";",
-                             "type inletOutlet; inletValue uniform (0 0 0); value uniform (0 0 0);", s));
-  put(dir / "0" / "p", field("volScalarField", "p", "[0 2 -2 0 0 0 0]", "uniform 0", "type zeroGradient;",
-                             "type zeroGradient;", "type fixedValue; value uniform 0;", s));
-  put(dir / "0" / "k", field("volScalarField", "k", "[0 2 -2 0 0 0 0]", "uniform " + k,
-                             "type kqRWallFunction; value uniform " + k + ";", "type fixedValue; value uniform " + k + ";",
-                             "type inletOutlet; inletValue uniform " + k + "; value uniform " + k + ";", s));
+  put(dir / "0" / "U",
+      field("volVectorField", "U", "[0 1 -1 0 0 0 0]", "uniform (0 0 0)", "type noSlip;",
+            "type surfaceNormalFixedValue; refValue uniform " + n(-s.inlet_speed) + ";",
+            "type inletOutlet; inletValue uniform (0 0 0); value uniform (0 0 0);", s));
+  put(dir / "0" / "p",
+      field("volScalarField", "p", "[0 2 -2 0 0 0 0]", "uniform 0", "type zeroGradient;",
+            "type zeroGradient;", "type fixedValue; value uniform 0;", s));
+  put(dir / "0" / "k",
+      field("volScalarField", "k", "[0 2 -2 0 0 0 0]", "uniform " + k,
+            "type kqRWallFunction; value uniform " + k + ";",
+            "type fixedValue; value uniform " + k + ";",
+            "type inletOutlet; inletValue uniform " + k + "; value uniform " + k + ";", s));
   put(dir / "0" / "epsilon",
       field("volScalarField", "epsilon", "[0 2 -3 0 0 0 0]", "uniform " + eps,
-            "type epsilonWallFunction; value uniform " + eps + ";", "type fixedValue; value uniform " + eps + ";",
+            "type epsilonWallFunction; value uniform " + eps + ";",
+            "type fixedValue; value uniform " + eps + ";",
             "type inletOutlet; inletValue uniform " + eps + "; value uniform " + eps + ";", s));
-  put(dir / "0" / "nut", field("volScalarField", "nut", "[0 2 -1 0 0 0 0]", "uniform 0",
-                               "type nutkWallFunction; value uniform 0;", "type calculated; value uniform 0;",
-                               "type calculated; value uniform 0;", s));
+  put(dir / "0" / "nut",
+      field("volScalarField", "nut", "[0 2 -1 0 0 0 0]", "uniform 0",
+            "type nutkWallFunction; value uniform 0;", "type calculated; value uniform 0;",
+            "type calculated; value uniform 0;", s));
   put(dir / "README",
       "An OpenFOAM v1912 case written by autogdm. By hand (WM_PROJECT_DIR=/usr/share/openfoam):\n"
-      "  blockMesh && surfaceFeatureExtract && snappyHexMesh -overwrite && checkMesh && " + s.solver + "\n"
-      "Inlet: " + s.inlet + " (" + n(s.inlet_speed) + " m/s in), outlet: " + s.outlet + ", all other surfaces walls.\n");
+      "  blockMesh && surfaceFeatureExtract && snappyHexMesh -overwrite && checkMesh && " +
+          s.solver +
+          "\n"
+          "Inlet: " +
+          s.inlet + " (" + n(s.inlet_speed) + " m/s in), outlet: " + s.outlet +
+          ", all other surfaces walls.\n");
 }
 
 }  // namespace autogdm

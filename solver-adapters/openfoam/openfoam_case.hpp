@@ -12,20 +12,20 @@ namespace autogdm {
 // transient pimpleFoam one. The case runs with plain OpenFOAM commands (see case/README).
 struct FoamCaseSpec {
   std::filesystem::path case_dir;
-  std::filesystem::path stl;               // flow_volume.stl with one solid per surface
-  std::vector<std::string> patches;        // every solid name in the STL
+  std::filesystem::path stl;         // flow_volume.stl with one solid per surface
+  std::vector<std::string> patches;  // every solid name in the STL
   std::string inlet, outlet;
-  double inlet_speed = 1.0;                // m/s into the domain
-  double k_inlet = 0, epsilon_inlet = 0;   // from intensity and length scale
+  double inlet_speed = 1.0;               // m/s into the domain
+  double k_inlet = 0, epsilon_inlet = 0;  // from intensity and length scale
   std::array<double, 3> box_min{}, box_max{};
   double background_cell = 0.2;
   int surface_level = 1;
   std::array<double, 3> location_in_mesh{};
   double nu = 1e-5;
   // Solver
-  std::string solver = "simpleFoam";       // or pimpleFoam
-  int iterations = 400;                    // simpleFoam
-  double residual = 1e-3;                  // simpleFoam: stop when all initial residuals are below
+  std::string solver = "simpleFoam";  // or pimpleFoam
+  int iterations = 400;               // simpleFoam
+  double residual = 1e-3;             // simpleFoam: stop when all initial residuals are below
   double end_time = 10, delta_t = 0.01, write_interval = 1, max_courant = 5;  // pimpleFoam
   int processors = 1;
 };

@@ -52,7 +52,8 @@ ProcessResult run_process(const std::vector<std::string>& args, const std::files
       if (WIFSIGNALED(status)) result.signal = WTERMSIG(status);
       break;
     }
-    double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (elapsed > timeout_s) {
       ::kill(-pid, SIGKILL);
       ::waitpid(pid, &status, 0);

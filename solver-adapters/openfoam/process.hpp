@@ -8,8 +8,8 @@
 namespace autogdm {
 
 struct ProcessResult {
-  int exit_code = -1;    // -1 when killed
-  int signal = 0;        // the signal that ended it, if any
+  int exit_code = -1;  // -1 when killed
+  int signal = 0;      // the signal that ended it, if any
   bool timed_out = false;
   double seconds = 0;
 };

@@ -113,17 +113,24 @@ TEST(Cli, LocaleOfTheUserDoesNotLeakIntoFiles) {
 TEST(Cli, RunSkipsUpToDateStagesAndRedoesChangedOnes) {
   test::TempDir dir;
   std::string e = (dir / "e").string();
-  std::ofstream(dir / "c.yaml") << "envgen:\n  seed: 3\n  preset: office\nstl:\n  binary: false\n";
+  std::ofstream(dir / "c.yaml")
+      << "envgen:\n  seed: 3\n  size: 4x3\n  rooms: 1\n  boxes: 1\n  short_walls: 0\n"
+      << "stl:\n  binary: false\ndisperse:\n  sim_time: 5\n";
   auto first = run_command("autogdm run " + e + " --config " + (dir / "c.yaml").string());
   ASSERT_EQ(first.exit_code, 0) << first.output;
-  EXPECT_TRUE(has(first.output, "[1/3] envgen: running"));
-  EXPECT_TRUE(has(first.output, "[2/3] stl: running"));
-  EXPECT_TRUE(has(first.output, "[3/3] disperse: stopped: it needs")) << first.output;
+  for (const char* stage : {"[1/5] envgen: running", "[2/5] stl: running", "[3/5] case: running",
+                            "[4/5] solve: running", "[5/5] disperse: running"}) {
+    EXPECT_TRUE(has(first.output, stage)) << stage << "\n" << first.output;
+  }
+  EXPECT_TRUE(std::filesystem::exists(dir / "e" / "gas.h5"));
   std::string stl_before = test::read_text(dir / "e" / "flow_volume.stl");
 
   auto second = run_command("autogdm run " + e + " --config " + (dir / "c.yaml").string());
-  EXPECT_TRUE(has(second.output, "[1/3] envgen: up to date, skipped")) << second.output;
-  EXPECT_TRUE(has(second.output, "[2/3] stl: up to date, skipped")) << second.output;
+  for (const char* stage :
+       {"[1/5] envgen: up to date", "[2/5] stl: up to date", "[3/5] case: up to date",
+        "[4/5] solve: up to date", "[5/5] disperse: up to date"}) {
+    EXPECT_TRUE(has(second.output, stage)) << stage << "\n" << second.output;
+  }
   // Without the config the recorded options stand.
   auto third = run_command("autogdm run " + e);
   EXPECT_TRUE(has(third.output, "envgen: up to date")) << third.output;
@@ -133,16 +140,20 @@ TEST(Cli, RunSkipsUpToDateStagesAndRedoesChangedOnes) {
   auto repaired = run_command("autogdm run " + e);
   EXPECT_TRUE(has(repaired.output, "stl: running (flow_volume.stl differs")) << repaired.output;
   EXPECT_EQ(test::read_text(dir / "e" / "flow_volume.stl"), stl_before);
+  EXPECT_TRUE(has(repaired.output, "solve: up to date")) << repaired.output;  // same bytes again
 
   // A new seed reruns envgen and, since its output changed, stl too.
-  std::ofstream(dir / "c2.yaml") << "envgen:\n  seed: 4\n  preset: office\n";
+  std::ofstream(dir / "c2.yaml")
+      << "envgen:\n  seed: 4\n  size: 4x3\n  rooms: 1\n  boxes: 1\n  short_walls: 0\n"
+      << "disperse:\n  sim_time: 5\n";
   auto changed = run_command("autogdm run " + e + " --config " + (dir / "c2.yaml").string());
   EXPECT_TRUE(has(changed.output, "envgen: running (options changed)")) << changed.output;
   EXPECT_TRUE(has(changed.output, "stl: running (inputs changed)")) << changed.output;
+  EXPECT_TRUE(has(changed.output, "solve: running (inputs changed)")) << changed.output;
   EXPECT_NE(test::read_text(dir / "e" / "flow_volume.stl"), stl_before);
 }
 
-// With a wind.h5 from elsewhere (a user's own CFD) the run goes on through disperse.
+// A wind.h5 from elsewhere (a user's own CFD) feeds the disperse stage directly.
 TEST(Cli, RunDispersesThroughABroughtWindField) {
   test::TempDir dir;
   std::string e = (dir / "e").string();
@@ -169,16 +180,13 @@ TEST(Cli, RunDispersesThroughABroughtWindField) {
     writer.append_frame(0, frame);
     writer.finish();
   }
-  auto result = run_command("autogdm run " + e + " --config " + (dir / "c.yaml").string());
+  auto result = run_command("autogdm disperse " + e + " --config " + (dir / "c.yaml").string());
   ASSERT_EQ(result.exit_code, 0) << result.output;
-  EXPECT_TRUE(has(result.output, "[1/3] envgen: up to date")) << result.output;
-  EXPECT_TRUE(has(result.output, "[3/3] disperse: running")) << result.output;
   FieldFile gas(dir / "e" / "gas.h5");
   EXPECT_EQ(gas.frame_count(), 6u);
   EXPECT_EQ(gas.meta().sources[0].position[0], 1.0);
   EXPECT_TRUE(gas.meta().provenance["environment"].contains("envgen"));
-  auto again = run_command("autogdm run " + e + " --config " + (dir / "c.yaml").string());
-  EXPECT_TRUE(has(again.output, "[3/3] disperse: up to date, skipped")) << again.output;
+  EXPECT_EQ(gas.meta().grid.nx, wind.grid.nx);
 }
 
 TEST(Cli, StageFailureInRunNamesTheStage) {

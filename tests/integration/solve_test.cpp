@@ -1,0 +1,183 @@
+// case + solve with the real OpenFOAM v1912 on a tiny, coarse environment.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "autogdm/formats/error.hpp"
+#include "autogdm/formats/field_file.hpp"
+#include "case_stage.hpp"
+#include "envgen_stage.hpp"
+#include "solve_stage.hpp"
+#include "stl_stage.hpp"
+#include "test_support.hpp"
+
+namespace autogdm {
+namespace {
+
+void run(const Stage& stage, const std::filesystem::path& dir,
+         std::initializer_list<std::pair<std::string, std::string>> extra = {}) {
+  OptionSet o(stage.name);
+  stage.declare(o);
+  o.set_text(stage.dir_option, dir.string(), OptionSource::kCommandLine);
+  for (const auto& [name, text] : extra) o.set_text(name, text, OptionSource::kCommandLine);
+  stage.resolve(o);
+  Log log(stage.name);
+  run_stage(stage, o, log);
+}
+
+// A 4 x 3 x 2 m room with one box: about 12k CFD cells, solved in ~15 s.
+void tiny_environment(const std::filesystem::path& dir) {
+  run(envgen_stage(), dir,
+      {{"size", "4x3"}, {"rooms", "1"}, {"boxes", "1"}, {"short_walls", "0"}, {"seed", "3"}});
+  run(stl_stage(), dir);
+}
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+bool has(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
+
+}  // namespace
+
+TEST(BoundarySelection, LargestCandidatesDistinctAndSeeded) {
+  test::TempDir dir;
+  tiny_environment(dir.path());
+  run(case_stage(), dir.path(), {{"candidates", "4"}, {"seed", "8"}});
+  Json b = read_json_file(dir / "boundaries.json");
+  ASSERT_EQ(b["candidates"].size(), 4u);
+  for (size_t i = 1; i < 4; ++i)
+    EXPECT_GE(b["candidates"][i - 1]["area_m2"], b["candidates"][i]["area_m2"]);
+  EXPECT_NE(b["inlet"], b["outlet"]);
+  bool inlet_is_candidate = false;
+  for (const Json& c : b["candidates"]) inlet_is_candidate |= c["name"] == b["inlet"];
+  EXPECT_TRUE(inlet_is_candidate);
+  std::string first = test::read_text(dir / "boundaries.json");
+  run(case_stage(), dir.path(), {{"candidates", "4"}, {"seed", "8"}});
+  EXPECT_EQ(test::read_text(dir / "boundaries.json"), first);
+  run(case_stage(), dir.path(),
+      {{"inlet", "wall_1"}, {"outlet", "wall_2"}, {"inlet_speed", "0.7"}});
+  b = read_json_file(dir / "boundaries.json");
+  EXPECT_EQ(b["inlet"], "wall_1");
+  EXPECT_EQ(b["outlet"], "wall_2");
+  // The inlet blows in: OpenFOAM's normals point out, so the refValue is negative.
+  EXPECT_TRUE(has(test::read_text(dir / "case" / "0" / "U"), "refValue uniform -0.7;"));
+  EXPECT_TRUE(has(test::read_text(dir / "case" / "system" / "snappyHexMeshDict"),
+                  "wall_1 { level (1 1); patchInfo { type patch; } }"));
+  EXPECT_TRUE(has(error_of([&] {
+                    run(case_stage(), dir.path(), {{"inlet", "wall_99"}});
+                  }),
+                  "'wall_99' is not a vertical surface"));
+  EXPECT_TRUE(has(error_of([&] {
+                    run(case_stage(), dir.path(), {{"inlet", "wall_1"}, {"outlet", "wall_1"}});
+                  }),
+                  "name the same surface"));
+}
+
+TEST(Resample, VolumeWeightedNearestFilledSolidZero) {
+  Grid3 g{0.1, {0, 0, 0}, 3, 1, 1};
+  std::vector<uint8_t> occ = {kCellFree, kCellFree, kCellSolid};
+  // Two CFD cells in grid cell 0 (volumes 1 and 3), none in cell 1, one in the solid cell 2.
+  std::vector<std::array<double, 3>> centres = {
+      {0.02, 0.05, 0.05}, {0.07, 0.05, 0.05}, {0.25, 0.05, 0.05}};
+  std::vector<double> volumes = {1, 3, 1};
+  std::vector<std::array<double, 3>> u = {{1, 0, 0}, {2, 4, 0}, {9, 9, 9}};
+  std::vector<float> out = resample_to_grid(g, occ, centres, volumes, u);
+  EXPECT_FLOAT_EQ(out[0], 1.75f);
+  EXPECT_FLOAT_EQ(out[1], 3.0f);
+  EXPECT_FLOAT_EQ(out[3], 1.75f);  // nearest sampled cell
+  EXPECT_FLOAT_EQ(out[6], 0.0f);   // solid
+}
+
+TEST(Solve, SteadyFlowBalancesAndMatchesTheInlet) {
+  test::TempDir dir;
+  tiny_environment(dir.path());
+  // Through-flow from the left wall to the right one. (With the inlet on the box's face the jet
+  // has more than one steady state: --np 1 and 2 then differ by 4 % RMS at any residual.)
+  run(case_stage(), dir.path(),
+      {{"inlet", "wall_3"}, {"outlet", "wall_1"}, {"inlet_speed", "0.8"}});
+  run(solve_stage(), dir.path(), {{"residual", "3e-4"}});
+  Json status = read_json_file(dir / "status.json");
+  EXPECT_EQ(status["outcome"], "solved");
+  const Json& a = status["attempts"].back();
+  double q_in = a["inlet_flow_m3_per_s"], q_out = a["outlet_flow_m3_per_s"];
+  EXPECT_LT(q_in, 0) << "the inlet must blow into the domain";
+  EXPECT_NEAR(q_out, -q_in, 0.01 * std::abs(q_in));
+  EXPECT_NEAR(a["mean_inlet_normal_speed"].get<double>(), 0.8, 0.02 * 0.8);
+  EXPECT_TRUE(has(test::read_text(dir / "logs" / "checkMesh.log"), "Mesh OK."));
+  FieldFile wind(dir / "wind.h5");
+  std::vector<float> frame = wind.read_frame(0);
+  double fastest = 0;
+  size_t outlets = 0;
+  for (size_t c = 0; c < wind.meta().grid.cells(); ++c) {
+    double speed = std::hypot(frame[3 * c], frame[3 * c + 1], frame[3 * c + 2]);
+    if (wind.meta().occupancy[c] == kCellSolid) {
+      EXPECT_EQ(speed, 0.0);
+    }
+    outlets += wind.meta().occupancy[c] == kCellOutlet;
+    fastest = std::max(fastest, speed);
+  }
+  EXPECT_GT(fastest, 0.5 * 0.8);
+  EXPECT_LT(fastest, 4 * 0.8);
+  EXPECT_GT(outlets, 0u);
+  EXPECT_EQ(wind.meta().provenance["solver"]["version"], "v1912");
+
+  // Two processes give the same flow within solver tolerance.
+  test::TempDir two;
+  tiny_environment(two.path());
+  run(case_stage(), two.path(),
+      {{"inlet", "wall_3"}, {"outlet", "wall_1"}, {"inlet_speed", "0.8"}});
+  run(solve_stage(), two.path(), {{"np", "2"}, {"residual", "3e-4"}});
+  std::vector<float> parallel = FieldFile(two / "wind.h5").read_frame(0);
+  double diff = 0, norm = 0;
+  for (size_t i = 0; i < frame.size(); ++i) {
+    diff += (frame[i] - parallel[i]) * double(frame[i] - parallel[i]);
+    norm += double(frame[i]) * frame[i];
+  }
+  EXPECT_LT(std::sqrt(diff / norm), 0.01) << "relative RMS difference between --np 1 and --np 2";
+  std::cout << "relative RMS wind difference np 1 vs 2: " << std::sqrt(diff / norm) << "\n";
+
+  // Export of an existing finished case, as a user with their own CFD would.
+  std::filesystem::remove(dir / "wind.h5");
+  run(solve_stage(), dir.path(), {{"export_only", "true"}, {"residual", "3e-4"}});
+  EXPECT_EQ(FieldFile(dir / "wind.h5").read_frame(0), frame);
+}
+
+TEST(Solve, DivergenceAndTimeoutsEndAsFailuresWithoutWind) {
+  test::TempDir dir;
+  tiny_environment(dir.path());
+  run(case_stage(), dir.path(), {{"seed", "2"}, {"inlet_speed", "2"}});
+  // An absurd fixed time step under pimpleFoam.
+  std::string message = error_of([&] {
+    run(solve_stage(), dir.path(),
+        {{"solver", "pimpleFoam"},
+         {"delta_t", "20"},
+         {"adjust_time_step", "false"},
+         {"end_time", "400"},
+         {"wind_dt", "100"},
+         {"attempts", "1"},
+         {"step_budget_s", "120"}});
+  });
+  EXPECT_TRUE(has(message, "diverged")) << message;
+  EXPECT_EQ(read_json_file(dir / "status.json")["outcome"], "diverged");
+  EXPECT_FALSE(std::filesystem::exists(dir / "wind.h5"));
+
+  message = error_of([&] {
+    run(solve_stage(), dir.path(),
+        {{"step_budget_s", "3"}, {"iterations", "5000"}, {"residual", "1e-9"}});
+  });
+  EXPECT_TRUE(has(message, "timed_out")) << message;
+  EXPECT_TRUE(has(message, "killed")) << message;
+  EXPECT_FALSE(std::filesystem::exists(dir / "wind.h5"));
+  Json status = read_json_file(dir / "status.json");
+  EXPECT_EQ(status["outcome"], "timed_out");
+}
+
+}  // namespace autogdm
