@@ -56,7 +56,35 @@ std::string num(double v) {
 }
 }  // namespace
 
-std::string describe_field(const FieldFile& file, const FieldSummary& s) {
+namespace {
+
+std::string provenance_summary(const Json& p) {
+  std::string out;
+  auto add = [&](const std::string& text) { out += (out.empty() ? "" : "; ") + text; };
+  if (p.contains("tool") && p["tool"].is_object())
+    add(p["tool"].value("name", "?") + " " + p["tool"].value("version", "?"));
+  if (p.contains("solver") && p["solver"].is_object()) {
+    add("solver " + p["solver"].value("name", "?") + " " + p["solver"].value("version", "?") + " " +
+        p["solver"].value("application", ""));
+  }
+  const Json* env = p.contains("environment") ? &p["environment"] : nullptr;
+  if (!env && p.contains("wind") && p["wind"].contains("environment"))
+    env = &p["wind"]["environment"];
+  if (env && env->is_object()) {
+    std::string stages;
+    for (const auto& [name, record] : env->items()) stages += (stages.empty() ? "" : ", ") + name;
+    add("stages " + stages);
+  }
+  for (const char* key : {"solve", "disperse"}) {
+    if (p.contains(key)) add(std::string(key) + " options recorded");
+  }
+  if (out.empty()) out = p.dump();
+  return out + " (--provenance prints it all)";
+}
+
+}  // namespace
+
+std::string describe_field(const FieldFile& file, const FieldSummary& s, bool full_provenance) {
   const FieldMetadata& m = file.meta();
   const Grid3& g = m.grid;
   std::string out;
@@ -106,7 +134,9 @@ std::string describe_field(const FieldFile& file, const FieldSummary& s) {
     }
     out += "\nrelease: " + m.release.dump() + "\n";
   }
-  out += "provenance: " + m.provenance.dump() + "\n";
+  out +=
+      "provenance: " + (full_provenance ? m.provenance.dump(2) : provenance_summary(m.provenance)) +
+      "\n";
   return out;
 }
 

@@ -19,6 +19,7 @@ struct FieldSummary {
 FieldSummary summarise_field(const FieldFile& file);
 
 // The text `autogdm inspect` prints.
-std::string describe_field(const FieldFile& file, const FieldSummary& summary);
+// The provenance is summarised (which stages, tool and solver) unless full_provenance.
+std::string describe_field(const FieldFile& file, const FieldSummary& summary, bool full_provenance = false);
 
 }  // namespace autogdm

@@ -19,6 +19,8 @@ int main(int argc, char** argv) {
   std::string path, probe, time_mode = "hold";
   app.add_option("file", path, "gas.h5 or wind.h5")->required();
   app.add_option("--probe", probe, "print the value at x,y,z,t (metres, seconds)");
+  bool full_provenance = false;
+  app.add_flag("--provenance", full_provenance, "print the whole provenance record (JSON)");
   app.add_option("--time", time_mode, "time interpolation for --probe: hold or linear")
       ->check(CLI::IsMember({"hold", "linear"}));
   try {
@@ -46,7 +48,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     FieldSummary summary = summarise_field(*file);
-    std::cout << describe_field(*file, summary);
+    std::cout << describe_field(*file, summary, full_provenance);
     return summary.damaged.empty() ? 0 : 1;
   } catch (const std::exception& e) {
     std::cerr << "autogdm-inspect: error: " << e.what() << '\n';

@@ -27,7 +27,25 @@ std::string n(double v) {
   return format_number(v);
 }
 std::string vec(const std::array<double, 3>& v) {
-  return "(" + n(v[0]) + " " + n(v[1]) + " " + n(v[2]) + ")";
+  // Appends, not "(" + ...: GCC 12 warns falsely (-Wrestrict, bug 105651) on that form.
+  std::string out(1, '(');
+  out += n(v[0]);
+  out += ' ';
+  out += n(v[1]);
+  out += ' ';
+  out += n(v[2]);
+  out += ')';
+  return out;
+}
+
+// "(L L)", built by appending for the same GCC reason as vec().
+std::string vec2(int level) {
+  std::string out(1, '(');
+  out += std::to_string(level);
+  out += ' ';
+  out += std::to_string(level);
+  out += ')';
+  return out;
 }
 
 void put(const fs::path& path, const std::string& text) {
@@ -44,10 +62,13 @@ std::string block_mesh(const FoamCaseSpec& s) {
   t += "convertToMeters 1;\n\nvertices\n(\n";
   for (int z = 0; z < 2; ++z) {
     double zz = z ? b[2] : a[2];
-    t += "    (" + n(a[0]) + " " + n(a[1]) + " " + n(zz) + ")\n";
-    t += "    (" + n(b[0]) + " " + n(a[1]) + " " + n(zz) + ")\n";
-    t += "    (" + n(b[0]) + " " + n(b[1]) + " " + n(zz) + ")\n";
-    t += "    (" + n(a[0]) + " " + n(b[1]) + " " + n(zz) + ")\n";
+    for (const auto& corner :
+         {std::array<double, 3>{a[0], a[1], zz}, std::array<double, 3>{b[0], a[1], zz},
+          std::array<double, 3>{b[0], b[1], zz}, std::array<double, 3>{a[0], b[1], zz}}) {
+      t += "    ";
+      t += vec(corner);
+      t += '\n';
+    }
   }
   t += ");\n\nblocks\n(\n    hex (0 1 2 3 4 5 6 7) (" + std::to_string(cells[0]) + " " +
        std::to_string(cells[1]) + " " + std::to_string(cells[2]) +
@@ -61,8 +82,7 @@ std::string block_mesh(const FoamCaseSpec& s) {
 std::string snappy(const FoamCaseSpec& s) {
   std::string stl = s.stl.filename().string();
   std::string base = s.stl.stem().string();
-  std::string level =
-      "(" + std::to_string(s.surface_level) + " " + std::to_string(s.surface_level) + ")";
+  std::string level = vec2(s.surface_level);
   std::string t = header("dictionary", "snappyHexMeshDict", "system");
   t += "castellatedMesh true;\nsnap            true;\naddLayers       false;\n\n";
   t += "geometry\n{\n    " + stl +
