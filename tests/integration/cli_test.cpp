@@ -10,11 +10,9 @@
 namespace autogdm {
 namespace {
 
-using test::run_command;
+using test::has;
 
-bool has(const std::string& text, const std::string& part) {
-  return text.find(part) != std::string::npos;
-}
+using test::run_command;
 
 // No output and no temporary left behind by a failed stage.
 void expect_nothing_written(const std::filesystem::path& dir) {

@@ -12,9 +12,7 @@
 namespace autogdm {
 namespace {
 
-bool has(const std::string& text, const std::string& part) {
-  return text.find(part) != std::string::npos;
-}
+using test::has;
 
 FieldMetadata metadata(FieldKind kind) {
   FieldMetadata m;

@@ -14,15 +14,12 @@
 namespace autogdm {
 namespace {
 
+using test::error_of;
+using test::has;
+
 void run(const Stage& stage, const std::filesystem::path& dir,
          std::initializer_list<std::pair<std::string, std::string>> extra = {}) {
-  OptionSet o(stage.name);
-  stage.declare(o);
-  o.set_text(stage.dir_option, dir.string(), OptionSource::kCommandLine);
-  for (const auto& [name, text] : extra) o.set_text(name, text, OptionSource::kCommandLine);
-  stage.resolve(o);
-  Log log(stage.name);
-  run_stage(stage, o, log);
+  test::run_stage_on(stage, dir, extra);
 }
 
 // A 4 x 3 x 2 m room with one box: about 12k CFD cells, solved in ~15 s.
@@ -30,19 +27,6 @@ void tiny_environment(const std::filesystem::path& dir) {
   run(envgen_stage(), dir,
       {{"size", "4x3"}, {"rooms", "1"}, {"boxes", "1"}, {"short_walls", "0"}, {"seed", "3"}});
   run(stl_stage(), dir);
-}
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
-}
-
-bool has(const std::string& text, const std::string& part) {
-  return text.find(part) != std::string::npos;
 }
 
 }  // namespace

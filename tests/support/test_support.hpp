@@ -7,9 +7,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <string>
 
+#include "autogdm/formats/error.hpp"
 #include "autogdm/pipeline/stage.hpp"
 
 namespace autogdm::test {
@@ -73,6 +75,32 @@ inline OptionSet stage_options(const Stage& stage,
   }
   stage.resolve(options);
   return options;
+}
+
+// The message of the autogdm::Error that f throws, or "no error".
+inline std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+inline bool has(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
+
+// Runs a stage in-process on a folder, options given as on the command line.
+inline void run_stage_on(const Stage& stage, const std::filesystem::path& dir,
+                         std::initializer_list<std::pair<std::string, std::string>> extra = {}) {
+  OptionSet o(stage.name);
+  stage.declare(o);
+  o.set_text(stage.dir_option, dir.string(), OptionSource::kCommandLine);
+  for (const auto& [name, text] : extra) o.set_text(name, text, OptionSource::kCommandLine);
+  stage.resolve(o);
+  Log log(stage.name);
+  run_stage(stage, o, log);
 }
 
 }  // namespace autogdm::test

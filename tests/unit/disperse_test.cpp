@@ -16,6 +16,9 @@
 namespace autogdm {
 namespace {
 
+using test::error_of;
+using test::has;
+
 constexpr double kPi = 3.141592653589793;
 
 struct Box {
@@ -61,13 +64,7 @@ void write_wind(const std::filesystem::path& dir, const Box& b) {
 
 void disperse(const std::filesystem::path& dir,
               std::initializer_list<std::pair<std::string, std::string>> extra) {
-  OptionSet o("disperse");
-  disperse_stage().declare(o);
-  o.set_text("dir", dir.string(), OptionSource::kCommandLine);
-  for (const auto& [name, text] : extra) o.set_text(name, text, OptionSource::kCommandLine);
-  disperse_stage().resolve(o);
-  Log log("disperse");
-  run_stage(disperse_stage(), o, log);
+  test::run_stage_on(disperse_stage(), dir, extra);
 }
 
 // Mean of the frames with t in [from, to].
@@ -82,19 +79,6 @@ std::vector<double> time_average(const FieldFile& gas, double from, double to) {
   }
   for (double& v : mean) v /= count;
   return mean;
-}
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
-}
-
-bool has(const std::string& text, const std::string& part) {
-  return text.find(part) != std::string::npos;
 }
 
 // A 6 x 2 x 2 m duct at 0.1 m, uniform wind along x, outlet on the downwind face.

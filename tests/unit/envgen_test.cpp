@@ -9,14 +9,8 @@
 namespace autogdm {
 namespace {
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
-}
+using test::error_of;
+using test::has;
 
 void generate(const std::filesystem::path& out,
               std::initializer_list<std::pair<std::string, std::string>> extra) {

@@ -14,6 +14,9 @@
 namespace autogdm {
 namespace {
 
+using test::error_of;
+using test::has;
+
 constexpr int kNx = 12, kNy = 9, kNz = 4, kNt = 5;
 
 // The same exact-in-float32 pattern as tests/interop/h5py_roundtrip.py.
@@ -50,19 +53,6 @@ void write_pattern(const std::filesystem::path& path) {
   FieldWriter writer(path, gas_meta());
   for (int t = 0; t < kNt; ++t) writer.append_frame(t, pattern_frame(t));
   writer.finish();
-}
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
-}
-
-bool has(const std::string& text, const std::string& part) {
-  return text.find(part) != std::string::npos;
 }
 
 // Edits a finished file with the HDF5 C API, to make the damaged files a reader must refuse.

@@ -10,14 +10,8 @@
 namespace autogdm {
 namespace {
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
-}
+using test::error_of;
+using test::has;
 
 ImportedPlan import(const std::filesystem::path& path, double scale = 0) {
   ImageImportParams p;

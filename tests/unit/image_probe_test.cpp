@@ -12,14 +12,8 @@
 namespace autogdm {
 namespace {
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
-}
+using test::error_of;
+using test::has;
 
 // A PNG signature and IHDR chunk claiming the given size, and nothing else.
 std::string png_header(uint32_t width, uint32_t height) {

@@ -9,6 +9,9 @@
 namespace autogdm {
 namespace {
 
+using test::error_of;
+using test::has;
+
 OptionSet sample() {
   OptionSet o("envgen");
   o.declare({"out", "folder", std::string(), false, true, false});
@@ -18,15 +21,6 @@ OptionSet sample() {
   o.declare({"size", "size", Size2{10, 10}});
   o.declare({"binary", "flag", false});
   return o;
-}
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
 }
 
 bool parse(OptionSet& o, std::vector<std::string> args) {
