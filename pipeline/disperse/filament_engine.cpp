@@ -44,6 +44,11 @@ class Stream {
 
 constexpr uint64_t kReleaseStream = 0xfeed0000'00000000ULL;
 
+// num / den rounded half away from zero (as std::lround), den > 0, in integers.
+int round_ratio(int num, int den) {
+  return num >= 0 ? (2 * num + den) / (2 * den) : -((-2 * num + den) / (2 * den));
+}
+
 }  // namespace
 
 double air_moles_per_cm3(double temperature_k, double pressure_atm) {
@@ -65,6 +70,7 @@ FilamentEngine::FilamentEngine(const FieldMetadata& wind_meta, FilamentParams pa
   if (!(p_.temperature_k > 0) || !(p_.pressure_atm > 0))
     throw Error("temperature and pressure must be positive");
   pool_ = std::make_unique<ThreadPool>(p_.threads);
+  inv_cell_ = 1.0 / grid_.cell;
   accumulators_.assign(sources_.size(), 0.0);
   for (const ReleaseSource& s : sources_) {
     if (!(s.filaments_per_s > 0)) throw Error("--filaments-per-s must be positive");
@@ -188,9 +194,9 @@ bool FilamentEngine::solid_or_outside(int i, int j, int k) const {
 }
 
 uint8_t FilamentEngine::state_at(double x, double y, double z, int& i, int& j, int& k) const {
-  i = int(std::floor((x - grid_.origin[0]) / grid_.cell));
-  j = int(std::floor((y - grid_.origin[1]) / grid_.cell));
-  k = int(std::floor((z - grid_.origin[2]) / grid_.cell));
+  i = int(std::floor((x - grid_.origin[0]) * inv_cell_));
+  j = int(std::floor((y - grid_.origin[1]) * inv_cell_));
+  k = int(std::floor((z - grid_.origin[2]) * inv_cell_));
   if (i < 0 || j < 0 || k < 0 || i >= grid_.nx || j >= grid_.ny || k >= grid_.nz) return kCellSolid;
   return occupancy_[grid_.index(i, j, k)];
 }
@@ -333,20 +339,16 @@ std::vector<float> FilamentEngine::render() const {
   double now = time_s();
 
   // Pass 1, per filament: its box, separable Gaussian weights and, near walls, what it sees.
-  struct Stamp {
-    int i0 = 0, i1 = -1, j0 = 0, j1 = -1, k0 = 0, k1 = -1;
-    float peak = 0;
-    bool masked = false;
-    std::vector<float> ex, ey, ez;
-    std::vector<uint8_t> seen;  // (j - j0, i - i0), only when masked
-  };
-  std::vector<Stamp> stamps(filaments_.size());
+  // Kept between frames, so the per-filament buffers keep their capacity.
+  std::vector<Stamp>& stamps = stamps_;
+  stamps.resize(filaments_.size());
   size_t n = filaments_.size();
   pool_->run([&](int t) {
     size_t begin = n * size_t(t) / size_t(threads), end = n * size_t(t + 1) / size_t(threads);
     for (size_t index = begin; index < end; ++index) {
       const Filament& f = filaments_[index];
       Stamp& st = stamps[index];
+      st.masked = false;
       double age = std::max(0.0, now - f.birth_s);
       double sigma = std::sqrt(p_.sigma0_cm * p_.sigma0_cm + p_.gamma_cm2_per_s * age) / 100.0;
       double reach = p_.cutoff_sigmas * sigma;
@@ -391,8 +393,8 @@ std::vector<float> FilamentEngine::render() const {
       int rings = std::max({ci - i0, i1 - ci, cj - j0, j1 - cj});
       auto visit = [&](int i, int j, int m) {
         if (!inside(i, j) || solid(i, j)) return;
-        int pi = ci + int(std::lround(double(i - ci) * (m - 1) / m));
-        int pj = cj + int(std::lround(double(j - cj) * (m - 1) / m));
+        int pi = ci + round_ratio((i - ci) * (m - 1), m);
+        int pj = cj + int(round_ratio((j - cj) * (m - 1), m));
         if (!cell(pi, pj)) return;
         if (pi != i && pj != j && solid(pi, j) && solid(i, pj)) return;
         cell(i, j) = 1;

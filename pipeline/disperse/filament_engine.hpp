@@ -98,8 +98,18 @@ class FilamentEngine {
   uint64_t steps_ = 0;
   uint64_t next_id_ = 0;
   int substeps_ = 1;
+  double inv_cell_ = 10;
   double moles_per_filament_ = 0;
   std::unique_ptr<ThreadPool> pool_;
+  // render()'s per-filament work: box, separable weights and, near walls, the cells it sees.
+  struct Stamp {
+    int i0 = 0, i1 = -1, j0 = 0, j1 = -1, k0 = 0, k1 = -1;
+    float peak = 0;
+    bool masked = false;
+    std::vector<float> ex, ey, ez;
+    std::vector<uint8_t> seen;  // (j - j0, i - i0), only when masked
+  };
+  mutable std::vector<Stamp> stamps_;
 };
 
 }  // namespace autogdm
