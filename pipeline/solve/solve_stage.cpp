@@ -115,12 +115,6 @@ struct StepFailure {
   std::string reason;
 };
 
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 std::string tail(const std::string& text, size_t lines) {
   size_t at = text.size();
@@ -140,7 +134,7 @@ struct Runner {
     fs::path log_path = logs / (name + ".log");
     fs::remove(log_path);
     ProcessResult r = run_process(args, case_dir, log_path, budget, foam_env());
-    std::string text = read_text(log_path);
+    std::string text = read_file_bytes(log_path);
     steps.push_back(
         {{"step", name}, {"seconds", r.seconds}, {"exit_code", r.exit_code}, {"signal", r.signal}});
     log.info(name + ": " + format_significant(r.seconds, 3) + " s");
@@ -407,7 +401,7 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
       write_openfoam_case(spec);
     }
     if (!o.get<bool>("adjust_time_step")) {
-      std::string control = read_text(work / "system" / "controlDict");
+      std::string control = read_file_bytes(work / "system" / "controlDict");
       control =
           std::regex_replace(control, std::regex("adjustTimeStep  yes;"), "adjustTimeStep  no;");
       write_file_atomic(work / "system" / "controlDict", control);
