@@ -2,11 +2,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 
 #include "autogdm/formats/error.hpp"
 #include "autogdm/formats/field_file.hpp"
 #include "case_stage.hpp"
 #include "envgen_stage.hpp"
+#include "foam_fields.hpp"
 #include "solve_stage.hpp"
 #include "stl_stage.hpp"
 #include "test_support.hpp"
@@ -63,6 +65,25 @@ TEST(BoundarySelection, LargestCandidatesDistinctAndSeeded) {
                     run(case_stage(), dir.path(), {{"inlet", "wall_1"}, {"outlet", "wall_1"}});
                   }),
                   "name the same surface"));
+}
+
+TEST(FoamFields, ReadsUniformAndNonuniformAndRefusesDamage) {
+  test::TempDir dir;
+  std::ofstream(dir / "U") << "FoamFile { class volVectorField; object U; }\ninternalField "
+                              "nonuniform List<vector>\n3\n(\n"
+                              "(1 2 3)\n(4 5 6)\n(-1e-3 0 7.5)\n)\n;\nboundaryField {}\n";
+  auto u = read_foam_vectors(dir / "U");
+  ASSERT_EQ(u.size(), 3u);
+  EXPECT_EQ(u[2][0], -1e-3);
+  EXPECT_EQ(u[2][2], 7.5);
+  std::ofstream(dir / "V") << "FoamFile {}\ninternalField uniform 0.25;\n";
+  EXPECT_EQ(read_foam_scalars(dir / "V", 4), std::vector<double>(4, 0.25));
+  std::ofstream(dir / "cut")
+      << "FoamFile {}\ninternalField nonuniform List<vector>\n3\n(\n(1 2 3)\n(4 5";
+  EXPECT_TRUE(has(error_of([&] { read_foam_vectors(dir / "cut"); }), "cut: expected a number"));
+  std::ofstream(dir / "none") << "FoamFile {}\nboundaryField {}\n";
+  EXPECT_TRUE(has(error_of([&] { read_foam_vectors(dir / "none"); }), "none: no internalField"));
+  EXPECT_TRUE(has(error_of([&] { read_foam_vectors(dir / "missing"); }), "missing"));
 }
 
 TEST(Resample, VolumeWeightedNearestFilledSolidZero) {
