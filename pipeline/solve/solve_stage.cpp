@@ -74,6 +74,10 @@ void declare(OptionSet& o) {
   o.declare({"solver", "simpleFoam (steady, default) or pimpleFoam (time-resolved)",
              std::string("simpleFoam")});
   o.declare({"iterations", "simpleFoam: most iterations", 600LL});
+  o.declare({"convection",
+             "momentum convection scheme: upwind (first order; converges in these room flows) or "
+             "linearUpwind (second order; often stalls above 1e-3 at the default mesh)",
+             std::string("upwind")});
   o.declare({"residual", "simpleFoam: converged when every initial residual is below this", 1e-3});
   o.declare({"end_time", "pimpleFoam: simulated seconds", 10.0});
   o.declare({"wind_dt", "pimpleFoam: seconds between exported wind frames", 1.0});
@@ -96,6 +100,10 @@ void resolve(OptionSet& o) {
     throw Error("--solver must be simpleFoam or pimpleFoam, not '" + solver + "'");
   }
   if (o.get<long long>("np") < 1) throw Error("--np must be at least 1");
+  const std::string& convection = o.get<std::string>("convection");
+  if (convection != "upwind" && convection != "linearUpwind") {
+    throw Error("--convection must be upwind or linearUpwind, not '" + convection + "'");
+  }
   if (o.get<long long>("attempts") < 1) throw Error("--attempts must be at least 1");
   if (o.get<double>("step_budget_s") <= 0) throw Error("--step-budget-s must be positive");
 }
@@ -114,7 +122,6 @@ struct StepFailure {
   std::string kind;  // mesh_failed, diverged, timed_out, failed
   std::string reason;
 };
-
 
 std::string tail(const std::string& text, size_t lines) {
   size_t at = text.size();
@@ -386,6 +393,7 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
     fs::path work = dir / "cfd";
     spec.case_dir = work;
     spec.solver = o.get<std::string>("solver");
+    spec.convection = o.get<std::string>("convection");
     spec.iterations = int(o.get<long long>("iterations"));
     spec.residual = o.get<double>("residual");
     spec.end_time = o.get<double>("end_time");

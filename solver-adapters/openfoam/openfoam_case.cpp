@@ -173,8 +173,9 @@ void write_solver_dictionaries(const FoamCaseSpec& s) {
   schemes += std::string("ddtSchemes { default ") + (steady ? "steadyState" : "Euler") + "; }\n";
   schemes += "gradSchemes { default Gauss linear; grad(U) cellLimited Gauss linear 1; }\n";
   std::string bounded = steady ? "bounded " : "";  // steady convection needs the bounded form
-  schemes += "divSchemes\n{\n    default none;\n    div(phi,U) " + bounded +
-             "Gauss linearUpwind grad(U);\n"
+  std::string momentum = s.convection == "linearUpwind" ? "linearUpwind grad(U)" : "upwind";
+  schemes += "divSchemes\n{\n    default none;\n    div(phi,U) " + bounded + "Gauss " + momentum +
+             ";\n"
              "    div(phi,k) " +
              bounded + "Gauss upwind;\n    div(phi,epsilon) " + bounded +
              "Gauss upwind;\n"

@@ -24,6 +24,7 @@ struct FoamCaseSpec {
   double nu = 1e-5;
   // Solver
   std::string solver = "simpleFoam";  // or pimpleFoam
+  std::string convection = "upwind";  // momentum convection: upwind or linearUpwind
   int iterations = 400;               // simpleFoam
   double residual = 1e-3;             // simpleFoam: stop when all initial residuals are below
   double end_time = 10, delta_t = 0.01, write_interval = 1, max_courant = 5;  // pimpleFoam
