@@ -84,7 +84,7 @@ void draw_sources(const FieldFile& file, cv::Mat& image, int scale) {
 // Title above, colour bar with its range on the right.
 cv::Mat frame_picture(const cv::Mat& map, const std::string& title, double top,
                       const std::string& units, int colormap) {
-  int bar = 24, margin = 90, header = 30;
+  int bar = 24, margin = 130, header = 30;
   cv::Mat out(map.rows + header + 10, map.cols + margin, CV_8UC3, cv::Scalar(255, 255, 255));
   map.copyTo(out(cv::Rect(0, header, map.cols, map.rows)));
   cv::putText(out, title, {6, 21}, cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(0, 0, 0), 1,
