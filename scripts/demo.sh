@@ -7,7 +7,7 @@ bash scripts/setup.sh
 out=${1:-demo-output/env-0}
 rm -rf "$out"
 build/bin/autogdm run "$out" --config datasets/presets/demo.yaml
-build/bin/autogdm render "$out" --out "$out/pics" > /dev/null
+build/bin/autogdm render "$out" --out "$out/pics" --log > /dev/null
 echo
 build/bin/autogdm inspect "$out/gas.h5"
 echo
