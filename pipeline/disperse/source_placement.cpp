@@ -36,16 +36,11 @@ std::vector<uint8_t> reachable(const FieldMetadata& m) {
       stack.pop_back();
       ++sizes[size_t(id)];
       if (m.occupancy[c] == kCellOutlet) has_outlet[size_t(id)] = true;
-      int i = int(c % g.nx), j = int(c / g.nx % g.ny), k = int(c / g.nx / g.ny);
-      const int d[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
-      for (const auto& o : d) {
-        int a = i + o[0], b = j + o[1], e = k + o[2];
-        if (a < 0 || b < 0 || e < 0 || a >= g.nx || b >= g.ny || e >= g.nz) continue;
-        size_t n = g.index(a, b, e);
-        if (label[n] >= 0 || m.occupancy[n] == kCellSolid) continue;
+      g.for_each_face_neighbour(c, [&](size_t n) {
+        if (label[n] >= 0 || m.occupancy[n] == kCellSolid) return;
         label[n] = id;
         stack.push_back(n);
-      }
+      });
     }
   }
   int best = -1;

@@ -51,17 +51,12 @@ std::vector<float> resample_to_grid(const Grid3& g, const std::vector<uint8_t>& 
   while (!queue.empty()) {
     size_t c = queue.front();
     queue.pop_front();
-    int i = int(c % g.nx), j = int(c / g.nx % g.ny), k = int(c / g.nx / g.ny);
-    const int d[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
-    for (const auto& o : d) {
-      int a = i + o[0], b = j + o[1], e = k + o[2];
-      if (a < 0 || b < 0 || e < 0 || a >= g.nx || b >= g.ny || e >= g.nz) continue;
-      size_t n = g.index(a, b, e);
-      if (source[n] >= 0 || occupancy[n] == kCellSolid) continue;
+    g.for_each_face_neighbour(c, [&](size_t n) {
+      if (source[n] >= 0 || occupancy[n] == kCellSolid) return;
       source[n] = source[c];
       for (int x = 0; x < 3; ++x) out[3 * n + x] = out[3 * size_t(source[c]) + x];
       queue.push_back(n);
-    }
+    });
   }
   return out;
 }

@@ -33,6 +33,18 @@ struct Grid3 {
   int nx = 0, ny = 0, nz = 0;
   size_t cells() const { return size_t(nx) * size_t(ny) * size_t(nz); }
   size_t index(int i, int j, int k) const { return (size_t(k) * ny + j) * nx + i; }
+  // Calls f(n) for the index of each of the up to six cells sharing a face with cell c.
+  template <class F>
+  void for_each_face_neighbour(size_t c, F&& f) const {
+    int i = int(c % size_t(nx)), j = int(c / size_t(nx) % size_t(ny)),
+        k = int(c / size_t(nx) / size_t(ny));
+    if (i > 0) f(c - 1);
+    if (i + 1 < nx) f(c + 1);
+    if (j > 0) f(c - size_t(nx));
+    if (j + 1 < ny) f(c + size_t(nx));
+    if (k > 0) f(c - size_t(nx) * size_t(ny));
+    if (k + 1 < nz) f(c + size_t(nx) * size_t(ny));
+  }
   bool operator==(const Grid3&) const = default;
 };
 
