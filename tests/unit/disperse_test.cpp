@@ -254,6 +254,38 @@ TEST(Dispersion, SameSeedSameFramesForAnyThreadCount) {
   EXPECT_NE(FieldFile(c / "gas.h5").read_frame(10), one.read_frame(10));
 }
 
+// Buoyancy: a filament drifts at g (1 - SG) X(t) tau, X its centre mole fraction, which falls as
+// (sigma0 / sigma(t))^3. Without wind and noise the drift is the sum of that velocity over steps.
+TEST(Dispersion, BuoyantDriftFollowsTheFilamentsDilution) {
+  Box still{20, 20, 40};
+  FieldMetadata meta = wind_meta(still);
+  FilamentParams p;
+  p.diffusivity_m2_per_s = 0;
+  p.buoyancy = true;
+  p.specific_gravity = 1.59;  // ethanol: sinks
+  p.ppm0 = 1e5;               // a 10 % plume, so the drift is large enough to measure
+  FilamentEngine engine(meta, p, {{{"point", {1.0, 1.0, 3.0}, {}}, 10}});
+  std::vector<float> wind(meta.frame_values(), 0.0f);
+  double expected = 0;
+  for (int n = 0; n < 10; ++n) {
+    double age = n * p.dt_s;
+    double ratio = std::pow(
+        p.sigma0_cm * p.sigma0_cm / (p.sigma0_cm * p.sigma0_cm + p.gamma_cm2_per_s * age), 1.5);
+    expected +=
+        9.80665 * (1 - p.specific_gravity) * p.ppm0 * 1e-6 * ratio * p.buoyancy_time_s * p.dt_s;
+    engine.step(wind);
+  }
+  const Filament& first = engine.filaments().front();
+  EXPECT_EQ(first.id, 0u);
+  EXPECT_NEAR(first.z - 3.0, expected, 1e-12);
+  EXPECT_LT(expected, -0.3);  // sinks about 0.5 m in the first second
+  EXPECT_EQ(first.x, 1.0);
+  p.specific_gravity = 0.554;  // methane: rises
+  FilamentEngine light(meta, p, {{{"point", {1.0, 1.0, 1.0}, {}}, 10}});
+  for (int n = 0; n < 10; ++n) light.step(wind);
+  EXPECT_GT(light.filaments().front().z, 1.2);
+}
+
 TEST(Dispersion, FastWindIsSubSteppedAndStaysOutOfWalls) {
   Box b{40, 10, 10};
   b.wind = [](int, int, int) { return std::array<float, 3>{8.0f, 0, 0}; };  // 0.8 m per 0.1 s step
