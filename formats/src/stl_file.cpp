@@ -23,14 +23,19 @@ Vec3 triangle_normal(const Triangle& t) {
   return {n.x / length, n.y / length, n.z / length};
 }
 
+std::string format_point(const Vec3& p, std::string_view separator) {
+  std::string out = format_number(p.x);
+  out += separator;
+  out += format_number(p.y);
+  out += separator;
+  out += format_number(p.z);
+  return out;
+}
+
 std::string encode_ascii_stl(const StlModel& model) {
   std::string out;
   auto append_vec = [&out](const Vec3& p) {
-    out += format_number(p.x);
-    out += ' ';
-    out += format_number(p.y);
-    out += ' ';
-    out += format_number(p.z);
+    out += format_point(p);
     out += '\n';
   };
   for (const StlSolid& solid : model) {

@@ -26,13 +26,9 @@ using Mesh = CGAL::Surface_mesh<Point>;
 namespace PMP = CGAL::Polygon_mesh_processing;
 
 std::string describe(const Vec3& p) {
-  std::string out = "(";
-  out += format_number(p.x);
-  out += ", ";
-  out += format_number(p.y);
-  out += ", ";
-  out += format_number(p.z);
-  out += ")";
+  std::string out(1, '(');
+  out += format_point(p, ", ");
+  out += ')';
   return out;
 }
 

@@ -3,6 +3,7 @@
 #include <array>
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace autogdm {
@@ -25,6 +26,8 @@ struct StlSolid {
 using StlModel = std::vector<StlSolid>;
 
 Vec3 triangle_normal(const Triangle& t);  // unit normal, zero for a degenerate triangle
+// "x y z" (or with another separator) in the C locale.
+std::string format_point(const Vec3& p, std::string_view separator = " ");
 
 // ASCII STL, one "solid NAME ... endsolid NAME" block per solid, numbers in the C locale.
 std::string encode_ascii_stl(const StlModel& model);
