@@ -21,6 +21,7 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${AUTOGDM_RUNTIME_DIR})
 add_subdirectory(formats)
 add_subdirectory(solver-adapters)
 add_subdirectory(pipeline)
+add_subdirectory(benchmark)
 
 if(BUILD_TESTING)
   add_subdirectory(tests)

@@ -40,3 +40,22 @@ target_link_libraries(disperse_test PRIVATE autogdm_disperse autogdm_hdf5)
 # Real OpenFOAM runs (tiny cases); they need the openfoam package (scripts/setup.sh).
 autogdm_test(solve_test integration/solve_test.cpp)
 target_link_libraries(solve_test PRIVATE autogdm_solve)
+autogdm_test(bench_sim_test unit/bench_sim_test.cpp)
+target_link_libraries(bench_sim_test PRIVATE autogdm_bench)
+# Controller plug-ins for the benchmark's failure tests (and the C example, as a working one).
+foreach(mode 1 2 3 4)
+  add_library(misbehaving_controller_${mode} MODULE plugins/misbehaving_controller.c)
+  target_compile_definitions(misbehaving_controller_${mode} PRIVATE MISBEHAVE=${mode})
+  target_include_directories(misbehaving_controller_${mode} PRIVATE ${PROJECT_SOURCE_DIR}/benchmark/include)
+  set_target_properties(misbehaving_controller_${mode} PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/test-plugins)
+endforeach()
+add_library(wrong_abi_controller MODULE plugins/wrong_abi_controller.c)
+target_include_directories(wrong_abi_controller PRIVATE ${PROJECT_SOURCE_DIR}/benchmark/include)
+set_target_properties(wrong_abi_controller PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/test-plugins)
+autogdm_test(bench_test integration/bench_test.cpp)
+target_link_libraries(bench_test PRIVATE autogdm_bench)
+target_compile_definitions(bench_test PRIVATE AUTOGDM_TEST_PLUGINS="${CMAKE_BINARY_DIR}/test-plugins"
+                           AUTOGDM_EXAMPLE_PLUGINS="${CMAKE_BINARY_DIR}/examples")
+add_dependencies(bench_test autogdm autogdm-bench spiral_controller wrong_abi_controller
+                 misbehaving_controller_1 misbehaving_controller_2 misbehaving_controller_3
+                 misbehaving_controller_4)

@@ -104,6 +104,7 @@ bool OptionSet::parse_command_line(int argc, const char* const* argv,
 
   std::map<std::string, std::string> texts;
   std::map<std::string, bool> flags;
+  std::map<std::string, std::vector<std::string>> lists;
   std::map<std::string, CLI::Option*> cli_options;
   for (const std::string& name : order_) {
     Entry& e = entries_[name];
@@ -116,6 +117,13 @@ bool OptionSet::parse_command_line(int argc, const char* const* argv,
       continue;
     }
     std::string cli_name = e.spec.positional ? name : "--" + dashed(name);
+    if (std::holds_alternative<StringList>(e.value)) {
+      CLI::Option* option = app.add_option(cli_name, lists[name], help);
+      option->type_name("<" + option_type_name(e.value) + ">");
+      if (e.spec.required) option->required();
+      cli_options[name] = option;
+      continue;
+    }
     CLI::Option* option = app.add_option(cli_name, texts[name], help);
     std::string shown = option_to_text(e.value);
     if (!shown.empty()) option->default_str(shown);
@@ -138,8 +146,9 @@ bool OptionSet::parse_command_line(int argc, const char* const* argv,
   for (const auto& [name, option] : cli_options) {
     if (option->count() == 0) continue;
     Entry& e = entries_[name];
-    OptionValue value = std::holds_alternative<bool>(e.value)
-                            ? OptionValue(flags[name])
+    OptionValue value = std::holds_alternative<bool>(e.value) ? OptionValue(flags[name])
+                        : std::holds_alternative<StringList>(e.value)
+                            ? OptionValue(StringList{lists[name]})
                             : parse_option_text(texts[name], e.value, "--" + dashed(name));
     set(name, std::move(value), OptionSource::kCommandLine);
   }
@@ -172,6 +181,16 @@ void OptionSet::apply_config_file(const fs::path& path) {
       if (it == entries_.end()) {
         throw Error(where + ": '" + key + "' is not an option of stage " + stage_ + suggest(key) +
                     "; autogdm-" + stage_ + " --help lists them");
+      }
+      if (std::holds_alternative<StringList>(it->second.value) && item.second.IsSequence()) {
+        if (it->second.source == OptionSource::kCommandLine) continue;
+        StringList list;
+        for (const auto& element : item.second) {
+          if (!element.IsScalar()) throw Error(where + ": option '" + key + "' lists strings");
+          list.items.push_back(element.Scalar());
+        }
+        set(key, std::move(list), OptionSource::kConfig);
+        continue;
       }
       if (!item.second.IsScalar()) {
         throw Error(where + ": option '" + key + "' needs a single value (a " +

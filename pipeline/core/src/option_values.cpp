@@ -56,6 +56,7 @@ OptionValue parse_option_text(std::string_view text, const OptionValue& like,
             return Size2{parse_double(text.substr(0, at), name),
                          parse_double(text.substr(at + 1), name)};
           },
+          [&](const StringList&) -> OptionValue { return StringList{{std::string(text)}}; },
       },
       like);
 }
@@ -75,6 +76,7 @@ Json option_to_json(const OptionValue& value) {
                         [](Size2 v) {
                           return Json::array({v.x, v.y});
                         },
+                        [](const StringList& v) { return Json(v.items); },
                     },
                     value);
 }
@@ -96,6 +98,9 @@ OptionValue option_from_json(const Json& json, const OptionValue& like, std::str
             },
             [&](Size2) -> OptionValue {
               return Size2{json.at(0).get<double>(), json.at(1).get<double>()};
+            },
+            [&](const StringList&) -> OptionValue {
+              return StringList{json.get<std::vector<std::string>>()};
             },
         },
         like);
@@ -120,6 +125,14 @@ std::string option_to_text(const OptionValue& value) {
                                                 : format_number(v.min) + ":" + format_number(v.max);
                         },
                         [](Size2 v) { return format_number(v.x) + "x" + format_number(v.y); },
+                        [](const StringList& v) {
+                          std::string text;
+                          for (const std::string& item : v.items) {
+                            if (!text.empty()) text += ", ";
+                            text += item;
+                          }
+                          return text;
+                        },
                     },
                     value);
 }
@@ -131,7 +144,8 @@ std::string option_type_name(const OptionValue& value) {
                                 "string",
                                 "integer range (a:b)",
                                 "number range (a:b)",
-                                "size (WxH metres)"};
+                                "size (WxH metres)",
+                                "list (repeat the option)"};
   return names[value.index()];
 }
 

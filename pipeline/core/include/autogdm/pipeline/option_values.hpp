@@ -3,6 +3,7 @@
 #include <string>
 #include <string_view>
 #include <variant>
+#include <vector>
 
 #include "autogdm/formats/json_file.hpp"
 
@@ -24,8 +25,14 @@ struct Size2 {
   bool operator==(const Size2&) const = default;
 };
 
+// A repeatable option ("--controller a --controller b"; a YAML sequence in config files).
+struct StringList {
+  std::vector<std::string> items;
+  bool operator==(const StringList&) const = default;
+};
+
 using OptionValue =
-    std::variant<bool, long long, double, std::string, IntRange, DoubleRange, Size2>;
+    std::variant<bool, long long, double, std::string, IntRange, DoubleRange, Size2, StringList>;
 
 // One text form for the command line and config files, one JSON form for provenance records;
 // `like` selects the type. Errors name `what` (the option).

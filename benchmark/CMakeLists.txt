@@ -1,0 +1,23 @@
+add_library(autogdm_bench
+  bench_runner.cpp controller_spec.cpp report.cpp simulator.cpp statistics.cpp
+  synthetic_environment.cpp wall_map.cpp world.cpp
+  controllers/builtin.cpp controllers/params.cpp controllers/sniffy_bug.cpp controllers/pso.cpp
+  controllers/ecoli.cpp controllers/random_walker.cpp controllers/dung_beetle.cpp
+  controllers/surge_cast.cpp controllers/gradient.cpp
+  plugins/lib_controller.cpp plugins/exec_controller.cpp)
+target_include_directories(autogdm_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} include)
+target_link_libraries(autogdm_bench PUBLIC autogdm_pipeline_core PRIVATE autogdm_opencv ${CMAKE_DL_LIBS})
+
+add_executable(autogdm-bench main.cpp)
+target_link_libraries(autogdm-bench PRIVATE autogdm_bench)
+install(TARGETS autogdm-bench RUNTIME DESTINATION bin)
+install(FILES include/autogdm/controller_abi.h DESTINATION include/autogdm)
+
+add_executable(bench-sim benchmarks/sim_bench.cpp)
+target_link_libraries(bench-sim PRIVATE autogdm_bench)
+
+# The C plug-in example (examples/controllers/spiral_c.c), built so users and tests can run it.
+add_library(spiral_controller MODULE ${PROJECT_SOURCE_DIR}/examples/controllers/spiral_c.c)
+target_include_directories(spiral_controller PRIVATE include)
+target_link_libraries(spiral_controller PRIVATE m)
+set_target_properties(spiral_controller PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/examples)

@@ -1,0 +1,184 @@
+#include "bench_runner.hpp"
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <mutex>
+
+#include "autogdm/formats/number_format.hpp"
+#include "autogdm/pipeline/parallel.hpp"
+#include "autogdm/pipeline/random.hpp"
+#include "plugins/lib_controller.hpp"
+
+namespace autogdm {
+namespace fs = std::filesystem;
+namespace {
+
+uint64_t fnv1a(const std::string& s) {
+  uint64_t h = 1469598103934665603ULL;
+  for (unsigned char c : s) h = (h ^ c) * 1099511628211ULL;
+  return h;
+}
+
+std::string safe_name(const std::string& s) {
+  std::string out;
+  for (char c : s)
+    out +=
+        (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.') ? c : '_';
+  return out;
+}
+
+std::string duration_text(double s) {
+  if (s < 90) return format_significant(s, 2) + " s";
+  if (s < 5400) return format_significant(s / 60, 2) + " min";
+  return format_significant(s / 3600, 2) + " h";
+}
+
+}  // namespace
+
+std::vector<fs::path> find_environments(const fs::path& dataset) {
+  if (!fs::exists(dataset))
+    throw Error(dataset.string() + ": no such dataset or environment folder");
+  if (fs::is_regular_file(dataset) || fs::exists(dataset / "gas.h5")) return {dataset};
+  std::vector<fs::path> found;
+  for (const auto& entry : fs::directory_iterator(dataset)) {
+    if (entry.is_directory() && fs::exists(entry.path() / "gas.h5")) found.push_back(entry.path());
+  }
+  std::sort(found.begin(), found.end());
+  if (found.empty()) {
+    throw Error(
+        dataset.string() +
+        ": holds no gas.h5 and no environment folders with one (run autogdm run DIR first)");
+  }
+  return found;
+}
+
+uint64_t spawn_seed(uint64_t seed, const std::string& environment, int repeat) {
+  return mix_seed(mix_seed(seed, fnv1a(environment)), uint64_t(repeat));
+}
+
+BenchResults run_benchmark(
+    const BenchConfig& config,
+    const std::function<void(const World&, size_t, const BenchResults&)>& after_environment) {
+  auto started = std::chrono::steady_clock::now();
+  BenchResults results;
+  results.repeats = config.repeats;
+  results.success_radius = config.sim.success_radius;
+  for (const std::string& text : config.controllers) {
+    results.controllers.push_back(parse_controller_spec(text));
+    for (size_t k = 0; k + 1 < results.controllers.size(); ++k) {
+      if (results.controllers[k].label == results.controllers.back().label) {
+        throw Error("--controller " + text + ": its label '" + results.controllers.back().label +
+                    "' is taken by an earlier one; name it with LABEL=" + text);
+      }
+    }
+  }
+  std::vector<fs::path> paths = find_environments(config.dataset);
+  // Open every gas file first: a bad one stops the benchmark before any run, naming the file.
+  for (const fs::path& p : paths) FieldFile check(fs::is_directory(p) ? p / "gas.h5" : p);
+
+  const size_t nc = results.controllers.size(), ne = paths.size(), nr = size_t(config.repeats);
+  results.runs.assign(nc, std::vector<RunResult>(ne * nr));
+  int threads = config.threads > 0 ? config.threads : default_threads();
+  ThreadPool pool(threads);
+  const size_t total = nc * ne * nr;
+  std::atomic<size_t> done{0};
+  std::mutex progress_mutex;
+  auto last_print = std::chrono::steady_clock::now() - std::chrono::seconds(10);
+
+  for (size_t e = 0; e < ne; ++e) {
+    EnvironmentInfo info;
+    info.path = paths[e];
+    info.name = fs::absolute(paths[e]).lexically_normal().filename().string();
+    World world;
+    std::vector<std::vector<Spawn>> spawns(nr);
+    try {
+      world = load_world(paths[e], config.world);
+      info.name = world.name;
+      info.gas_sha256 = world.gas_sha256;
+      info.source = world.source;
+      info.flight_height = world.flight_height;
+      for (size_t r = 0; r < nr; ++r)
+        spawns[r] = draw_spawns(world, config.sim, spawn_seed(config.seed, world.name, int(r)));
+    } catch (const Error& error) {
+      info.failure = error.what();
+      std::cerr << "bench: environment " << info.name << " fails all its runs: " << info.failure
+                << '\n';
+    }
+    results.environments.push_back(info);
+
+    std::atomic<size_t> next{0};
+    pool.run([&](int) {
+      for (;;) {
+        size_t job = next++;
+        if (job >= nc * nr) return;
+        size_t c = job / nr, r = job % nr;
+        const ControllerSpec& spec = results.controllers[c];
+        RunResult& out = results.runs[c][e * nr + r];
+        if (!info.failure.empty()) {
+          out.environment = info.name;
+          out.ok = false;
+          out.failure = info.failure;
+        } else {
+          RunContext context = config.limits;
+          context.log = config.out / "logs" / safe_name(spec.label) /
+                        (safe_name(info.name) + "-r" + std::to_string(r) + ".log");
+          uint64_t controller_seed = mix_seed(spawn_seed(config.seed, info.name, int(r)), 1);
+          auto run_once = [&]() {
+            RunResult result;
+            try {
+              std::unique_ptr<Controller> controller = spec.make(context);
+              SimOptions sim = config.sim;
+              if (r == 0 && int(e) < config.plot_runs) sim.track_every = 0.2;
+              result = simulate(world, sim, *controller, spawns[r], controller_seed);
+              if (result.ok) ControllerSpec::finish(*controller);
+            } catch (const ControllerFailure& failure) {
+              result = RunResult{};
+              result.ok = false;
+              result.failure = failure.what();
+            }
+            return result;
+          };
+          if (spec.isolated()) {
+            IsolatedOutcome o =
+                run_isolated([&]() { return run_result_to_json(run_once()).dump(); },
+                             context.run_timeout, context.step_timeout);
+            if (o.ok) {
+              out = run_result_from_json(Json::parse(o.text));
+            } else {
+              out = RunResult{};
+              out.ok = false;
+              out.failure = spec.label + ": " + o.failure;
+            }
+          } else {
+            out = run_once();
+          }
+          out.environment = info.name;
+          if (out.ok && spec.kind == ControllerSpec::Kind::kExec) {
+            std::error_code ec;
+            if (fs::exists(context.log) && fs::file_size(context.log, ec) == 0)
+              fs::remove(context.log, ec);
+          }
+        }
+        out.repeat = int(r);
+        size_t finished = ++done;
+        if (config.quiet) continue;
+        std::lock_guard lock(progress_mutex);
+        auto now = std::chrono::steady_clock::now();
+        if (now - last_print < std::chrono::seconds(2) && finished != total) continue;
+        last_print = now;
+        double elapsed = std::chrono::duration<double>(now - started).count();
+        double eta = elapsed / double(finished) * double(total - finished);
+        std::cerr << "bench: environment " << e + 1 << "/" << ne << " (" << info.name << "), runs "
+                  << finished << "/" << total << ", ETA " << duration_text(eta) << '\n';
+      }
+    });
+    if (after_environment && info.failure.empty()) after_environment(world, e, results);
+  }
+  results.wall_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  return results;
+}
+
+}  // namespace autogdm

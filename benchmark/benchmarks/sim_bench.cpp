@@ -1,0 +1,112 @@
+// bench-sim: simulated seconds per wall second of the swarm simulator (3 agents, sniffy-bug, one
+// thread), and the per-step cost of the exec: protocol against the same runs with a built-in.
+// Usage: bench-sim [--dataset ENV_OR_DATASET] [--runs N] [--exec "COMMAND"]
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <iostream>
+
+#include "autogdm/formats/number_format.hpp"
+#include "bench_runner.hpp"
+#include "controller_spec.hpp"
+#include "synthetic_environment.hpp"
+
+using namespace autogdm;
+namespace fs = std::filesystem;
+
+namespace {
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0 : v[v.size() / 2];
+}
+
+// Wall seconds of each run of `spec` over the environments, repeats 0 .. runs-1.
+std::vector<double> time_runs(const std::vector<World>& worlds, const SimOptions& sim,
+                              const ControllerSpec& spec, int runs, const fs::path& logs) {
+  std::vector<double> seconds;
+  for (int r = 0; r < runs; ++r) {
+    const World& w = worlds[size_t(r) % worlds.size()];
+    std::vector<Spawn> spawns = draw_spawns(w, sim, spawn_seed(1, w.name, r));
+    RunContext context;
+    context.log = logs / ("run" + std::to_string(r) + ".log");
+    auto t0 = std::chrono::steady_clock::now();
+    std::unique_ptr<Controller> c = spec.make(context);
+    RunResult result = simulate(w, sim, *c, spawns, uint64_t(r));
+    ControllerSpec::finish(*c);
+    seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    if (!result.ok) throw Error(spec.label + ": run failed: " + result.failure);
+  }
+  return seconds;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    fs::path dataset;
+    int runs = 40;
+    std::string exec = "python3 examples/controllers/upwind_ecoli.py";
+    for (int i = 1; i < argc; ++i) {
+      std::string a = argv[i];
+      if (a == "--dataset" && i + 1 < argc)
+        dataset = argv[++i];
+      else if (a == "--runs" && i + 1 < argc)
+        runs = std::max(1, std::atoi(argv[++i]));
+      else if (a == "--exec" && i + 1 < argc)
+        exec = argv[++i];
+      else {
+        std::cerr << "usage: bench-sim [--dataset PATH] [--runs N] [--exec \"COMMAND\"]\n";
+        return 2;
+      }
+    }
+    fs::path temp = fs::temp_directory_path() / ("bench-sim-" + std::to_string(getpid()));
+    if (dataset.empty()) {
+      dataset = temp / "synthetic";
+      write_synthetic_environment(dataset, {});
+      std::cout << "environment: synthetic 10 x 10 m room with a wall and a door (no --dataset)\n";
+    }
+    std::vector<World> worlds;
+    for (const fs::path& p : find_environments(dataset)) worlds.push_back(load_world(p, {}));
+    std::cout << "environments: " << worlds.size()
+              << ", 3 agents, 100 s runs, dt 0.1 s, one thread\n";
+    SimOptions sim;
+
+    ControllerSpec sniffy = parse_controller_spec("sniffy-bug:evolved");
+    time_runs(worlds, sim, sniffy, 3, temp);  // warm-up
+    std::vector<double> rounds;
+    for (int k = 0; k < 5; ++k) {
+      std::vector<double> s = time_runs(worlds, sim, sniffy, runs, temp);
+      double total = 0;
+      for (double x : s) total += x;
+      rounds.push_back(runs * sim.run_length / total);
+    }
+    std::cout << "sniffy-bug:evolved: " << format_significant(median(rounds), 4)
+              << " simulated s per wall s per core (median of 5 rounds of " << runs
+              << " runs; rounds "
+              << format_significant(*std::min_element(rounds.begin(), rounds.end()), 4) << " .. "
+              << format_significant(*std::max_element(rounds.begin(), rounds.end()), 4)
+              << "; goal >= 20000)\n";
+
+    // exec: overhead: the same runs through the Python example and with a built-in.
+    int exec_runs = std::max(2, runs / 10);
+    ControllerSpec ecoli = parse_controller_spec("ecoli");
+    ControllerSpec external = parse_controller_spec("exec:" + exec);
+    std::vector<double> builtin = time_runs(worlds, sim, ecoli, exec_runs, temp);
+    std::vector<double> piped = time_runs(worlds, sim, external, exec_runs, temp);
+    double steps = sim.run_length / sim.dt;
+    double per_step = (median(piped) - median(builtin)) / steps;
+    std::cout << "exec:" << exec << ": " << format_significant(median(piped), 3)
+              << " s per run vs ecoli built-in " << format_significant(median(builtin), 3)
+              << " s (medians of " << exec_runs << "); overhead "
+              << format_significant(per_step * 1e6, 3)
+              << " us per step, including the Python controller's own work and its start-up ("
+              << format_significant(median(piped) / steps * 1e6, 3) << " us per step in all)\n";
+    fs::remove_all(temp);
+    return 0;
+  } catch (const std::exception& e) {
+    std::cerr << "bench-sim: " << e.what() << '\n';
+    return 1;
+  }
+}

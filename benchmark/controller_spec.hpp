@@ -1,0 +1,50 @@
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "controller.hpp"
+#include "controllers/params.hpp"
+#include "plugins/exec_controller.hpp"
+
+namespace autogdm {
+
+class PluginLibrary;
+
+// Per-run details a controller may need besides RunInfo.
+struct RunContext {
+  std::filesystem::path log;  // where an exec: controller's stderr goes
+  double step_timeout = 1;    // lib: in an isolated child, exec: per answer
+  double run_timeout = 600;
+  double start_timeout = 20;
+};
+
+// One --controller argument, parsed and checked before any run starts:
+//   NAME[:PRESET][:PARAMS.json]   a built-in (autogdm bench --list)
+//   lib:PATH.so[:PARAMS.json]     a plug-in library (controller_abi.h)
+//   exec:COMMAND                  a process speaking the line-JSON protocol
+// optionally prefixed with LABEL= to name it in the reports.
+struct ControllerSpec {
+  enum class Kind { kBuiltin, kLib, kExec };
+  std::string label;
+  std::string text;  // as given
+  Kind kind = Kind::kBuiltin;
+  std::string builtin;
+  Params params;                      // built-ins: resolved values
+  Json params_json = Json::object();  // plug-ins: what PARAMS.json held
+  std::vector<ParamSpec> param_specs;
+  std::shared_ptr<const PluginLibrary> library;
+  std::string command;
+
+  bool isolated() const { return kind == Kind::kLib; }
+  Json describe() const;  // for summary.json
+  std::unique_ptr<Controller> make(const RunContext& context) const;
+  // Called after a run: lets an exec: process exit cleanly.
+  static void finish(Controller& controller);
+};
+
+ControllerSpec parse_controller_spec(const std::string& text);
+
+}  // namespace autogdm

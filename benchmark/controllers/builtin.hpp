@@ -1,0 +1,37 @@
+#pragma once
+
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "../controller.hpp"
+#include "params.hpp"
+
+namespace autogdm {
+
+// A controller that ships with autogdm: its parameters with their ranges (for autogdm evolve),
+// named parameter sets, and a factory.
+struct BuiltinController {
+  std::string name;
+  std::string summary;
+  std::string source;  // the publication it follows
+  std::vector<ParamSpec> params;
+  std::map<std::string, std::map<std::string, double>> presets;
+  std::function<std::unique_ptr<Controller>(const Params&)> make;
+};
+
+const std::vector<BuiltinController>& builtin_controllers();
+const BuiltinController* find_builtin(const std::string& name);
+
+// One per file in controllers/.
+BuiltinController sniffy_bug_controller();
+BuiltinController pso_controller();
+BuiltinController ecoli_controller();
+BuiltinController random_walker_controller();
+BuiltinController dung_beetle_controller();
+BuiltinController surge_cast_controller();
+BuiltinController gradient_controller();
+
+}  // namespace autogdm

@@ -1,0 +1,109 @@
+// Particle swarm optimisation for odour source localisation (Jatmiko, Sekiyama and Fukuda, "A
+// PSO-based mobile robot for odor source localization in dynamic advection-diffusion with
+// obstacles environment", IEEE Computational Intelligence Magazine 2(2), 2007; one of GSL-Bench's
+// baselines): each agent's waypoint is its position plus a PSO velocity pulled towards its own and
+// the swarm's best readings; waypoints are tracked straight, with repulsion from walls and agents.
+#include <cmath>
+#include <limits>
+
+#include "builtin.hpp"
+#include "steering.hpp"
+
+namespace autogdm {
+namespace {
+
+class Pso : public Controller {
+ public:
+  explicit Pso(const Params& p)
+      : w_(p["w"]),
+        c1_(p["c1"]),
+        c2_(p["c2"]),
+        t_wp_(p["t_wp"]),
+        d_wp_(p["d_wp"]),
+        v_max_(p["v_max"]),
+        k_laser_(p["k_laser"]),
+        d_laser_(p["d_laser"]),
+        k_swarm_(p["k_swarm"]),
+        d_swarm_(p["d_swarm"]),
+        threshold_(p["threshold"]) {}
+
+  void begin(const RunInfo& info) override {
+    speed_ = info.speed;
+    agents_.clear();
+    for (int a = 0; a < info.agents; ++a) {
+      Agent s{Rng(mix_seed(info.seed, uint64_t(a)))};
+      s.velocity = {s.rng.uniform(-1, 1) * v_max_, s.rng.uniform(-1, 1) * v_max_};
+      s.goal = s.velocity;
+      agents_.push_back(s);
+    }
+  }
+
+  void step(std::span<const Observation> obs, std::span<Command> out) override {
+    for (size_t a = 0; a < obs.size(); ++a) {
+      const Observation& ob = obs[a];
+      if (ob.crashed) continue;
+      Agent& s = agents_[a];
+      Vec2 x = ob.position;
+      if (ob.gas > s.own_best) s.own_best = ob.gas, s.own_best_position = x;
+      bool new_best = false;
+      auto consider = [&](double gas, Vec2 where) {
+        if (gas > threshold_ && gas > s.swarm_best)
+          s.swarm_best = gas, s.swarm_best_position = where, new_best = true;
+      };
+      consider(ob.gas, x);
+      for (const Neighbour& n : ob.neighbours) consider(n.gas, n.position);
+      if (new_best || norm(s.goal - x) < d_wp_ || ob.t - s.waypoint_time > t_wp_) {
+        if (s.swarm_best > threshold_) {
+          s.velocity = w_ * s.velocity + c1_ * s.rng.uniform() * (s.own_best_position - x) +
+                       c2_ * s.rng.uniform() * (s.swarm_best_position - x);
+        } else {
+          // No gas yet: inertia plus a random kick explores.
+          s.velocity = w_ * s.velocity + Vec2{s.rng.uniform(-1, 1), s.rng.uniform(-1, 1)} * v_max_;
+        }
+        if (norm(s.velocity) > v_max_) s.velocity = with_length(s.velocity, v_max_);
+        s.goal = x + s.velocity;
+        s.waypoint_time = ob.t;
+      }
+      Vec2 a_vec =
+          with_length(s.goal - x, speed_) + repulsion(ob, d_laser_, k_laser_, d_swarm_, k_swarm_);
+      out[a].velocity = with_length(a_vec, speed_);
+    }
+  }
+
+ private:
+  struct Agent {
+    Rng rng;
+    Vec2 velocity{}, goal{};
+    double waypoint_time = 0;
+    double own_best = -std::numeric_limits<double>::infinity();
+    double swarm_best = -std::numeric_limits<double>::infinity();
+    Vec2 own_best_position{}, swarm_best_position{};
+  };
+  double w_, c1_, c2_, t_wp_, d_wp_, v_max_, k_laser_, d_laser_, k_swarm_, d_swarm_, threshold_;
+  double speed_ = 0.5;
+  std::vector<Agent> agents_;
+};
+
+}  // namespace
+
+BuiltinController pso_controller() {
+  BuiltinController c;
+  c.name = "pso";
+  c.summary = "PSO waypoints tracked straight with repulsion from walls and agents";
+  c.source = "Jatmiko, Sekiyama, Fukuda, IEEE Computational Intelligence Magazine 2007";
+  c.params = {{"w", 0.7, -5, 5, "inertia"},
+              {"c1", 1.5, -5, 5, "pull towards the agent's own best position"},
+              {"c2", 1.5, -5, 5, "pull towards the swarm's best position"},
+              {"t_wp", 5, 0, 100, "seconds before a waypoint times out"},
+              {"d_wp", 0.5, 0, 5, "distance at which a waypoint counts as reached, m"},
+              {"v_max", 3, 0.1, 10, "largest PSO step, m"},
+              {"k_laser", 5, 0, 20, "wall repulsion gain"},
+              {"d_laser", 1.0, 0, 5, "laser reading below which walls repulse, m"},
+              {"k_swarm", 10, 0, 20, "agent repulsion gain"},
+              {"d_swarm", 1.0, 0, 5, "distance below which agents repulse, m"},
+              {"threshold", 1.0, 0, 100, "detection threshold, ppm", false}};
+  c.make = [](const Params& p) { return std::make_unique<Pso>(p); };
+  return c;
+}
+
+}  // namespace autogdm

@@ -1,0 +1,68 @@
+#pragma once
+
+#include <cmath>
+
+#include "../controller.hpp"
+#include "autogdm/pipeline/random.hpp"
+
+namespace autogdm {
+
+// Steering pieces the built-in controllers share. All in the agent's body frame.
+
+// The laser whose direction is closest to `dir`.
+inline int nearest_laser(Vec2 dir) {
+  double angle = std::atan2(dir.y, dir.x);
+  int k = int(std::lround(angle / (M_PI / 2)));
+  return ((k % 4) + 4) % 4;
+}
+
+// Repulsion from lasers reading under `range` and from neighbours closer than `gap`, growing
+// linearly with how far inside they are (the first two terms of Sniffy Bug's Eq. 5).
+inline Vec2 repulsion(const Observation& ob, double range, double k_laser, double gap,
+                      double k_agents) {
+  Vec2 push;
+  for (int k = 0; k < 4; ++k) {
+    if (ob.laser[k] < range) push -= laser_direction(k) * (k_laser * (range - ob.laser[k]));
+  }
+  for (const Neighbour& n : ob.neighbours) {
+    Vec2 away = ob.position - n.position;
+    double d = norm(away);
+    if (d < gap && d > 1e-9) push += away * (k_agents * (gap - d) / d);
+  }
+  return push;
+}
+
+// Heads for `dir` at `speed`, pushed away from close walls and agents; the result has length
+// speed (Eq. 6), so the agent never hovers in place.
+inline Vec2 steer(const Observation& ob, Vec2 dir, double speed, double wall_range = 0.6,
+                  double agent_gap = 1.0) {
+  Vec2 a = with_length(dir, speed) + repulsion(ob, wall_range, 5.0, agent_gap, 5.0);
+  return with_length(a, speed);
+}
+
+// The laser reading in direction `dir` (of the nearest laser).
+inline double free_range(const Observation& ob, Vec2 dir) {
+  return ob.laser[nearest_laser(dir)];
+}
+
+// A random unit direction whose nearest laser sees at least `clearance`, trying a few; if none
+// does, the direction of the longest laser.
+inline Vec2 random_free_direction(const Observation& ob, Rng& rng, double clearance) {
+  for (int tries = 0; tries < 12; ++tries) {
+    double a = rng.uniform(0, 2 * M_PI);
+    Vec2 d{std::cos(a), std::sin(a)};
+    if (free_range(ob, d) >= clearance) return d;
+  }
+  int best = 0;
+  for (int k = 1; k < 4; ++k)
+    if (ob.laser[k] > ob.laser[best]) best = k;
+  return laser_direction(best);
+}
+
+// Wind unit vector pointing upwind (body frame), or zero without a usable reading.
+inline Vec2 upwind(const Observation& ob) {
+  if (!ob.has_wind || norm(ob.wind) < 1e-3) return {};
+  return with_length(ob.wind, -1.0);
+}
+
+}  // namespace autogdm

@@ -1,0 +1,301 @@
+#include "exec_controller.hpp"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <thread>
+
+#include "autogdm/formats/number_format.hpp"
+
+extern char** environ;
+
+namespace autogdm {
+namespace fs = std::filesystem;
+namespace {
+
+constexpr int kProtocolVersion = 1;
+
+std::string tail_of(const fs::path& path, size_t bytes) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return {};
+  in.seekg(0, std::ios::end);
+  auto size = size_t(in.tellg());
+  size_t from = size > bytes ? size - bytes : 0;
+  in.seekg(std::streamoff(from));
+  std::string text(size - from, '\0');
+  in.read(text.data(), std::streamsize(text.size()));
+  while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
+  return text;
+}
+
+void append_number(std::string& s, double v) {
+  if (!std::isfinite(v)) v = 0;
+  s += format_number(v);
+}
+
+}  // namespace
+
+ExecController::ExecController(std::string command, Json params, fs::path log, ExecLimits limits)
+    : command_(std::move(command)),
+      params_(std::move(params)),
+      log_(std::move(log)),
+      limits_(limits) {}
+
+ExecController::~ExecController() {
+  stop();
+}
+
+std::string ExecController::exit_description() {
+  if (pid_ <= 0) return "it is not running";
+  int status = 0;
+  pid_t done = 0;
+  // It closed its stdout; give it a moment to finish dying.
+  for (int i = 0; i < 50 && (done = waitpid(pid_, &status, WNOHANG)) == 0; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  if (done != pid_) return "it closed its output";
+  pid_ = -1;
+  if (WIFSIGNALED(status))
+    return "it was killed by signal " + std::to_string(WTERMSIG(status)) + " (" +
+           strsignal(WTERMSIG(status)) + ")";
+  return "it exited with status " + std::to_string(WEXITSTATUS(status));
+}
+
+void ExecController::fail(const std::string& why) {
+  stop();
+  std::string tail = tail_of(log_, 400);
+  std::string message = "exec:" + command_ + ": " + why;
+  if (!tail.empty()) message += "; its stderr ends: " + tail;
+  message += " (log: " + log_.string() + ")";
+  throw ControllerFailure(message);
+}
+
+void ExecController::stop() {
+  if (to_child_ >= 0) close(to_child_);
+  if (from_child_ >= 0) close(from_child_);
+  to_child_ = from_child_ = -1;
+  if (pid_ > 0) {
+    kill(-pid_, SIGKILL);
+    int status;
+    while (waitpid(pid_, &status, 0) < 0 && errno == EINTR) {
+    }
+    pid_ = -1;
+  }
+}
+
+void ExecController::begin(const RunInfo& info) {
+  stop();
+  buffer_.clear();
+  agents_ = info.agents;
+  int in_pipe[2], out_pipe[2];
+  if (pipe2(in_pipe, O_CLOEXEC) != 0 || pipe2(out_pipe, O_CLOEXEC) != 0)
+    throw Error(std::string("cannot create pipes: ") + std::strerror(errno));
+  fs::create_directories(log_.parent_path());
+  int log_fd = open(log_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (log_fd < 0) throw Error(log_.string() + ": cannot write: " + std::strerror(errno));
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_adddup2(&actions, in_pipe[0], 0);
+  posix_spawn_file_actions_adddup2(&actions, out_pipe[1], 1);
+  posix_spawn_file_actions_adddup2(&actions, log_fd, 2);
+  posix_spawnattr_t attr;
+  posix_spawnattr_init(&attr);
+  sigset_t defaults;
+  sigemptyset(&defaults);
+  sigaddset(&defaults, SIGPIPE);
+  posix_spawnattr_setsigdefault(&attr, &defaults);
+  posix_spawnattr_setpgroup(&attr, 0);
+  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP | POSIX_SPAWN_SETSIGDEF);
+  std::string sh = "/bin/sh", dash_c = "-c";
+  char* argv[] = {sh.data(), dash_c.data(), command_.data(), nullptr};
+  int rc = posix_spawn(&pid_, "/bin/sh", &actions, &attr, argv, environ);
+  posix_spawn_file_actions_destroy(&actions);
+  posix_spawnattr_destroy(&attr);
+  close(in_pipe[0]);
+  close(out_pipe[1]);
+  close(log_fd);
+  to_child_ = in_pipe[1];
+  from_child_ = out_pipe[0];
+  if (rc != 0) {
+    pid_ = -1;
+    fail(std::string("cannot start /bin/sh: ") + std::strerror(rc));
+  }
+  run_deadline_ = std::chrono::steady_clock::now() +
+                  std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                      std::chrono::duration<double>(limits_.run_s));
+  Json hello = {{"type", "begin"},
+                {"protocol", kProtocolVersion},
+                {"agents", info.agents},
+                {"dt", info.dt},
+                {"speed", info.speed},
+                {"run_length", info.run_length},
+                {"laser_range", info.laser_range},
+                {"seed", info.seed},
+                {"has_wind", info.has_wind},
+                {"params", params_}};
+  send(hello.dump() + "\n", 0);
+  auto deadline = std::chrono::steady_clock::now() +
+                  std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                      std::chrono::duration<double>(limits_.start_s));
+  std::string line = receive(deadline, 0, "answer to the begin message", limits_.start_s);
+  Json answer;
+  try {
+    answer = Json::parse(line);
+  } catch (const Json::exception&) {
+    fail("its answer to the begin message is not JSON: '" + line.substr(0, 80) + "'");
+  }
+  if (!answer.is_object() || answer.value("type", std::string()) != "ready")
+    fail("it answered the begin message with " + line.substr(0, 80) +
+         ", not {\"type\": \"ready\"}");
+}
+
+void ExecController::send(const std::string& line, double t) {
+  const char* p = line.data();
+  size_t left = line.size();
+  while (left > 0) {
+    ssize_t n = write(to_child_, p, left);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0)
+      fail("it stopped reading its input at t = " + format_number(t) + " s: " + exit_description());
+    p += n;
+    left -= size_t(n);
+  }
+}
+
+std::string ExecController::receive(std::chrono::steady_clock::time_point deadline, double t,
+                                    const std::string& waiting_for, double limit_s) {
+  char chunk[65536];
+  for (;;) {
+    size_t newline = buffer_.find('\n');
+    if (newline != std::string::npos) {
+      std::string line = buffer_.substr(0, newline);
+      buffer_.erase(0, newline + 1);
+      return line;
+    }
+    auto now = std::chrono::steady_clock::now();
+    if (now >= deadline) {
+      bool run_limit = deadline >= run_deadline_;
+      fail(run_limit ? "the run outlived its limit of " + format_number(limits_.run_s) + " s"
+                     : "no " + waiting_for + " within " + format_number(limit_s) +
+                           " s at t = " + format_number(t) + " s (it hangs)");
+    }
+    int ms = int(std::ceil(std::chrono::duration<double, std::milli>(deadline - now).count()));
+    pollfd p{from_child_, POLLIN, 0};
+    int ready = poll(&p, 1, ms);
+    if (ready < 0 && errno == EINTR) continue;
+    if (ready == 0) continue;
+    ssize_t n = read(from_child_, chunk, sizeof chunk);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0)
+      fail("it ended before " + waiting_for + " at t = " + format_number(t) +
+           " s: " + exit_description());
+    buffer_.append(chunk, size_t(n));
+    if (buffer_.size() > (size_t(16) << 20)) fail("it wrote more than 16 MB without a newline");
+  }
+}
+
+void ExecController::step(std::span<const Observation> obs, std::span<Command> commands) {
+  double t = obs.empty() ? 0 : obs[0].t;
+  // Written by hand: this message goes out every step, nlohmann would build a tree for it.
+  std::string& m = message_;
+  m.clear();
+  m += "{\"type\":\"step\",\"t\":";
+  append_number(m, t);
+  m += ",\"agents\":[";
+  for (size_t a = 0; a < obs.size(); ++a) {
+    const Observation& o = obs[a];
+    if (a) m += ',';
+    m += "{\"id\":" + std::to_string(o.agent) + ",\"crashed\":" + (o.crashed ? "true" : "false");
+    m += ",\"x\":";
+    append_number(m, o.position.x);
+    m += ",\"y\":";
+    append_number(m, o.position.y);
+    m += ",\"vx\":";
+    append_number(m, o.velocity.x);
+    m += ",\"vy\":";
+    append_number(m, o.velocity.y);
+    m += ",\"laser\":[";
+    for (int k = 0; k < 4; ++k) {
+      if (k) m += ',';
+      append_number(m, o.laser[k]);
+    }
+    m += "],\"gas\":";
+    append_number(m, o.gas);
+    if (o.has_wind) {
+      m += ",\"wind\":[";
+      append_number(m, o.wind.x);
+      m += ',';
+      append_number(m, o.wind.y);
+      m += ']';
+    } else {
+      m += ",\"wind\":null";
+    }
+    m += ",\"neighbours\":[";
+    for (size_t k = 0; k < o.neighbours.size(); ++k) {
+      const Neighbour& n = o.neighbours[k];
+      if (k) m += ',';
+      m += "{\"id\":" + std::to_string(n.id) + ",\"x\":";
+      append_number(m, n.position.x);
+      m += ",\"y\":";
+      append_number(m, n.position.y);
+      m += ",\"gas\":";
+      append_number(m, n.gas);
+      m += '}';
+    }
+    m += "]}";
+  }
+  m += "]}\n";
+  send(m, t);
+  auto deadline =
+      std::min(run_deadline_, std::chrono::steady_clock::now() +
+                                  std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                      std::chrono::duration<double>(limits_.step_s)));
+  std::string line = receive(deadline, t, "answer", limits_.step_s);
+  std::string at = " at t = " + format_number(t) + " s";
+  Json answer;
+  try {
+    answer = Json::parse(line);
+  } catch (const Json::exception&) {
+    fail("its answer" + at + " is not JSON: '" + line.substr(0, 80) + "'");
+  }
+  if (!answer.is_object() || !answer.contains("commands") || !answer["commands"].is_array() ||
+      answer["commands"].size() != obs.size()) {
+    fail("its answer" + at + " is not {\"commands\": [[vx, vy] x " + std::to_string(obs.size()) +
+         "]}: '" + line.substr(0, 80) + "'");
+  }
+  for (size_t a = 0; a < obs.size(); ++a) {
+    const Json& c = answer["commands"][a];
+    if (!c.is_array() || c.size() != 2 || !c[0].is_number() || !c[1].is_number())
+      fail("command " + std::to_string(a) + at + " is not [vx, vy]: " + c.dump().substr(0, 80));
+    commands[a].velocity = {c[0].get<double>(), c[1].get<double>()};
+  }
+}
+
+void ExecController::end() {
+  if (to_child_ >= 0) {
+    std::string bye = "{\"type\":\"end\"}\n";
+    ssize_t ignored = write(to_child_, bye.data(), bye.size());
+    (void)ignored;
+    close(to_child_);
+    to_child_ = -1;
+  }
+  // A well-behaved controller exits on end of input; give it a moment, then stop it.
+  for (int i = 0; i < 100 && pid_ > 0; ++i) {
+    int status;
+    if (waitpid(pid_, &status, WNOHANG) == pid_) {
+      pid_ = -1;
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  stop();
+}
+
+}  // namespace autogdm

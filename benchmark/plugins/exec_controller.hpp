@@ -1,0 +1,52 @@
+#pragma once
+
+#include <sys/types.h>
+
+#include <chrono>
+#include <filesystem>
+#include <string>
+
+#include "../controller.hpp"
+#include "autogdm/formats/json_file.hpp"
+
+namespace autogdm {
+
+struct ExecLimits {
+  double start_s = 20;  // to start and answer the begin message
+  double step_s = 1;    // per step
+  double run_s = 600;   // per run, all steps together
+};
+
+// A controller in another process speaking line-delimited JSON over its stdin and stdout
+// (docs/controller-protocol.md): one process per run, started by /bin/sh -c COMMAND in its own
+// process group, its stderr in `log`. A crash, a hang past a limit, or a malformed answer throws
+// ControllerFailure with the reason and the end of its stderr.
+class ExecController : public Controller {
+ public:
+  ExecController(std::string command, Json params, std::filesystem::path log, ExecLimits limits);
+  ~ExecController() override;
+  void begin(const RunInfo& info) override;
+  void step(std::span<const Observation> observations, std::span<Command> commands) override;
+  void end();  // tells the process the run is over and reaps it
+
+ private:
+  void send(const std::string& line, double t);
+  std::string receive(std::chrono::steady_clock::time_point deadline, double t,
+                      const std::string& waiting_for, double limit_s);
+  [[noreturn]] void fail(const std::string& why);
+  void stop();
+  std::string exit_description();
+
+  std::string command_;
+  Json params_;
+  std::filesystem::path log_;
+  ExecLimits limits_;
+  pid_t pid_ = -1;
+  int to_child_ = -1, from_child_ = -1;
+  std::string buffer_;
+  std::chrono::steady_clock::time_point run_deadline_;
+  int agents_ = 0;
+  std::string message_;  // reused per step
+};
+
+}  // namespace autogdm

@@ -1,0 +1,372 @@
+#include "report.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+
+#include "autogdm/formats/atomic_file.hpp"
+#include "autogdm/formats/number_format.hpp"
+#include "autogdm/pipeline/random.hpp"
+#include "autogdm/pipeline/version.hpp"
+
+namespace autogdm {
+namespace fs = std::filesystem;
+namespace {
+
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"') out += '"';
+    out += c == '\n' ? ' ' : c;
+  }
+  return out + "\"";
+}
+
+std::string num(double v) {
+  return format_significant(v, 6);
+}
+
+std::string fixed(double v, int decimals) {
+  std::ostringstream s;
+  s.imbue(std::locale::classic());
+  s.setf(std::ios::fixed);
+  s.precision(decimals);
+  s << v;
+  return s.str();
+}
+
+std::string fixed_interval(const Estimate& e, int decimals, double scale = 1) {
+  return fixed(e.mean * scale, decimals) + " [" + fixed(e.low * scale, decimals) + ", " +
+         fixed(e.high * scale, decimals) + "]";
+}
+
+fs::path write_png(const fs::path& path, const cv::Mat& image) {
+  std::vector<uchar> bytes;
+  if (!cv::imencode(".png", image, bytes)) throw Error(path.string() + ": cannot encode PNG");
+  fs::create_directories(path.parent_path());
+  write_file_atomic(path, std::string(bytes.begin(), bytes.end()));
+  return path;
+}
+
+const cv::Scalar kAgentColours[] = {{40, 40, 230},  {230, 120, 30}, {40, 180, 40},
+                                    {200, 40, 200}, {30, 200, 220}, {120, 80, 40}};
+
+}  // namespace
+
+const std::vector<Metric>& run_metrics() {
+  static const std::vector<Metric> metrics = {
+      {"success_rate", "success", "%", true,
+       [](const RunResult& r) { return r.success ? 100.0 : 0.0; }},
+      {"avg_distance", "avg distance", "m", false,
+       [](const RunResult& r) { return r.avg_distance; }},
+      {"time_to_source", "avg time to source", "s", false,
+       [](const RunResult& r) { return r.time_to_source; }},
+      {"collisions", "collisions per run", "", false,
+       [](const RunResult& r) { return double(r.collisions); }},
+      {"path_efficiency", "path efficiency", "", true,
+       [](const RunResult& r) { return r.path_efficiency; }},
+  };
+  return metrics;
+}
+
+Summary summarize(const BenchResults& results, int resamples, uint64_t seed) {
+  Summary s;
+  const auto& metrics = run_metrics();
+  for (size_t c = 0; c < results.controllers.size(); ++c) {
+    ControllerSummary cs;
+    cs.label = results.controllers[c].label;
+    double wall = 0;
+    std::vector<std::vector<double>> values(metrics.size());
+    for (const RunResult& r : results.runs[c]) {
+      ++cs.runs;
+      if (!r.ok) {
+        cs.failures.push_back({r.environment + " r" + std::to_string(r.repeat), r.failure});
+        continue;
+      }
+      ++cs.completed;
+      wall += r.wall_seconds;
+      for (size_t m = 0; m < metrics.size(); ++m) values[m].push_back(metrics[m].of(r));
+    }
+    cs.mean_wall_seconds = cs.completed ? wall / cs.completed : 0;
+    for (size_t m = 0; m < metrics.size(); ++m)
+      cs.metrics.push_back(bootstrap_mean(values[m], resamples, mix_seed(seed, c * 16 + m)));
+    s.controllers.push_back(std::move(cs));
+  }
+  for (size_t a = 0; a < results.controllers.size(); ++a) {
+    for (size_t b = a + 1; b < results.controllers.size(); ++b) {
+      for (size_t m = 0; m < 3; ++m) {  // the paper's three metrics
+        std::vector<double> va, vb;
+        for (size_t k = 0; k < results.runs[a].size(); ++k) {
+          const RunResult &ra = results.runs[a][k], &rb = results.runs[b][k];
+          if (!ra.ok || !rb.ok) continue;
+          va.push_back(metrics[m].of(ra));
+          vb.push_back(metrics[m].of(rb));
+        }
+        Comparison cmp;
+        cmp.a = results.controllers[a].label;
+        cmp.b = results.controllers[b].label;
+        cmp.metric = metrics[m].key;
+        cmp.pairs = int(va.size());
+        for (size_t k = 0; k < va.size(); ++k)
+          cmp.mean_difference += (va[k] - vb[k]) / double(va.size());
+        cmp.p_value =
+            paired_bootstrap_p(va, vb, resamples, mix_seed(seed, 1000 + a * 64 + b * 4 + m));
+        s.comparisons.push_back(cmp);
+      }
+    }
+  }
+  return s;
+}
+
+std::string score_table(const Summary& summary) {
+  std::ostringstream t;
+  t << "| controller | success [%] | avg distance [m] | avg time to source [s] | collisions per "
+       "run | "
+       "path efficiency | runs |\n|---|---|---|---|---|---|---|\n";
+  for (const ControllerSummary& c : summary.controllers) {
+    t << "| " << c.label;
+    if (c.completed == 0) {
+      t << " | - | - | - | - | - | 0 of " << c.runs << " (all failed) |\n";
+      continue;
+    }
+    t << " | " << fixed_interval(c.metrics[0], 0) << " | " << fixed_interval(c.metrics[1], 2)
+      << " | " << fixed_interval(c.metrics[2], 1) << " | " << fixed_interval(c.metrics[3], 2)
+      << " | " << fixed_interval(c.metrics[4], 2) << " | " << c.completed;
+    if (c.completed != c.runs) t << " of " << c.runs << " (" << c.runs - c.completed << " failed)";
+    t << " |\n";
+  }
+  return t.str();
+}
+
+void write_report(const fs::path& out, const BenchResults& results, const Summary& summary,
+                  const Json& options) {
+  fs::create_directories(out);
+  // runs.csv: one row per run and agent (one row for a failed run).
+  std::ostringstream csv;
+  csv << "controller,environment,repeat,agent,status,failure,run_success,run_time_to_source_s,"
+         "run_avg_distance_m,run_collisions,run_path_efficiency,agent_reached,"
+         "agent_time_to_source_s,agent_avg_distance_m,agent_crashed,agent_crash_time_s,"
+         "agent_crash_reason,agent_path_length_m,agent_shortest_path_m,agent_path_efficiency,"
+         "spawn_x_m,spawn_y_m,heading_deg\n";
+  for (size_t c = 0; c < results.controllers.size(); ++c) {
+    const std::string label = csv_field(results.controllers[c].label);
+    for (const RunResult& r : results.runs[c]) {
+      std::string run = label + "," + csv_field(r.environment) + "," + std::to_string(r.repeat);
+      if (!r.ok) {
+        csv << run << ",,failed," << csv_field(r.failure) << ",,,,,,,,,,,,,,,,,\n";
+        continue;
+      }
+      std::string totals = std::string(r.success ? "1" : "0") + "," + num(r.time_to_source) + "," +
+                           num(r.avg_distance) + "," + std::to_string(r.collisions) + "," +
+                           num(r.path_efficiency);
+      for (size_t a = 0; a < r.agents.size(); ++a) {
+        const AgentResult& g = r.agents[a];
+        csv << run << "," << a << ",ok,," << totals << "," << (g.reached ? 1 : 0) << ","
+            << num(g.time_to_source) << "," << num(g.avg_distance) << "," << (g.crashed ? 1 : 0)
+            << "," << (g.crashed ? num(g.crash_time) : "") << "," << g.crash_reason << ","
+            << num(g.path_length) << "," << num(g.shortest_path) << "," << num(g.path_efficiency)
+            << "," << num(g.spawn.position.x) << "," << num(g.spawn.position.y) << ","
+            << num(g.spawn.heading * 180 / M_PI) << "\n";
+      }
+    }
+  }
+  write_file_atomic(out / "runs.csv", csv.str());
+
+  const auto& metrics = run_metrics();
+  Json j;
+  j["tool"] = {{"name", "autogdm bench"}, {"version", kAutogdmVersion}};
+  j["options"] = options;
+  j["repeats"] = results.repeats;
+  j["wall_seconds"] = results.wall_seconds;
+  Json envs = Json::array();
+  for (const EnvironmentInfo& e : results.environments) {
+    Json x = {{"name", e.name}, {"path", fs::absolute(e.path).lexically_normal().string()}};
+    if (e.failure.empty()) {
+      x["gas_sha256"] = e.gas_sha256;
+      x["source"] = {e.source.x, e.source.y};
+      x["flight_height"] = e.flight_height;
+    } else {
+      x["failure"] = e.failure;
+    }
+    envs.push_back(x);
+  }
+  j["environments"] = envs;
+  Json controllers = Json::array();
+  for (size_t c = 0; c < summary.controllers.size(); ++c) {
+    const ControllerSummary& s = summary.controllers[c];
+    Json x = results.controllers[c].describe();
+    x["runs"] = s.runs;
+    x["completed"] = s.completed;
+    x["failed"] = s.runs - s.completed;
+    x["mean_wall_seconds_per_run"] = s.mean_wall_seconds;
+    Json ms = Json::object();
+    for (size_t m = 0; m < metrics.size(); ++m) {
+      const Estimate& e = s.metrics[m];
+      ms[metrics[m].key] = {
+          {"mean", e.mean}, {"ci95", {e.low, e.high}}, {"n", e.n}, {"unit", metrics[m].unit}};
+    }
+    x["metrics"] = ms;
+    Json failures = Json::array();
+    for (const auto& [run, why] : s.failures) failures.push_back({{"run", run}, {"reason", why}});
+    x["failures"] = failures;
+    controllers.push_back(x);
+  }
+  j["controllers"] = controllers;
+  Json comparisons = Json::array();
+  for (const Comparison& c : summary.comparisons) {
+    comparisons.push_back({{"a", c.a},
+                           {"b", c.b},
+                           {"metric", c.metric},
+                           {"mean_difference", c.mean_difference},
+                           {"p_value", c.p_value},
+                           {"pairs", c.pairs}});
+  }
+  j["comparisons"] = comparisons;
+  write_json_file(out / "summary.json", j);
+
+  std::ostringstream md;
+  md << "# autogdm bench\n\n"
+     << results.environments.size() << " environments x " << results.repeats
+     << " repeats per controller; " << options.value("agents", 3) << " agents, "
+     << format_number(options.value("run_length", 100.0)) << " s runs at "
+     << format_number(options.value("speed", 0.5)) << " m/s, success within "
+     << format_number(options.value("success_radius", 1.5))
+     << " m. Means with 95 % bootstrap intervals (" << options.value("bootstrap", 0)
+     << " resamples). Time to source counts the run length when no agent got there; path "
+        "efficiency is the shortest feasible path over the path flown by the first agent to "
+        "arrive (0 when none did).\n\n"
+     << score_table(summary);
+  if (!summary.comparisons.empty()) {
+    md << "\n## Paired comparisons\n\nTwo-sided paired bootstrap p-values over the runs both "
+          "controllers completed (same environments and starts); difference = first - second.\n\n"
+          "| first | second | success diff [%] (p) | distance diff [m] (p) | time diff [s] (p) |\n"
+          "|---|---|---|---|---|\n";
+    for (size_t k = 0; k + 2 < summary.comparisons.size(); k += 3) {
+      const Comparison *s = &summary.comparisons[k], *d = &summary.comparisons[k + 1],
+                       *t = &summary.comparisons[k + 2];
+      md << "| " << s->a << " | " << s->b << " | " << fixed(s->mean_difference, 1) << " ("
+         << format_significant(s->p_value, 2) << ") | " << fixed(d->mean_difference, 2) << " ("
+         << format_significant(d->p_value, 2) << ") | " << fixed(t->mean_difference, 1) << " ("
+         << format_significant(t->p_value, 2) << ") |\n";
+    }
+  }
+  bool any_failure = false;
+  for (const ControllerSummary& c : summary.controllers)
+    any_failure = any_failure || !c.failures.empty();
+  if (any_failure) {
+    md << "\n## Failed runs\n\n| controller | run | reason |\n|---|---|---|\n";
+    for (const ControllerSummary& c : summary.controllers) {
+      for (const auto& [run, why] : c.failures) {
+        std::string reason = why;
+        std::replace(reason.begin(), reason.end(), '|', '/');
+        std::replace(reason.begin(), reason.end(), '\n', ' ');
+        md << "| " << c.label << " | " << run << " | " << reason << " |\n";
+      }
+    }
+  }
+  write_file_atomic(out / "summary.md", md.str());
+
+  // metrics.png: one panel per metric, a point and its interval per controller.
+  int panel_w = 300, panel_h = 60 + 34 * int(summary.controllers.size()), label_w = 190;
+  cv::Mat image(panel_h, label_w + panel_w * int(metrics.size()), CV_8UC3,
+                cv::Scalar(255, 255, 255));
+  for (size_t c = 0; c < summary.controllers.size(); ++c) {
+    cv::putText(image, summary.controllers[c].label.substr(0, 26), {6, 64 + 34 * int(c)},
+                cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  }
+  for (size_t m = 0; m < metrics.size(); ++m) {
+    int x0 = label_w + panel_w * int(m) + 20, x1 = x0 + panel_w - 40;
+    double lo = 0, hi = metrics[m].key == "success_rate" ? 100 : 0;
+    for (const ControllerSummary& c : summary.controllers)
+      if (c.completed) hi = std::max(hi, c.metrics[m].high);
+    if (metrics[m].key == "path_efficiency") hi = std::max(hi, 1.0);
+    if (hi <= lo) hi = lo + 1;
+    auto px = [&](double v) { return int(x0 + (v - lo) / (hi - lo) * (x1 - x0)); };
+    std::string title =
+        metrics[m].title + (metrics[m].unit.empty() ? "" : " [" + metrics[m].unit + "]");
+    cv::putText(image, title, {x0, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1,
+                cv::LINE_AA);
+    cv::line(image, {x0, panel_h - 18}, {x1, panel_h - 18}, cv::Scalar(0, 0, 0), 1);
+    for (double v : {lo, (lo + hi) / 2, hi}) {
+      cv::line(image, {px(v), panel_h - 22}, {px(v), panel_h - 14}, cv::Scalar(0, 0, 0), 1);
+      cv::putText(image, format_significant(v, 3), {px(v) - 12, panel_h - 2},
+                  cv::FONT_HERSHEY_SIMPLEX, 0.35, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    }
+    for (size_t c = 0; c < summary.controllers.size(); ++c) {
+      const ControllerSummary& s = summary.controllers[c];
+      if (!s.completed) continue;
+      int y = 60 + 34 * int(c);
+      const Estimate& e = s.metrics[m];
+      cv::line(image, {px(e.low), y}, {px(e.high), y}, cv::Scalar(90, 90, 90), 2, cv::LINE_AA);
+      cv::line(image, {px(e.low), y - 5}, {px(e.low), y + 5}, cv::Scalar(90, 90, 90), 1);
+      cv::line(image, {px(e.high), y - 5}, {px(e.high), y + 5}, cv::Scalar(90, 90, 90), 1);
+      cv::circle(image, {px(e.mean), y}, 4, cv::Scalar(200, 60, 20), cv::FILLED, cv::LINE_AA);
+    }
+  }
+  write_png(out / "metrics.png", image);
+}
+
+void write_trajectory_plots(const fs::path& out, const World& w, size_t e,
+                            const BenchResults& results) {
+  int scale = std::max(1, 600 / std::max(w.nx, w.ny));
+  std::vector<float> mean = w.gas.time_average();
+  double top = 0;
+  for (size_t n = 0; n < mean.size(); ++n)
+    if (!w.solid[n]) top = std::max(top, double(mean[n]));
+  // Free space white, the mean plume (log scale) from pale yellow to red, walls dark grey.
+  cv::Mat colour(w.ny, w.nx, CV_8UC3);
+  for (int j = 0; j < w.ny; ++j) {
+    for (int i = 0; i < w.nx; ++i) {
+      size_t n = size_t(j) * w.nx + i;
+      double v = std::max(0.0, double(mean[n]));
+      double u = top > 0 ? std::clamp(std::log1p(v) / std::log1p(top), 0.0, 1.0) : 0;
+      cv::Vec3b c(uint8_t(255 * (1 - u)), uint8_t(255 * (1 - 0.75 * u)), 255);
+      if (w.solid[n]) c = cv::Vec3b(80, 80, 80);
+      colour.at<cv::Vec3b>(w.ny - 1 - j, i) = c;
+    }
+  }
+  cv::Mat base;
+  cv::resize(colour, base, cv::Size(w.nx * scale, w.ny * scale), 0, 0, cv::INTER_NEAREST);
+  auto pixel = [&](Vec2 p) {
+    return cv::Point(int(std::lround((p.x - w.origin.x) / w.cell * scale)),
+                     int(std::lround((w.ny - (p.y - w.origin.y) / w.cell) * scale)));
+  };
+  const size_t nr = size_t(results.repeats);
+  for (size_t c = 0; c < results.controllers.size(); ++c) {
+    const RunResult& r = results.runs[c][e * nr];
+    if (!r.ok) continue;
+    cv::Mat image = base.clone();
+    double radius = results.success_radius;
+    cv::circle(image, pixel(w.source), int(radius / w.cell * scale), cv::Scalar(0, 0, 0), 1,
+               cv::LINE_AA);
+    cv::circle(image, pixel(w.source), 5, cv::Scalar(0, 0, 0), cv::FILLED, cv::LINE_AA);
+    for (size_t a = 0; a < r.agents.size(); ++a) {
+      const AgentResult& g = r.agents[a];
+      cv::Scalar col = kAgentColours[a % 6];
+      for (size_t k = 1; k < g.track.size(); ++k)
+        cv::line(image, pixel(g.track[k - 1]), pixel(g.track[k]), col, 2, cv::LINE_AA);
+      cv::circle(image, pixel(g.spawn.position), 5, col, 2, cv::LINE_AA);
+      if (g.crashed && !g.track.empty()) {
+        cv::Point p = pixel(g.track.back());
+        cv::line(image, p - cv::Point(6, 6), p + cv::Point(6, 6), cv::Scalar(0, 0, 255), 2);
+        cv::line(image, p - cv::Point(-6, 6), p + cv::Point(-6, 6), cv::Scalar(0, 0, 255), 2);
+      }
+    }
+    cv::Mat framed(image.rows + 30, image.cols, CV_8UC3, cv::Scalar(255, 255, 255));
+    image.copyTo(framed(cv::Rect(0, 30, image.cols, image.rows)));
+    std::string title =
+        results.controllers[c].label + " on " + w.name + ", repeat 0: " +
+        (r.success ? "found in " + format_significant(r.time_to_source, 4) + " s" : "not found");
+    cv::putText(framed, title, {6, 21}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1,
+                cv::LINE_AA);
+    std::string label;
+    for (char ch : results.controllers[c].label)
+      label += (std::isalnum(static_cast<unsigned char>(ch)) || ch == '-' || ch == '.') ? ch : '_';
+    write_png(out / "trajectories" / label / (w.name + "-r0.png"), framed);
+  }
+}
+
+}  // namespace autogdm

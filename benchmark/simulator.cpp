@@ -1,0 +1,337 @@
+#include "simulator.hpp"
+
+#include <chrono>
+#include <cmath>
+
+#include "autogdm/formats/number_format.hpp"
+#include "autogdm/pipeline/random.hpp"
+
+namespace autogdm {
+namespace {
+
+// Distance from p to the nearest solid cell (outside the raster counts as solid), looked for up
+// to `radius`; returns radius when none is nearer.
+double wall_clearance(const World& w, Vec2 p, double radius) {
+  double best = radius;
+  int ci = int(std::floor((p.x - w.origin.x) / w.cell)),
+      cj = int(std::floor((p.y - w.origin.y) / w.cell));
+  int reach = int(std::ceil(radius / w.cell)) + 1;
+  for (int j = cj - reach; j <= cj + reach; ++j) {
+    for (int i = ci - reach; i <= ci + reach; ++i) {
+      bool solid = i < 0 || j < 0 || i >= w.nx || j >= w.ny || w.solid[size_t(j) * w.nx + i];
+      if (!solid) continue;
+      double x0 = w.origin.x + i * w.cell, y0 = w.origin.y + j * w.cell;
+      double dx = std::max({x0 - p.x, 0.0, p.x - (x0 + w.cell)});
+      double dy = std::max({y0 - p.y, 0.0, p.y - (y0 + w.cell)});
+      best = std::min(best, std::hypot(dx, dy));
+    }
+  }
+  return best;
+}
+
+double gaussian(Rng& rng) {
+  double u1 = std::max(rng.uniform(), 1e-300), u2 = rng.uniform();
+  return std::sqrt(-2 * std::log(u1)) * std::cos(2 * M_PI * u2);
+}
+
+}  // namespace
+
+std::vector<Spawn> draw_spawns(const World& w, const SimOptions& o, uint64_t seed) {
+  Rng rng(seed);
+  std::vector<size_t> cells;
+  for (size_t c = 0; c < w.region.size(); ++c) {
+    if (!w.region[c]) continue;
+    Vec2 centre = w.cell_centre(int(c % w.nx), int(c / w.nx));
+    if (norm(centre - w.source) + w.cell < o.spawn_min_source) continue;
+    if (wall_clearance(w, centre, o.spawn_clearance + w.cell) + w.cell < o.spawn_clearance)
+      continue;
+    cells.push_back(c);
+  }
+  auto valid = [&](Vec2 p) {
+    return w.in_region(p) && norm(p - w.source) >= o.spawn_min_source &&
+           wall_clearance(w, p, o.spawn_clearance) >= o.spawn_clearance;
+  };
+  auto random_point = [&](size_t c) {
+    int i = int(c % w.nx), j = int(c / w.nx);
+    return w.origin + Vec2{(i + rng.uniform()) * w.cell, (j + rng.uniform()) * w.cell};
+  };
+  for (int attempt = 0; attempt < 500 && !cells.empty(); ++attempt) {
+    std::vector<Spawn> spawns;
+    Vec2 first = random_point(cells[size_t(rng.uniform_int(0, (long long)cells.size() - 1))]);
+    if (!valid(first)) continue;
+    spawns.push_back({first, 0});
+    for (int a = 1; a < o.agents; ++a) {
+      bool placed = false;
+      for (int tries = 0; tries < 200 && !placed; ++tries) {
+        const Spawn& next_to = spawns[size_t(rng.uniform_int(0, (long long)spawns.size() - 1))];
+        double angle = rng.uniform(0, 2 * M_PI), r = rng.uniform(o.spawn_min_gap, o.spawn_max_gap);
+        Vec2 p = next_to.position + Vec2{r * std::cos(angle), r * std::sin(angle)};
+        if (!valid(p)) continue;
+        bool apart = true;
+        for (const Spawn& s : spawns) apart = apart && norm(s.position - p) >= o.spawn_min_gap;
+        if (!apart || w.walls.first_hit(next_to.position, p) >= 0) continue;
+        spawns.push_back({p, 0});
+        placed = true;
+      }
+      if (!placed) break;
+    }
+    if (int(spawns.size()) != o.agents) continue;
+    for (Spawn& s : spawns) s.heading = rng.uniform(0, 2 * M_PI);
+    return spawns;
+  }
+  throw Error(w.gas_path.string() + ": no room to spawn " + std::to_string(o.agents) +
+              " agents in the source's free region at least " + format_number(o.spawn_min_source) +
+              " m from the source, " + format_number(o.spawn_clearance) + " m from walls and " +
+              format_number(o.spawn_min_gap) + " .. " + format_number(o.spawn_max_gap) +
+              " m apart");
+}
+
+RunResult simulate(const World& w, const SimOptions& o, Controller& controller,
+                   const std::vector<Spawn>& spawns, uint64_t controller_seed) {
+  auto started = std::chrono::steady_clock::now();
+  const int n = int(spawns.size());
+  RunResult result;
+  result.environment = w.name;
+  result.agents.resize(static_cast<size_t>(n));
+
+  RunInfo info;
+  info.agents = n;
+  info.dt = o.dt;
+  info.speed = o.speed;
+  info.run_length = o.run_length;
+  info.laser_range = o.laser_range;
+  info.seed = controller_seed;
+  info.has_wind = !w.wind.empty();
+
+  std::vector<Vec2> pos(static_cast<size_t>(n)), vel(static_cast<size_t>(n));
+  std::vector<double> cos_h(static_cast<size_t>(n)), sin_h(static_cast<size_t>(n)),
+      gas(static_cast<size_t>(n));
+  std::vector<std::array<double, 4>> lasers(static_cast<size_t>(n));
+  std::vector<bool> crashed(static_cast<size_t>(n), false);
+  std::vector<Observation> obs(static_cast<size_t>(n));
+  std::vector<Command> commands(static_cast<size_t>(n));
+  Rng noise(mix_seed(controller_seed, 0x7e1a71e));  // the same draws for every controller
+  for (int a = 0; a < n; ++a) {
+    pos[a] = spawns[a].position;
+    cos_h[a] = std::cos(spawns[a].heading);
+    sin_h[a] = std::sin(spawns[a].heading);
+    AgentResult& r = result.agents[a];
+    r.spawn = spawns[a];
+    r.time_to_source = o.run_length;
+    double shortest = w.shortest_path(spawns[a].position);
+    r.shortest_path = std::max(0.0, shortest - o.success_radius);
+  }
+  auto to_body = [&](int a, Vec2 v) {
+    return Vec2{cos_h[a] * v.x + sin_h[a] * v.y, -sin_h[a] * v.x + cos_h[a] * v.y};
+  };
+  auto to_world = [&](int a, Vec2 v) {
+    return Vec2{cos_h[a] * v.x - sin_h[a] * v.y, sin_h[a] * v.x + cos_h[a] * v.y};
+  };
+  auto read_lasers = [&](int a) {
+    for (int k = 0; k < 4; ++k)
+      lasers[a][k] = w.walls.ray(pos[a], to_world(a, laser_direction(k)), o.laser_range);
+  };
+  auto crash = [&](int a, double t, std::string reason) {
+    if (crashed[a]) return;
+    crashed[a] = true;
+    vel[a] = {};
+    result.agents[a].crashed = true;
+    result.agents[a].crash_time = t;
+    result.agents[a].crash_reason = std::move(reason);
+  };
+  for (int a = 0; a < n; ++a) read_lasers(a);
+
+  controller.begin(info);
+  const long steps = std::lround(o.run_length / o.dt);
+  const long track_stride = o.track_every > 0 ? std::max(1L, std::lround(o.track_every / o.dt)) : 0;
+  double gas_time = -1;
+  bool reached_any = false;
+  for (long step = 0; step < steps; ++step) {
+    double t = step * o.dt;
+    if (track_stride && step % track_stride == 0)
+      for (int a = 0; a < n; ++a) result.agents[a].track.push_back(pos[a]);
+    // Gas (and wind) readings update every gas_update seconds of simulated time.
+    double sample_t = o.gas_update > 0 ? std::floor(t / o.gas_update + 1e-9) * o.gas_update : t;
+    bool refresh = sample_t != gas_time;
+    gas_time = sample_t;
+    for (int a = 0; a < n; ++a) {
+      Observation& ob = obs[a];
+      ob.agent = a;
+      ob.crashed = crashed[a];
+      ob.t = t;
+      ob.position = to_body(a, pos[a] - spawns[a].position);
+      ob.velocity = to_body(a, vel[a]);
+      ob.laser = lasers[a];
+      if (refresh) gas[a] = w.gas.at_time(o.gas_start + sample_t, o.gas_linear, pos[a].x, pos[a].y);
+      ob.gas = gas[a];
+      ob.has_wind = info.has_wind;
+      if (info.has_wind && refresh) {
+        Vec2 wind{w.wind.at_time(o.gas_start + sample_t, o.gas_linear, pos[a].x, pos[a].y, 0),
+                  w.wind.at_time(o.gas_start + sample_t, o.gas_linear, pos[a].x, pos[a].y, 1)};
+        ob.wind = to_body(a, wind);
+      }
+    }
+    for (int a = 0; a < n; ++a) {
+      // The other agents still flying, as UWB ranging and the radio give them.
+      Observation& ob = obs[a];
+      ob.neighbours.clear();
+      if (crashed[a]) continue;
+      for (int b = 0; b < n; ++b) {
+        if (b == a || crashed[b]) continue;
+        Vec2 rel = to_body(a, pos[b] - pos[a]);
+        if (o.range_noise > 0) rel += Vec2{gaussian(noise), gaussian(noise)} * o.range_noise;
+        ob.neighbours.push_back({b, ob.position + rel, gas[b]});
+      }
+    }
+    for (Command& c : commands) c = {};
+    try {
+      controller.step(obs, commands);
+    } catch (const ControllerFailure& e) {
+      result.ok = false;
+      result.failure = e.what();
+      break;
+    }
+    double t_next = t + o.dt;
+    for (int a = 0; a < n; ++a) {
+      if (crashed[a]) continue;
+      Vec2 cmd = commands[a].velocity;
+      if (!std::isfinite(cmd.x) || !std::isfinite(cmd.y)) {
+        result.ok = false;
+        result.failure = "the command for agent " + std::to_string(a) +
+                         " at t = " + format_number(t) + " s is not a finite number";
+        break;
+      }
+      if (norm(cmd) > o.speed) cmd = with_length(cmd, o.speed);
+      Vec2 target = to_world(a, cmd);
+      double blend = std::min(1.0, o.velocity_gain * o.dt);
+      vel[a] += (target - vel[a]) * blend;
+      Vec2 next = pos[a] + vel[a] * o.dt;
+      double hit = w.walls.first_hit(pos[a], next);
+      AgentResult& r = result.agents[a];
+      if (hit >= 0) {
+        Vec2 stop = pos[a] + (next - pos[a]) * std::max(0.0, hit - 1e-6);
+        r.path_length += norm(stop - pos[a]);
+        pos[a] = stop;
+        crash(a, t_next, "wall");
+      } else {
+        r.path_length += norm(next - pos[a]);
+        pos[a] = next;
+      }
+    }
+    if (!result.ok) break;
+    for (int a = 0; a < n; ++a) {
+      if (crashed[a]) continue;
+      read_lasers(a);
+      for (double l : lasers[a]) {
+        if (l < o.crash_laser) {
+          crash(a, t_next, "laser");
+          break;
+        }
+      }
+    }
+    for (int a = 0; a < n; ++a) {
+      for (int b = a + 1; b < n; ++b) {
+        if (crashed[a] || crashed[b]) continue;
+        if (norm(pos[a] - pos[b]) < o.crash_agents) {
+          crash(a, t_next, "agent " + std::to_string(b));
+          crash(b, t_next, "agent " + std::to_string(a));
+        }
+      }
+    }
+    for (int a = 0; a < n; ++a) {
+      AgentResult& r = result.agents[a];
+      double d = norm(pos[a] - w.source);
+      r.avg_distance += d;
+      if (!r.reached && d <= o.success_radius) {
+        r.reached = true;
+        r.time_to_source = t_next;
+        r.path_to_reach = r.path_length;
+        r.path_efficiency =
+            r.path_to_reach > 1e-9 ? std::min(1.0, r.shortest_path / r.path_to_reach) : 1.0;
+        if (!reached_any || t_next < result.time_to_source) {
+          reached_any = true;
+          result.time_to_source = t_next;
+          result.path_efficiency = r.path_efficiency;
+        }
+      }
+    }
+  }
+  if (!reached_any) result.time_to_source = o.run_length;
+  result.success = reached_any;
+  double distance_sum = 0;
+  for (AgentResult& r : result.agents) {
+    r.avg_distance /= double(std::max(1L, steps));
+    distance_sum += r.avg_distance;
+    result.collisions += r.crashed;
+    if (track_stride) r.track.push_back(pos[size_t(&r - result.agents.data())]);
+  }
+  result.avg_distance = distance_sum / std::max(1, n);
+  result.wall_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  return result;
+}
+
+Json run_result_to_json(const RunResult& r) {
+  Json agents = Json::array();
+  for (const AgentResult& a : r.agents) {
+    Json track = Json::array();
+    for (Vec2 p : a.track) track.push_back({p.x, p.y});
+    agents.push_back({{"spawn", {a.spawn.position.x, a.spawn.position.y, a.spawn.heading}},
+                      {"reached", a.reached},
+                      {"time_to_source", a.time_to_source},
+                      {"avg_distance", a.avg_distance},
+                      {"crashed", a.crashed},
+                      {"crash_time", a.crash_time},
+                      {"crash_reason", a.crash_reason},
+                      {"path_length", a.path_length},
+                      {"path_to_reach", a.path_to_reach},
+                      {"shortest_path", a.shortest_path},
+                      {"path_efficiency", a.path_efficiency},
+                      {"track", track}});
+  }
+  return {{"environment", r.environment},
+          {"repeat", r.repeat},
+          {"ok", r.ok},
+          {"failure", r.failure},
+          {"success", r.success},
+          {"time_to_source", r.time_to_source},
+          {"avg_distance", r.avg_distance},
+          {"collisions", r.collisions},
+          {"path_efficiency", r.path_efficiency},
+          {"wall_seconds", r.wall_seconds},
+          {"agents", agents}};
+}
+
+RunResult run_result_from_json(const Json& j) {
+  RunResult r;
+  r.environment = j.at("environment").get<std::string>();
+  r.repeat = j.at("repeat").get<int>();
+  r.ok = j.at("ok").get<bool>();
+  r.failure = j.at("failure").get<std::string>();
+  r.success = j.at("success").get<bool>();
+  r.time_to_source = j.at("time_to_source").get<double>();
+  r.avg_distance = j.at("avg_distance").get<double>();
+  r.collisions = j.at("collisions").get<int>();
+  r.path_efficiency = j.at("path_efficiency").get<double>();
+  r.wall_seconds = j.at("wall_seconds").get<double>();
+  for (const Json& a : j.at("agents")) {
+    AgentResult x;
+    x.spawn = {{a.at("spawn")[0].get<double>(), a.at("spawn")[1].get<double>()},
+               a.at("spawn")[2].get<double>()};
+    x.reached = a.at("reached").get<bool>();
+    x.time_to_source = a.at("time_to_source").get<double>();
+    x.avg_distance = a.at("avg_distance").get<double>();
+    x.crashed = a.at("crashed").get<bool>();
+    x.crash_time = a.at("crash_time").get<double>();
+    x.crash_reason = a.at("crash_reason").get<std::string>();
+    x.path_length = a.at("path_length").get<double>();
+    x.path_to_reach = a.at("path_to_reach").get<double>();
+    x.shortest_path = a.at("shortest_path").get<double>();
+    x.path_efficiency = a.at("path_efficiency").get<double>();
+    for (const Json& p : a.at("track")) x.track.push_back({p[0].get<double>(), p[1].get<double>()});
+    r.agents.push_back(std::move(x));
+  }
+  return r;
+}
+
+}  // namespace autogdm

@@ -1,0 +1,212 @@
+// autogdm bench end to end: built-ins and both plug-in kinds on a small dataset, misbehaving
+// plug-ins reported as failed runs, determinism across thread counts, and bad input.
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "autogdm/formats/json_file.hpp"
+#include "synthetic_environment.hpp"
+#include "test_support.hpp"
+
+namespace autogdm {
+namespace {
+
+using test::read_text;
+using test::run_command;
+using test::TempDir;
+
+std::string plugin(const std::string& name) {
+  return std::string(AUTOGDM_TEST_PLUGINS) + "/lib" + name + ".so";
+}
+std::string source_path(const std::string& relative) {
+  return std::string(AUTOGDM_SOURCE_DIR) + "/" + relative;
+}
+
+class BenchDataset : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new TempDir();
+    SyntheticEnvironment open;
+    open.wall = false;
+    write_synthetic_environment(dir_->path() / "data" / "env-a", {});
+    write_synthetic_environment(dir_->path() / "data" / "env-b", open);
+  }
+  static void TearDownTestSuite() { delete dir_; }
+  static std::string data() { return (dir_->path() / "data").string(); }
+  static std::string out(const std::string& name) { return (dir_->path() / name).string(); }
+  // Short runs keep the suite quick; the protocol is the same.
+  static std::string bench(const std::string& args) {
+    return "autogdm bench --dataset " + data() + " --run-length 20 --repeats 2 --bootstrap 500 " +
+           args;
+  }
+  static TempDir* dir_;
+};
+TempDir* BenchDataset::dir_ = nullptr;
+
+const Json* controller(const Json& summary, const std::string& label) {
+  for (const Json& c : summary["controllers"])
+    if (c["label"] == label) return &c;
+  return nullptr;
+}
+
+TEST_F(BenchDataset, BuiltinsAndBothPluginKindsRunAndMisbehavingPluginsFailTheirRunsOnly) {
+  std::string report = out("full");
+  std::string args = "--out " + report + " --step-timeout 1 --run-timeout 30";
+  for (const char* name : {"sniffy-bug:evolved", "sniffy-bug:manual", "pso", "ecoli",
+                           "random-walker", "dung-beetle", "surge-cast", "gradient"})
+    args += std::string(" --controller ") + name;
+  args += " --controller lib:" + std::string(AUTOGDM_EXAMPLE_PLUGINS) + "/libspiral_controller.so";
+  args +=
+      " --controller 'exec:python3 " + source_path("examples/controllers/upwind_ecoli.py") + "'";
+  args += " --controller segfault=lib:" + plugin("misbehaving_controller_1");
+  args += " --controller lib-hang=lib:" + plugin("misbehaving_controller_2");
+  args += " --controller lib-error=lib:" + plugin("misbehaving_controller_3");
+  args += " --controller lib-refuses=lib:" + plugin("misbehaving_controller_4");
+  std::string py = "python3 " + source_path("tests/plugins/misbehaving_controller.py");
+  for (const char* mode : {"garbage", "hang", "exit", "short"})
+    args += std::string(" --controller 'exec-") + mode + "=exec:" + py + " " + mode + "'";
+  auto r = run_command(bench(args));
+  ASSERT_EQ(r.exit_code, 3) << r.output;  // report complete, some runs failed
+  EXPECT_NE(r.output.find("| sniffy-bug:evolved |"), std::string::npos) << r.output;
+
+  Json summary = read_json_file(report + "/summary.json");
+  ASSERT_EQ(summary["controllers"].size(), 18u);
+  for (const char* good : {"sniffy-bug:evolved", "pso", "random-walker", "surge-cast",
+                           "lib:libspiral_controller", "exec:upwind_ecoli.py"}) {
+    const Json* c = controller(summary, good);
+    ASSERT_NE(c, nullptr) << good;
+    EXPECT_EQ((*c)["completed"], 4) << good << ": " << (*c)["failures"].dump();
+    EXPECT_EQ((*c)["metrics"]["success_rate"]["n"], 4);
+  }
+  auto reason = [&](const std::string& label) {
+    const Json* c = controller(summary, label);
+    EXPECT_NE(c, nullptr) << label;
+    if (!c) return std::string();
+    EXPECT_EQ((*c)["failed"], 4) << label;
+    EXPECT_EQ((*c)["completed"], 0) << label;
+    return (*c)["failures"][0]["reason"].get<std::string>();
+  };
+  EXPECT_NE(reason("segfault").find("crashed: killed by signal 11"), std::string::npos)
+      << reason("segfault");
+  EXPECT_NE(reason("lib-hang").find("longer than 1 s"), std::string::npos) << reason("lib-hang");
+  EXPECT_NE(reason("lib-error").find("returned 7: sensor model exploded"), std::string::npos);
+  EXPECT_NE(reason("lib-refuses").find("create() failed: refuses to start: no licence"),
+            std::string::npos);
+  EXPECT_NE(reason("exec-garbage").find("is not JSON: 'velocity please? <html>'"),
+            std::string::npos)
+      << reason("exec-garbage");
+  EXPECT_NE(reason("exec-hang").find("no answer within 1 s at t = 0.9 s"), std::string::npos)
+      << reason("exec-hang");
+  EXPECT_NE(reason("exec-exit").find("exited with status 3"), std::string::npos)
+      << reason("exec-exit");
+  EXPECT_NE(reason("exec-exit").find("giving up"), std::string::npos);  // its stderr
+  EXPECT_NE(reason("exec-short").find("not {\"commands\""), std::string::npos);
+
+  // The rest of the report: one CSV row per run and agent (one per failed run), the table, plots.
+  std::string csv = read_text(report + "/runs.csv");
+  size_t rows = size_t(std::count(csv.begin(), csv.end(), '\n')) - 1;
+  EXPECT_EQ(rows, 10u * 4 * 3 + 8u * 4);
+  std::string md = read_text(report + "/summary.md");
+  EXPECT_NE(md.find("| controller | success [%] | avg distance [m] | avg time to source [s]"),
+            std::string::npos);
+  EXPECT_NE(md.find("## Failed runs"), std::string::npos);
+  EXPECT_NE(md.find("## Paired comparisons"), std::string::npos);
+  EXPECT_TRUE(std::filesystem::exists(report + "/metrics.png"));
+  EXPECT_TRUE(std::filesystem::exists(report + "/trajectories/sniffy-bug_evolved/env-a-r0.png"));
+  EXPECT_TRUE(std::filesystem::exists(report + "/trajectories/exec_upwind_ecoli.py/env-b-r0.png"));
+  // Nothing is left running: the hung plug-ins were killed.
+  EXPECT_NE(run_command("pgrep -f 'misbehaving_controller[.]py hang'").exit_code, 0);
+}
+
+TEST_F(BenchDataset, ResultsDoNotDependOnTheThreadCount) {
+  std::string a = out("threads1"), b = out("threads2");
+  std::string controllers = " --controller sniffy-bug:evolved --controller gradient --quiet";
+  ASSERT_EQ(run_command(bench("--threads 1 --out " + a + controllers)).exit_code, 0);
+  ASSERT_EQ(run_command(bench("--threads 2 --out " + b + controllers)).exit_code, 0);
+  EXPECT_EQ(read_text(a + "/runs.csv"), read_text(b + "/runs.csv"));
+  Json ja = read_json_file(a + "/summary.json"), jb = read_json_file(b + "/summary.json");
+  EXPECT_EQ(ja["controllers"][0]["metrics"], jb["controllers"][0]["metrics"]);
+  EXPECT_EQ(ja["comparisons"], jb["comparisons"]);
+}
+
+TEST_F(BenchDataset, ControllersStartFromTheSameSpawns) {
+  std::string report = out("spawns");
+  ASSERT_EQ(run_command(bench("--out " + report + " --controller pso --controller ecoli --quiet"))
+                .exit_code,
+            0);
+  std::istringstream csv(read_text(report + "/runs.csv"));
+  std::string line;
+  std::getline(csv, line);
+  std::map<std::string, std::set<std::string>> spawns;  // env/repeat/agent -> spawn columns
+  while (std::getline(csv, line)) {
+    std::vector<std::string> f;
+    std::stringstream fields(line);
+    for (std::string x; std::getline(fields, x, ',');) f.push_back(x);
+    spawns[f[1] + "/" + f[2] + "/" + f[3]].insert(f[20] + "," + f[21] + "," + f[22]);
+  }
+  ASSERT_EQ(spawns.size(), 2u * 2 * 3);
+  for (const auto& [run, distinct] : spawns) EXPECT_EQ(distinct.size(), 1u) << run;
+}
+
+TEST_F(BenchDataset, BadInputStopsWithAClearMessageAndNoReport) {
+  auto fails = [&](const std::string& args, const std::string& expected) {
+    auto r = run_command("autogdm bench " + args);
+    EXPECT_EQ(r.exit_code, 1) << args << "\n" << r.output;
+    EXPECT_NE(r.output.find(expected), std::string::npos) << args << "\n" << r.output;
+  };
+  std::string report = out("bad");
+  fails("--dataset " + data() + " --out " + report + " --controller sniffy-bugg",
+        "'sniffy-bugg' is not a built-in controller");
+  fails(
+      "--dataset " + data() + " --out " + report + " --controller sniffy-bug:evolvd",
+      "'evolvd' is neither a parameter file (.json) nor a preset of sniffy-bug (evolved, manual)");
+  fails("--dataset " + data() + " --out " + report + " --controller pso --controller pso",
+        "its label 'pso' is taken");
+  fails("--dataset " + data() + " --out " + report +
+            " --controller lib:" + plugin("wrong_abi_controller"),
+        "built for controller ABI version 2, this autogdm speaks version 1");
+  fails("--dataset " + data() + " --out " + report + " --controller lib:/no/such.so",
+        "/no/such.so: no such controller");
+  fails("--dataset " + out("nowhere") + " --out " + report + " --controller pso",
+        "no such dataset");
+  fails("--dataset " + data() + " --controller pso", "--out is required");
+  {
+    std::ofstream params(out("params.json"));
+    params << R"({"w": 0.3, "phi": 1})";
+  }
+  fails(
+      "--dataset " + data() + " --out " + report + " --controller sniffy-bug:" + out("params.json"),
+      "'phi' is not a parameter of this controller");
+  {
+    std::ofstream config(out("bench.yaml"));
+    config << "bench:\n  repeats: 2\n  controllers: [pso]\n";
+  }
+  fails("--config " + out("bench.yaml") + " --dataset " + data() + " --out " + report,
+        "'controllers' is not an option of stage bench (did you mean 'controller'?)");
+  // A truncated gas.h5 is named before any run starts.
+  TempDir broken;
+  write_synthetic_environment(broken / "env-x", {});
+  std::filesystem::resize_file(broken / "env-x" / "gas.h5", 5000);
+  fails("--dataset " + broken.path().string() + " --out " + report + " --controller pso",
+        "env-x/gas.h5");
+  EXPECT_FALSE(std::filesystem::exists(report));
+}
+
+TEST_F(BenchDataset, AConfigFileListsControllers) {
+  std::string report = out("config");
+  {
+    std::ofstream config(out("ok.yaml"));
+    config << "bench:\n  repeats: 1\n  controller: [pso, 'walker=random-walker']\n  quiet: true\n";
+  }
+  auto r = run_command("autogdm bench --config " + out("ok.yaml") + " --dataset " + data() +
+                       " --out " + report + " --run-length 10 --bootstrap 100");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  Json summary = read_json_file(report + "/summary.json");
+  ASSERT_EQ(summary["controllers"].size(), 2u);
+  EXPECT_EQ(summary["controllers"][1]["label"], "walker");
+  EXPECT_EQ(summary["controllers"][1]["runs"], 2);
+  EXPECT_EQ(summary["options"]["repeats"], 1);
+}
+
+}  // namespace
+}  // namespace autogdm

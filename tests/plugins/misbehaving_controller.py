@@ -1,0 +1,34 @@
+#!/usr/bin/env python3
+"""An exec: controller that misbehaves on purpose: python3 misbehaving_controller.py MODE.
+
+MODE: garbage (prints non-JSON), hang (stops answering), exit (exits mid-run), short (too few
+commands), silent (never answers the begin message)."""
+import json
+import sys
+import time
+
+mode = sys.argv[1]
+steps = 0
+for line in sys.stdin:
+    message = json.loads(line)
+    if message["type"] == "begin":
+        if mode == "silent":
+            time.sleep(3600)
+        print(json.dumps({"type": "ready"}), flush=True)
+        continue
+    if message["type"] != "step":
+        break
+    steps += 1
+    agents = len(message["agents"])
+    if steps >= 10:
+        if mode == "garbage":
+            print("velocity please? <html>", flush=True)
+            continue
+        if mode == "hang":
+            time.sleep(3600)
+        if mode == "exit":
+            print("giving up", file=sys.stderr)
+            sys.exit(3)
+        if mode == "short":
+            agents -= 1
+    print(json.dumps({"commands": [[0.1, 0.0]] * agents}), flush=True)
