@@ -89,20 +89,25 @@ int main(int argc, char** argv) {
               << format_significant(*std::max_element(rounds.begin(), rounds.end()), 4)
               << "; goal >= 20000)\n";
 
-    // exec: overhead: the same runs through the Python example and with a built-in.
-    int exec_runs = std::max(2, runs / 10);
+    // exec: overhead. Runs of two lengths separate the per-step cost from the process start.
+    int exec_runs = std::max(3, runs / 10);
     ControllerSpec ecoli = parse_controller_spec("ecoli");
     ControllerSpec external = parse_controller_spec("exec:" + exec);
-    std::vector<double> builtin = time_runs(worlds, sim, ecoli, exec_runs, temp);
-    std::vector<double> piped = time_runs(worlds, sim, external, exec_runs, temp);
-    double steps = sim.run_length / sim.dt;
-    double per_step = (median(piped) - median(builtin)) / steps;
-    std::cout << "exec:" << exec << ": " << format_significant(median(piped), 3)
-              << " s per run vs ecoli built-in " << format_significant(median(builtin), 3)
-              << " s (medians of " << exec_runs << "); overhead "
-              << format_significant(per_step * 1e6, 3)
-              << " us per step, including the Python controller's own work and its start-up ("
-              << format_significant(median(piped) / steps * 1e6, 3) << " us per step in all)\n";
+    SimOptions shorter = sim;
+    shorter.run_length = 20;
+    double long_steps = sim.run_length / sim.dt, short_steps = shorter.run_length / sim.dt;
+    double builtin_long = median(time_runs(worlds, sim, ecoli, exec_runs, temp));
+    double piped_long = median(time_runs(worlds, sim, external, exec_runs, temp));
+    double piped_short = median(time_runs(worlds, shorter, external, exec_runs, temp));
+    double per_step = (piped_long - piped_short) / (long_steps - short_steps);
+    double start = piped_short - per_step * short_steps;
+    std::cout << "exec:" << exec << ": " << format_significant(per_step * 1e6, 3)
+              << " us per step (3 agents; the JSON messages both ways, the pipe round trip and the "
+                 "controller's own work) against "
+              << format_significant(builtin_long / long_steps * 1e6, 3)
+              << " us per step for the whole simulation with the ecoli built-in; process start "
+              << format_significant(start * 1e3, 3) << " ms per run (medians of " << exec_runs
+              << " runs of 100 s and of 20 s)\n";
     fs::remove_all(temp);
     return 0;
   } catch (const std::exception& e) {

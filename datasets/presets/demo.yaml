@@ -17,3 +17,14 @@ disperse:
   seed: 7
   sim_time: 60
   filaments_per_s: 100
+bench:
+  repeats: 10
+  controller:
+    - sniffy-bug:evolved
+    - sniffy-bug:manual
+    - pso
+    - ecoli
+    - random-walker
+    - dung-beetle
+    - surge-cast
+    - gradient
