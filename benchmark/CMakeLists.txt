@@ -1,5 +1,5 @@
 add_library(autogdm_bench
-  bench_runner.cpp controller_spec.cpp report.cpp simulator.cpp statistics.cpp
+  bench_runner.cpp controller_spec.cpp report.cpp sim_options.cpp simulator.cpp statistics.cpp
   synthetic_environment.cpp wall_map.cpp world.cpp
   controllers/builtin.cpp controllers/params.cpp controllers/sniffy_bug.cpp controllers/pso.cpp
   controllers/ecoli.cpp controllers/random_walker.cpp controllers/dung_beetle.cpp
@@ -21,3 +21,10 @@ add_library(spiral_controller MODULE ${PROJECT_SOURCE_DIR}/examples/controllers/
 target_include_directories(spiral_controller PRIVATE include)
 target_link_libraries(spiral_controller PRIVATE m)
 set_target_properties(spiral_controller PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/examples)
+
+# autogdm evolve (pagmo2).
+add_library(autogdm_evolution evolution.cpp)
+target_link_libraries(autogdm_evolution PUBLIC autogdm_bench PRIVATE Pagmo::pagmo autogdm_opencv)
+add_executable(autogdm-evolve evolve_main.cpp)
+target_link_libraries(autogdm-evolve PRIVATE autogdm_evolution)
+install(TARGETS autogdm-evolve RUNTIME DESTINATION bin)

@@ -54,6 +54,39 @@ std::vector<fs::path> find_environments(const fs::path& dataset) {
   return found;
 }
 
+RunResult run_controller(const ControllerSpec& spec, const World& world, const SimOptions& sim,
+                         const std::vector<Spawn>& spawns, uint64_t controller_seed,
+                         const RunContext& context) {
+  auto run_once = [&]() {
+    RunResult result;
+    try {
+      std::unique_ptr<Controller> controller = spec.make(context);
+      result = simulate(world, sim, *controller, spawns, controller_seed);
+      if (result.ok) ControllerSpec::finish(*controller);
+    } catch (const ControllerFailure& failure) {
+      result = RunResult{};
+      result.ok = false;
+      result.failure = failure.what();
+    }
+    return result;
+  };
+  RunResult out;
+  if (spec.isolated()) {
+    IsolatedOutcome o = run_isolated([&]() { return run_result_to_json(run_once()).dump(); },
+                                     context.run_timeout, context.step_timeout);
+    if (o.ok) {
+      out = run_result_from_json(Json::parse(o.text));
+    } else {
+      out.ok = false;
+      out.failure = spec.label + ": " + o.failure;
+    }
+  } else {
+    out = run_once();
+  }
+  out.environment = world.name;
+  return out;
+}
+
 uint64_t spawn_seed(uint64_t seed, const std::string& environment, int repeat) {
   return mix_seed(mix_seed(seed, fnv1a(environment)), uint64_t(repeat));
 }
@@ -125,36 +158,9 @@ BenchResults run_benchmark(
           context.log = config.out / "logs" / safe_name(spec.label) /
                         (safe_name(info.name) + "-r" + std::to_string(r) + ".log");
           uint64_t controller_seed = mix_seed(spawn_seed(config.seed, info.name, int(r)), 1);
-          auto run_once = [&]() {
-            RunResult result;
-            try {
-              std::unique_ptr<Controller> controller = spec.make(context);
-              SimOptions sim = config.sim;
-              if (r == 0 && int(e) < config.plot_runs) sim.track_every = 0.2;
-              result = simulate(world, sim, *controller, spawns[r], controller_seed);
-              if (result.ok) ControllerSpec::finish(*controller);
-            } catch (const ControllerFailure& failure) {
-              result = RunResult{};
-              result.ok = false;
-              result.failure = failure.what();
-            }
-            return result;
-          };
-          if (spec.isolated()) {
-            IsolatedOutcome o =
-                run_isolated([&]() { return run_result_to_json(run_once()).dump(); },
-                             context.run_timeout, context.step_timeout);
-            if (o.ok) {
-              out = run_result_from_json(Json::parse(o.text));
-            } else {
-              out = RunResult{};
-              out.ok = false;
-              out.failure = spec.label + ": " + o.failure;
-            }
-          } else {
-            out = run_once();
-          }
-          out.environment = info.name;
+          SimOptions sim = config.sim;
+          if (r == 0 && int(e) < config.plot_runs) sim.track_every = 0.2;
+          out = run_controller(spec, world, sim, spawns[r], controller_seed, context);
           if (out.ok && spec.kind == ControllerSpec::Kind::kExec) {
             std::error_code ec;
             if (fs::exists(context.log) && fs::file_size(context.log, ec) == 0)

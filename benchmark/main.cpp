@@ -8,6 +8,7 @@
 #include "bench_runner.hpp"
 #include "controllers/builtin.hpp"
 #include "report.hpp"
+#include "sim_options.hpp"
 
 namespace {
 
@@ -25,31 +26,10 @@ void declare(OptionSet& o) {
   o.declare({"list", "list the built-in controllers and their parameters, then exit", false, false,
              false, false});
   o.declare({"repeats", "runs per environment and controller (fresh spawns each)", 10LL});
-  o.declare({"agents", "agents per run", 3LL});
-  o.declare({"run_length", "seconds per run", 100.0});
-  o.declare({"dt", "seconds per control step", 0.1});
-  o.declare({"speed", "desired (and largest) speed, m/s", 0.5});
-  o.declare(
-      {"success_radius", "an agent this close to the source (horizontally) has found it, m", 1.5});
-  o.declare({"flight_height", "metres; negative: the source's height", -1.0});
-  o.declare({"laser_range", "laser ranger reach, m", 4.0});
-  o.declare({"velocity_gain", "P gain of the velocity controller, 1/s", 5.0});
-  o.declare({"gas_update", "seconds between gas (and wind) reading updates; 0: every step", 1.0});
-  o.declare({"gas_time", "hold (the frame at or before t) or linear (between frames)",
-             std::string("hold")});
-  o.declare(
-      {"gas_start", "gas time at the start of a run, s (later than the last frame holds it)", 0.0});
-  o.declare({"anemometer", "give controllers the wind at their position (from wind.h5)", true});
-  o.declare({"range_noise", "standard deviation of relative positions between agents, m", 0.0});
-  o.declare({"spawn_clearance", "least distance from a spawn to a wall, m", 0.5});
-  o.declare({"spawn_min_source", "least distance from a spawn to the source, m", 3.0});
+  declare_sim_options(o);
   o.declare({"seed", "seed of spawns, headings and controllers' random draws", 1LL});
   o.declare(
       {"bootstrap", "bootstrap resamples for intervals and p-values (the paper: 100000)", 10000LL});
-  o.declare({"step_timeout", "plug-ins: seconds a step may take", 1.0});
-  o.declare({"run_timeout", "plug-ins: seconds a whole run may take", 600.0});
-  o.declare(
-      {"start_timeout", "exec: plug-ins: seconds to start and answer the begin message", 20.0});
   o.declare({"plot_runs", "trajectory plots of repeat 0 for this many environments", 3LL});
   o.declare({"threads", "worker threads; 0 = all cores (results are the same for any count)", 0LL,
              false, false, false});
@@ -92,9 +72,6 @@ int main(int argc, char** argv) {
       if (o.get<std::string>(name).empty()) throw Error(std::string("--") + name + " is required");
     if (o.get<StringList>("controller").items.empty())
       throw Error("--controller is required (autogdm bench --list shows the built-ins)");
-    std::string gas_time = o.get<std::string>("gas_time");
-    if (gas_time != "hold" && gas_time != "linear")
-      throw Error("--gas-time must be hold or linear, not '" + gas_time + "'");
     BenchConfig c;
     c.dataset = o.get<std::string>("dataset");
     c.out = o.get<std::string>("out");
@@ -104,32 +81,10 @@ int main(int argc, char** argv) {
     c.threads = int(o.get<long long>("threads"));
     c.plot_runs = int(o.get<long long>("plot_runs"));
     c.quiet = o.get<bool>("quiet");
-    SimOptions& s = c.sim;
-    s.agents = int(o.get<long long>("agents"));
-    s.run_length = o.get<double>("run_length");
-    s.dt = o.get<double>("dt");
-    s.speed = o.get<double>("speed");
-    s.success_radius = o.get<double>("success_radius");
-    s.laser_range = o.get<double>("laser_range");
-    s.velocity_gain = o.get<double>("velocity_gain");
-    s.gas_update = o.get<double>("gas_update");
-    s.gas_linear = gas_time == "linear";
-    s.gas_start = o.get<double>("gas_start");
-    s.range_noise = o.get<double>("range_noise");
-    s.spawn_clearance = o.get<double>("spawn_clearance");
-    s.spawn_min_source = o.get<double>("spawn_min_source");
-    c.world.flight_height = o.get<double>("flight_height");
-    c.world.anemometer = o.get<bool>("anemometer");
-    c.limits.step_timeout = o.get<double>("step_timeout");
-    c.limits.run_timeout = o.get<double>("run_timeout");
-    c.limits.start_timeout = o.get<double>("start_timeout");
-    if (c.repeats < 1 || s.agents < 1) throw Error("--repeats and --agents must be at least 1");
-    if (!(s.dt > 0) || !(s.run_length >= s.dt) || !(s.speed > 0) || !(s.success_radius > 0))
-      throw Error(
-          "--dt, --run-length, --speed and --success-radius must be positive (run length >= dt)");
-    if (!(c.limits.step_timeout > 0) || !(c.limits.run_timeout > 0) ||
-        !(c.limits.start_timeout > 0))
-      throw Error("--step-timeout, --run-timeout and --start-timeout must be positive");
+    c.sim = sim_options(o);
+    c.world = world_options(o);
+    c.limits = run_limits(o);
+    if (c.repeats < 1) throw Error("--repeats must be at least 1");
     int resamples = int(o.get<long long>("bootstrap"));
 
     BenchResults results = run_benchmark(c, [&](const World& w, size_t e, const BenchResults& r) {

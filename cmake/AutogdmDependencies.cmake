@@ -90,3 +90,8 @@ else()
 endif()
 
 find_package(Python3 COMPONENTS Interpreter QUIET)
+
+find_package(Pagmo QUIET)
+if(NOT Pagmo_FOUND)
+  autogdm_missing("pagmo2" libpagmo-dev)
+endif()

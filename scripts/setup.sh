@@ -7,7 +7,7 @@ cd "$(dirname "$0")/.."
 packages=(
   build-essential cmake pkg-config git
   libopencv-imgproc-dev libopencv-imgcodecs-dev
-  libcgal-dev libgmp-dev libmpfr-dev libboost-dev
+  libcgal-dev libgmp-dev libmpfr-dev libboost-dev libpagmo-dev
   libassimp-dev libeigen3-dev
   libcli11-dev nlohmann-json3-dev libyaml-cpp-dev
   libhdf5-dev libzstd-dev libopencv-videoio-dev

@@ -59,3 +59,6 @@ target_compile_definitions(bench_test PRIVATE AUTOGDM_TEST_PLUGINS="${CMAKE_BINA
 add_dependencies(bench_test autogdm autogdm-bench spiral_controller wrong_abi_controller
                  misbehaving_controller_1 misbehaving_controller_2 misbehaving_controller_3
                  misbehaving_controller_4)
+autogdm_test(evolve_test unit/evolve_test.cpp integration/evolve_test.cpp)
+target_link_libraries(evolve_test PRIVATE autogdm_evolution)
+add_dependencies(evolve_test autogdm autogdm-evolve autogdm-bench)

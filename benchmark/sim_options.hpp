@@ -1,0 +1,17 @@
+#pragma once
+
+#include "autogdm/pipeline/option_set.hpp"
+#include "controller_spec.hpp"
+#include "simulator.hpp"
+#include "world.hpp"
+
+namespace autogdm {
+
+// The simulation protocol's options, shared by autogdm bench and autogdm evolve.
+void declare_sim_options(OptionSet& options);
+// Checks them (throws naming the option) and returns them.
+SimOptions sim_options(const OptionSet& options);
+WorldOptions world_options(const OptionSet& options);
+RunContext run_limits(const OptionSet& options);
+
+}  // namespace autogdm
