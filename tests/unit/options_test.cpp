@@ -62,6 +62,31 @@ TEST(OptionSet, CommandLineOverridesConfigOverridesDefault) {
   EXPECT_EQ(recorded["rooms"], Json::array({2, 3}));
 }
 
+TEST(OptionSet, ListsRepeatOnTheCommandLineAndAreSequencesInConfigs) {
+  test::TempDir dir;
+  std::ofstream(dir / "c.yaml") << "bench:\n  controller: [pso, 'x=exec:python3 a.py --k 1']\n";
+  auto make = [] {
+    OptionSet o("bench");
+    o.declare({"controller", "controllers", StringList{}});
+    return o;
+  };
+  OptionSet from_config = make();
+  std::vector<const char*> argv = {"autogdm-bench", "--config", nullptr};
+  std::string config = (dir / "c.yaml").string();
+  argv[2] = config.c_str();
+  ASSERT_TRUE(from_config.parse_command_line(3, argv.data(), "test"));
+  EXPECT_EQ(from_config.get<StringList>("controller").items,
+            (std::vector<std::string>{"pso", "x=exec:python3 a.py --k 1"}));
+  OptionSet from_cli = make();
+  std::vector<const char*> args = {"autogdm-bench", "--config",     config.c_str(), "--controller",
+                                   "ecoli",         "--controller", "gradient"};
+  ASSERT_TRUE(from_cli.parse_command_line(int(args.size()), args.data(), "test"));
+  EXPECT_EQ(from_cli.get<StringList>("controller").items,
+            (std::vector<std::string>{"ecoli", "gradient"}));  // the command line wins whole
+  EXPECT_EQ(from_cli.to_json()["controller"], Json::array({"ecoli", "gradient"}));
+  EXPECT_EQ(option_to_text(StringList{{"a", "b"}}), "a, b");
+}
+
 TEST(OptionSet, UnknownConfigKeyNamesFileLineAndSuggests) {
   test::TempDir dir;
   std::ofstream(dir / "c.yaml") << "seed: 5\nromos: 3\n";
