@@ -11,7 +11,15 @@
 namespace autogdm {
 namespace {
 
-class DungBeetle : public Controller {
+struct Beetle {
+  Rng rng;
+  Vec2 direction{};
+  double side = 1;
+  double last_seen = -1e9;
+  bool tracking = false, was_in_plume = false;
+};
+
+class DungBeetle : public PerAgentController<Beetle> {
  public:
   explicit DungBeetle(const Params& p)
       : angle_(p["zigzag_deg"] * M_PI / 180),
@@ -19,45 +27,27 @@ class DungBeetle : public Controller {
         clearance_(p["clearance"]),
         threshold_(p["threshold"]) {}
 
-  void begin(const RunInfo& info) override {
-    speed_ = info.speed;
-    agents_.clear();
-    for (int a = 0; a < info.agents; ++a)
-      agents_.push_back(Agent{Rng(mix_seed(info.seed, uint64_t(a)))});
-  }
-
-  void step(std::span<const Observation> obs, std::span<Command> out) override {
-    for (size_t a = 0; a < obs.size(); ++a) {
-      const Observation& ob = obs[a];
-      if (ob.crashed) continue;
-      Agent& s = agents_[a];
-      bool in_plume = ob.gas > threshold_;
-      Vec2 up = upwind(ob);
-      if (in_plume) s.last_seen = ob.t, s.tracking = true;
-      if (s.tracking && ob.t - s.last_seen > lost_time_) s.tracking = false;
-      if (s.tracking && norm(up) > 0) {
-        if (s.was_in_plume && !in_plume) s.side = -s.side;  // left the plume: zig the other way
-        s.direction = rotate(up, s.side * angle_);
-      } else if (norm(s.direction) == 0 || free_range(ob, s.direction) < clearance_ ||
-                 s.rng.uniform() < 0.01) {
-        s.direction = random_free_direction(ob, s.rng, clearance_ + 0.3);
-      }
-      s.was_in_plume = in_plume;
-      out[a].velocity = steer(ob, s.direction, speed_);
+ protected:
+  Vec2 command(Beetle& s, const Observation& ob) override {
+    bool in_plume = ob.gas > threshold_;
+    Vec2 up = upwind(ob);
+    if (in_plume) {
+      s.last_seen = ob.t;
+      s.tracking = true;
     }
+    if (s.tracking && ob.t - s.last_seen > lost_time_) s.tracking = false;
+    if (s.tracking && norm(up) > 0) {
+      if (s.was_in_plume && !in_plume) s.side = -s.side;  // left the plume: zig the other way
+      s.direction = rotate(up, s.side * angle_);
+    } else {
+      wander(s.direction, ob, s.rng, clearance_, 0.01);
+    }
+    s.was_in_plume = in_plume;
+    return steer(ob, s.direction, speed());
   }
 
  private:
-  struct Agent {
-    Rng rng;
-    Vec2 direction{};
-    double side = 1;
-    double last_seen = -1e9;
-    bool tracking = false, was_in_plume = false;
-  };
   double angle_, lost_time_, clearance_, threshold_;
-  double speed_ = 0.5;
-  std::vector<Agent> agents_;
 };
 
 }  // namespace

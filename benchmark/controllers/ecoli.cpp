@@ -10,7 +10,14 @@
 namespace autogdm {
 namespace {
 
-class Ecoli : public Controller {
+struct Bacterium {
+  Rng rng;
+  Vec2 direction{};
+  double run_start = 0;
+  double last_reading = 0;
+};
+
+class Ecoli : public PerAgentController<Bacterium> {
  public:
   explicit Ecoli(const Params& p)
       : run_time_(p["run_time_s"]),
@@ -18,49 +25,27 @@ class Ecoli : public Controller {
         clearance_(p["clearance"]),
         threshold_(p["threshold"]) {}
 
-  void begin(const RunInfo& info) override {
-    speed_ = info.speed;
-    agents_.clear();
-    for (int a = 0; a < info.agents; ++a) {
-      Agent s{Rng(mix_seed(info.seed, uint64_t(a)))};
-      agents_.push_back(s);
-    }
-  }
-
-  void step(std::span<const Observation> obs, std::span<Command> out) override {
-    for (size_t a = 0; a < obs.size(); ++a) {
-      const Observation& ob = obs[a];
-      if (ob.crashed) continue;
-      Agent& s = agents_[a];
-      if (norm(s.direction) == 0) s.direction = random_free_direction(ob, s.rng, clearance_);
-      if (ob.t - s.run_start >= run_time_) {
-        bool better = ob.gas > threshold_ && ob.gas > s.last_reading;
-        if (!better) {
-          // Tumble: a bounded random turn, or any direction without gas.
-          double spread = ob.gas > threshold_ ? max_tumble_ : M_PI;
-          s.direction = rotate(s.direction, s.rng.uniform(-spread, spread));
-        }
-        s.last_reading = ob.gas;
-        s.run_start = ob.t;
+ protected:
+  Vec2 command(Bacterium& s, const Observation& ob) override {
+    if (norm(s.direction) == 0) s.direction = random_free_direction(ob, s.rng, clearance_);
+    if (ob.t - s.run_start >= run_time_) {
+      if (!(ob.gas > threshold_ && ob.gas > s.last_reading)) {
+        // Tumble: a bounded random turn, or any direction without gas.
+        double spread = ob.gas > threshold_ ? max_tumble_ : M_PI;
+        s.direction = rotate(s.direction, s.rng.uniform(-spread, spread));
       }
-      if (free_range(ob, s.direction) < clearance_) {
-        s.direction = random_free_direction(ob, s.rng, clearance_ + 0.3);
-        s.run_start = ob.t;
-      }
-      out[a].velocity = steer(ob, s.direction, speed_);
+      s.last_reading = ob.gas;
+      s.run_start = ob.t;
     }
+    if (free_range(ob, s.direction) < clearance_) {
+      s.direction = random_free_direction(ob, s.rng, clearance_ + 0.3);
+      s.run_start = ob.t;
+    }
+    return steer(ob, s.direction, speed());
   }
 
  private:
-  struct Agent {
-    Rng rng;
-    Vec2 direction{};
-    double run_start = 0;
-    double last_reading = 0;
-  };
   double run_time_, max_tumble_, clearance_, threshold_;
-  double speed_ = 0.5;
-  std::vector<Agent> agents_;
 };
 
 }  // namespace

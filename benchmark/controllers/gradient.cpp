@@ -11,7 +11,13 @@
 namespace autogdm {
 namespace {
 
-class Gradient : public Controller {
+struct Follower {
+  Rng rng;
+  Vec2 direction{};
+  double run_start = 0, last_reading = 0;
+};
+
+class Gradient : public PerAgentController<Follower> {
  public:
   explicit Gradient(const Params& p)
       : margin_(p["margin"]),
@@ -20,55 +26,34 @@ class Gradient : public Controller {
         clearance_(p["clearance"]),
         threshold_(p["threshold"]) {}
 
-  void begin(const RunInfo& info) override {
-    speed_ = info.speed;
-    agents_.clear();
-    for (int a = 0; a < info.agents; ++a)
-      agents_.push_back(Agent{Rng(mix_seed(info.seed, uint64_t(a)))});
-  }
-
-  void step(std::span<const Observation> obs, std::span<Command> out) override {
-    for (size_t a = 0; a < obs.size(); ++a) {
-      const Observation& ob = obs[a];
-      if (ob.crashed) continue;
-      Agent& s = agents_[a];
-      const Neighbour* best = nullptr;
-      for (const Neighbour& n : ob.neighbours)
-        if (n.gas > threshold_ && n.gas > ob.gas * (1 + margin_) && (!best || n.gas > best->gas))
-          best = &n;
-      if (best) {
-        Vec2 to = best->position - ob.position;
-        s.direction = with_length(to, 1.0);
-        // Close up to `gap` and hold there.
-        double d = norm(to);
-        out[a].velocity = d > gap_ ? steer(ob, to, speed_, 0.6, gap_)
-                                   : steer(ob, to * -1.0, 0.3 * speed_, 0.6, gap_);
-        continue;
-      }
-      if (norm(s.direction) == 0) s.direction = random_free_direction(ob, s.rng, clearance_);
-      if (ob.t - s.run_start >= run_time_) {
-        bool rising = ob.gas > threshold_ && ob.gas > s.last_reading;
-        if (!rising)
-          s.direction = rotate(s.direction,
-                               s.rng.uniform(-M_PI / 2, M_PI / 2) * (ob.gas > threshold_ ? 1 : 2));
-        s.last_reading = ob.gas;
-        s.run_start = ob.t;
-      }
-      if (free_range(ob, s.direction) < clearance_)
-        s.direction = random_free_direction(ob, s.rng, clearance_ + 0.3);
-      out[a].velocity = steer(ob, s.direction, speed_, 0.6, gap_);
+ protected:
+  Vec2 command(Follower& s, const Observation& ob) override {
+    const Neighbour* best = nullptr;
+    for (const Neighbour& n : ob.neighbours)
+      if (n.gas > threshold_ && n.gas > ob.gas * (1 + margin_) && (!best || n.gas > best->gas))
+        best = &n;
+    if (best) {
+      // Close up to `gap` and hold there.
+      Vec2 to = best->position - ob.position;
+      s.direction = with_length(to, 1.0);
+      return norm(to) > gap_ ? steer(ob, to, speed(), 0.6, gap_)
+                             : steer(ob, to * -1.0, 0.3 * speed(), 0.6, gap_);
     }
+    if (norm(s.direction) == 0) s.direction = random_free_direction(ob, s.rng, clearance_);
+    if (ob.t - s.run_start >= run_time_) {
+      bool smelling = ob.gas > threshold_;
+      if (!(smelling && ob.gas > s.last_reading))
+        s.direction = rotate(s.direction, s.rng.uniform(-M_PI / 2, M_PI / 2) * (smelling ? 1 : 2));
+      s.last_reading = ob.gas;
+      s.run_start = ob.t;
+    }
+    if (free_range(ob, s.direction) < clearance_)
+      s.direction = random_free_direction(ob, s.rng, clearance_ + 0.3);
+    return steer(ob, s.direction, speed(), 0.6, gap_);
   }
 
  private:
-  struct Agent {
-    Rng rng;
-    Vec2 direction{};
-    double run_start = 0, last_reading = 0;
-  };
   double margin_, gap_, run_time_, clearance_, threshold_;
-  double speed_ = 0.5;
-  std::vector<Agent> agents_;
 };
 
 }  // namespace

@@ -12,7 +12,16 @@
 namespace autogdm {
 namespace {
 
-class Pso : public Controller {
+struct Particle {
+  Rng rng;
+  Vec2 velocity{}, goal{};
+  double waypoint_time = 0;
+  double own_best = -std::numeric_limits<double>::infinity();
+  double swarm_best = -std::numeric_limits<double>::infinity();
+  Vec2 own_best_position{}, swarm_best_position{};
+};
+
+class Pso : public PerAgentController<Particle> {
  public:
   explicit Pso(const Params& p)
       : w_(p["w"]),
@@ -27,61 +36,47 @@ class Pso : public Controller {
         d_swarm_(p["d_swarm"]),
         threshold_(p["threshold"]) {}
 
-  void begin(const RunInfo& info) override {
-    speed_ = info.speed;
-    agents_.clear();
-    for (int a = 0; a < info.agents; ++a) {
-      Agent s{Rng(mix_seed(info.seed, uint64_t(a)))};
-      s.velocity = {s.rng.uniform(-1, 1) * v_max_, s.rng.uniform(-1, 1) * v_max_};
-      s.goal = s.velocity;
-      agents_.push_back(s);
-    }
+ protected:
+  void started(Particle& s) override {
+    s.velocity = {s.rng.uniform(-1, 1) * v_max_, s.rng.uniform(-1, 1) * v_max_};
+    s.goal = s.velocity;
   }
 
-  void step(std::span<const Observation> obs, std::span<Command> out) override {
-    for (size_t a = 0; a < obs.size(); ++a) {
-      const Observation& ob = obs[a];
-      if (ob.crashed) continue;
-      Agent& s = agents_[a];
-      Vec2 x = ob.position;
-      if (ob.gas > s.own_best) s.own_best = ob.gas, s.own_best_position = x;
-      bool new_best = false;
-      auto consider = [&](double gas, Vec2 where) {
-        if (gas > threshold_ && gas > s.swarm_best)
-          s.swarm_best = gas, s.swarm_best_position = where, new_best = true;
-      };
-      consider(ob.gas, x);
-      for (const Neighbour& n : ob.neighbours) consider(n.gas, n.position);
-      if (new_best || norm(s.goal - x) < d_wp_ || ob.t - s.waypoint_time > t_wp_) {
-        if (s.swarm_best > threshold_) {
-          s.velocity = w_ * s.velocity + c1_ * s.rng.uniform() * (s.own_best_position - x) +
-                       c2_ * s.rng.uniform() * (s.swarm_best_position - x);
-        } else {
-          // No gas yet: inertia plus a random kick explores.
-          s.velocity = w_ * s.velocity + Vec2{s.rng.uniform(-1, 1), s.rng.uniform(-1, 1)} * v_max_;
-        }
-        if (norm(s.velocity) > v_max_) s.velocity = with_length(s.velocity, v_max_);
-        s.goal = x + s.velocity;
-        s.waypoint_time = ob.t;
-      }
-      Vec2 a_vec =
-          with_length(s.goal - x, speed_) + repulsion(ob, d_laser_, k_laser_, d_swarm_, k_swarm_);
-      out[a].velocity = with_length(a_vec, speed_);
+  Vec2 command(Particle& s, const Observation& ob) override {
+    Vec2 x = ob.position;
+    if (ob.gas > s.own_best) {
+      s.own_best = ob.gas;
+      s.own_best_position = x;
     }
+    bool new_best = false;
+    auto consider = [&](double gas, Vec2 where) {
+      if (gas > threshold_ && gas > s.swarm_best) {
+        s.swarm_best = gas;
+        s.swarm_best_position = where;
+        new_best = true;
+      }
+    };
+    consider(ob.gas, x);
+    for (const Neighbour& n : ob.neighbours) consider(n.gas, n.position);
+    if (new_best || norm(s.goal - x) < d_wp_ || ob.t - s.waypoint_time > t_wp_) {
+      if (s.swarm_best > threshold_) {
+        s.velocity = w_ * s.velocity + c1_ * s.rng.uniform() * (s.own_best_position - x) +
+                     c2_ * s.rng.uniform() * (s.swarm_best_position - x);
+      } else {
+        // No gas yet: inertia plus a random kick explores.
+        s.velocity = w_ * s.velocity + Vec2{s.rng.uniform(-1, 1), s.rng.uniform(-1, 1)} * v_max_;
+      }
+      if (norm(s.velocity) > v_max_) s.velocity = with_length(s.velocity, v_max_);
+      s.goal = x + s.velocity;
+      s.waypoint_time = ob.t;
+    }
+    Vec2 a =
+        with_length(s.goal - x, speed()) + repulsion(ob, d_laser_, k_laser_, d_swarm_, k_swarm_);
+    return with_length(a, speed());
   }
 
  private:
-  struct Agent {
-    Rng rng;
-    Vec2 velocity{}, goal{};
-    double waypoint_time = 0;
-    double own_best = -std::numeric_limits<double>::infinity();
-    double swarm_best = -std::numeric_limits<double>::infinity();
-    Vec2 own_best_position{}, swarm_best_position{};
-  };
   double w_, c1_, c2_, t_wp_, d_wp_, v_max_, k_laser_, d_laser_, k_swarm_, d_swarm_, threshold_;
-  double speed_ = 0.5;
-  std::vector<Agent> agents_;
 };
 
 }  // namespace

@@ -9,39 +9,24 @@
 namespace autogdm {
 namespace {
 
-class RandomWalker : public Controller {
+struct Walker {
+  Rng rng;
+  Vec2 direction{};
+};
+
+class RandomWalker : public PerAgentController<Walker> {
  public:
   explicit RandomWalker(const Params& p) : clearance_(p["clearance"]), mean_leg_(p["mean_leg_s"]) {}
 
-  void begin(const RunInfo& info) override {
-    speed_ = info.speed;
-    dt_ = info.dt;
-    agents_.clear();
-    for (int a = 0; a < info.agents; ++a)
-      agents_.push_back({Rng(mix_seed(info.seed, uint64_t(a))), {}});
-  }
-
-  void step(std::span<const Observation> obs, std::span<Command> out) override {
-    for (size_t a = 0; a < obs.size(); ++a) {
-      const Observation& ob = obs[a];
-      if (ob.crashed) continue;
-      Agent& s = agents_[a];
-      bool blocked = norm(s.direction) == 0 || free_range(ob, s.direction) < clearance_;
-      // Legs end at random: a Poisson process with the mean leg time.
-      bool timeout = s.rng.uniform() < dt_ / std::max(mean_leg_, dt_);
-      if (blocked || timeout) s.direction = random_free_direction(ob, s.rng, clearance_ + 0.3);
-      out[a].velocity = steer(ob, s.direction, speed_);
-    }
+ protected:
+  Vec2 command(Walker& s, const Observation& ob) override {
+    // Legs end at random: a Poisson process with the mean leg time.
+    wander(s.direction, ob, s.rng, clearance_, info().dt / std::max(mean_leg_, info().dt));
+    return steer(ob, s.direction, speed());
   }
 
  private:
-  struct Agent {
-    Rng rng;
-    Vec2 direction;
-  };
   double clearance_, mean_leg_;
-  double speed_ = 0.5, dt_ = 0.1;
-  std::vector<Agent> agents_;
 };
 
 }  // namespace

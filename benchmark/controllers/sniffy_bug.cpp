@@ -14,24 +14,24 @@ namespace {
 enum class Mode { kLine, kWall, kSwarm };
 
 struct AgentState {
-  Rng rng{1};
-  Vec2 goal, velocity;  // g and v of Eq. 2
+  Rng rng;
+  Vec2 goal{}, velocity{};  // g and v of Eq. 2
   double waypoint_time = 0;
-  Vec2 own_best_position;
+  Vec2 own_best_position{};
   double own_best = -std::numeric_limits<double>::infinity();
-  Vec2 swarm_best_position;
+  Vec2 swarm_best_position{};
   double swarm_best = -std::numeric_limits<double>::infinity();
   Mode mode = Mode::kLine;
-  Vec2 line_start;
+  Vec2 line_start{};
   int line_laser = -1;
   // Wall following (Algorithm 1).
   int desired_laser = 0, max_reached_laser = 0, local_laser = 0;
   bool search_clockwise = false, exited_green_zone = false;
   double init_distance = 0;
-  Vec2 wall_line_start;
+  Vec2 wall_line_start{};
 };
 
-class SniffyBug : public Controller {
+class SniffyBug : public PerAgentController<AgentState> {
  public:
   explicit SniffyBug(const Params& p)
       : w_(p["w"]),
@@ -50,24 +50,12 @@ class SniffyBug : public Controller {
         r_range_(p["r_range"]),
         threshold_(p["threshold"]) {}
 
-  void begin(const RunInfo& info) override {
-    speed_ = info.speed;
-    agents_.assign(size_t(info.agents), AgentState{});
-    for (int a = 0; a < info.agents; ++a) {
-      AgentState& s = agents_[a];
-      s.rng = Rng(mix_seed(info.seed, uint64_t(a)));
-      // g and v start random in a square of size r_range around the agent (section III-B1).
-      s.goal = random_offset(s.rng, r_range_);
-      s.velocity = random_offset(s.rng, r_range_);
-      s.line_start = {};
-    }
-  }
-
-  void step(std::span<const Observation> obs, std::span<Command> out) override {
-    for (size_t a = 0; a < obs.size(); ++a) {
-      if (obs[a].crashed) continue;
-      out[a].velocity = step_agent(agents_[a], obs[a]);
-    }
+ protected:
+  Vec2 command(AgentState& s, const Observation& ob) override { return step_agent(s, ob); }
+  void started(AgentState& s) override {
+    // g and v start random in a square of size r_range around the agent (section III-B1).
+    s.goal = random_offset(s.rng, r_range_);
+    s.velocity = random_offset(s.rng, r_range_);
   }
 
  private:
@@ -145,8 +133,8 @@ class SniffyBug : public Controller {
       if (ob.laser[k] < d_laser_repulse_)
         a += rotate({1, 0}, (k + 2) * M_PI / 2) * (k_laser_ * (d_laser_repulse_ - ob.laser[k]));
     }
-    a += with_length(s.goal - ob.position, speed_);
-    return with_length(a, speed_);
+    a += with_length(s.goal - ob.position, speed());
+    return with_length(a, speed());
   }
 
   // Flies along the one of the two lasers around the goal direction that keeps the agent within
@@ -172,7 +160,7 @@ class SniffyBug : public Controller {
       enter_wall(s, ob);
       return {};
     }
-    return laser_direction(s.line_laser) * speed_;
+    return laser_direction(s.line_laser) * speed();
   }
 
   void enter_wall(AgentState& s, const Observation& ob) {
@@ -229,13 +217,11 @@ class SniffyBug : public Controller {
       enter_line(s, ob);
       return line_following(s, ob);
     }
-    return laser_direction(s.local_laser) * speed_;
+    return laser_direction(s.local_laser) * speed();
   }
 
   double w_, phi_p_, phi_g_, w_explore_, r_r_, t_wp_, d_wp_, d_laser_, d_swarm_, d_line_, k_laser_,
       k_swarm_, d_laser_repulse_, r_range_, threshold_;
-  double speed_ = 0.5;
-  std::vector<AgentState> agents_;
 };
 
 }  // namespace

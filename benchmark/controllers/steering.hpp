@@ -59,6 +59,44 @@ inline Vec2 random_free_direction(const Observation& ob, Rng& rng, double cleara
   return laser_direction(best);
 }
 
+// Keeps a random walk going: a new random free direction when there is none yet, when the laser
+// ahead reads under `clearance`, or at random with probability `turn_probability` per step.
+inline void wander(Vec2& direction, const Observation& ob, Rng& rng, double clearance,
+                   double turn_probability) {
+  if (norm(direction) == 0 || free_range(ob, direction) < clearance ||
+      rng.uniform() < turn_probability)
+    direction = random_free_direction(ob, rng, clearance + 0.3);
+}
+
+// A controller whose agents act on their own observations: one State per agent (an aggregate whose
+// first member is its Rng, seeded from the run's seed and the agent), commands from command().
+template <class State>
+class PerAgentController : public Controller {
+ public:
+  void begin(const RunInfo& info) override {
+    info_ = info;
+    states_.clear();
+    for (int a = 0; a < info.agents; ++a) {
+      states_.push_back(State{Rng(mix_seed(info.seed, uint64_t(a)))});
+      started(states_.back());
+    }
+  }
+  void step(std::span<const Observation> obs, std::span<Command> out) override {
+    for (size_t a = 0; a < obs.size(); ++a)
+      if (!obs[a].crashed) out[a].velocity = command(states_[a], obs[a]);
+  }
+
+ protected:
+  virtual void started(State&) {}
+  virtual Vec2 command(State& state, const Observation& ob) = 0;
+  double speed() const { return info_.speed; }
+  const RunInfo& info() const { return info_; }
+
+ private:
+  RunInfo info_;
+  std::vector<State> states_;
+};
+
 // Wind unit vector pointing upwind (body frame), or zero without a usable reading.
 inline Vec2 upwind(const Observation& ob) {
   if (!ob.has_wind || norm(ob.wind) < 1e-3) return {};

@@ -11,7 +11,13 @@
 namespace autogdm {
 namespace {
 
-class SurgeCast : public Controller {
+struct Moth {
+  Rng rng;
+  Vec2 direction{};
+  double detected = -1e9;
+};
+
+class SurgeCast : public PerAgentController<Moth> {
  public:
   explicit SurgeCast(const Params& p)
       : surge_(p["surge_s"]),
@@ -20,51 +26,30 @@ class SurgeCast : public Controller {
         clearance_(p["clearance"]),
         threshold_(p["threshold"]) {}
 
-  void begin(const RunInfo& info) override {
-    speed_ = info.speed;
-    agents_.clear();
-    for (int a = 0; a < info.agents; ++a)
-      agents_.push_back(Agent{Rng(mix_seed(info.seed, uint64_t(a)))});
-  }
-
-  void step(std::span<const Observation> obs, std::span<Command> out) override {
-    for (size_t a = 0; a < obs.size(); ++a) {
-      const Observation& ob = obs[a];
-      if (ob.crashed) continue;
-      Agent& s = agents_[a];
-      Vec2 up = upwind(ob);
-      if (ob.gas > threshold_ && norm(up) > 0) s.detected = ob.t;
-      double since = ob.t - s.detected;
-      // Leg n of the cast lasts (n + 1) * cast_leg seconds: the zig-zags widen.
-      double cast_time = 0.5 * cast_legs_ * (cast_legs_ + 1) * cast_leg_;
-      if (norm(up) > 0 && since < surge_) {
-        s.direction = up;
-      } else if (norm(up) > 0 && since < surge_ + cast_time) {
-        double t = since - surge_;
-        int leg = 0;
-        while (t >= (leg + 1) * cast_leg_) t -= (leg + 1) * cast_leg_, ++leg;
-        // Alternating crosswind legs; the first one goes back to the centre line.
-        double side = leg % 2 == 0 ? 1 : -1;
-        s.direction = rotate(up, side * M_PI / 2);
-      } else if (norm(s.direction) == 0 || free_range(ob, s.direction) < clearance_ ||
-                 s.rng.uniform() < 0.01) {
-        s.direction = random_free_direction(ob, s.rng, clearance_ + 0.3);
-      }
-      out[a].velocity = steer(ob, s.direction, speed_);
+ protected:
+  Vec2 command(Moth& s, const Observation& ob) override {
+    Vec2 up = upwind(ob);
+    if (ob.gas > threshold_ && norm(up) > 0) s.detected = ob.t;
+    double since = ob.t - s.detected;
+    // Leg n of the cast lasts (n + 1) * cast_leg seconds: the zig-zags widen.
+    double cast_time = 0.5 * cast_legs_ * (cast_legs_ + 1) * cast_leg_;
+    if (norm(up) > 0 && since < surge_) {
+      s.direction = up;
+    } else if (norm(up) > 0 && since < surge_ + cast_time) {
+      double t = since - surge_;
+      int leg = 0;
+      while (t >= (leg + 1) * cast_leg_) t -= (leg + 1) * cast_leg_, ++leg;
+      s.direction = rotate(up, (leg % 2 == 0 ? 1 : -1) * M_PI / 2);  // alternating crosswind legs
+    } else {
+      wander(s.direction, ob, s.rng, clearance_, 0.01);
     }
+    return steer(ob, s.direction, speed());
   }
 
  private:
-  struct Agent {
-    Rng rng;
-    Vec2 direction{};
-    double detected = -1e9;
-  };
   double surge_, cast_leg_;
   int cast_legs_;
   double clearance_, threshold_;
-  double speed_ = 0.5;
-  std::vector<Agent> agents_;
 };
 
 }  // namespace
