@@ -22,6 +22,7 @@ add_subdirectory(formats)
 add_subdirectory(solver-adapters)
 add_subdirectory(pipeline)
 add_subdirectory(benchmark)
+add_subdirectory(datasets)
 
 if(BUILD_TESTING)
   add_subdirectory(tests)

@@ -42,6 +42,15 @@ std::vector<fs::path> find_environments(const fs::path& dataset) {
     throw Error(dataset.string() + ": no such dataset or environment folder");
   if (fs::is_regular_file(dataset) || fs::exists(dataset / "gas.h5")) return {dataset};
   std::vector<fs::path> found;
+  // A dataset built by autogdm dataset: the environments its manifest lists as done.
+  if (fs::exists(dataset / "manifest.json")) {
+    Json manifest = read_json_file(dataset / "manifest.json");
+    for (const Json& e : manifest.value("environments", Json::array()))
+      if (e.value("status", "") == "done") found.push_back(dataset / e.value("name", ""));
+    if (found.empty())
+      throw Error((dataset / "manifest.json").string() + ": lists no finished environment");
+    return found;
+  }
   for (const auto& entry : fs::directory_iterator(dataset)) {
     if (entry.is_directory() && fs::exists(entry.path() / "gas.h5")) found.push_back(entry.path());
   }

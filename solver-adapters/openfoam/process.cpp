@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -27,6 +28,8 @@ ProcessResult run_process(const std::vector<std::string>& args, const std::files
   }
   if (pid == 0) {
     ::setpgid(0, 0);
+    // A solver outlives nobody: killed with the stage that started it (autogdm dataset kills).
+    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
     ::dup2(fd, STDOUT_FILENO);
     ::dup2(fd, STDERR_FILENO);
     int null = ::open("/dev/null", O_RDONLY);
