@@ -13,7 +13,7 @@ packages=(
   libhdf5-dev libzstd-dev libopencv-videoio-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-h5py python3-hdf5plugin python3-numpy
-  openfoam openmpi-bin
+  openfoam openmpi-bin slurm-wlm munge
   locales
 )
 

@@ -66,3 +66,8 @@ add_dependencies(evolve_test autogdm autogdm-evolve autogdm-bench)
 autogdm_test(dataset_test integration/dataset_test.cpp)
 add_dependencies(dataset_test autogdm autogdm-dataset autogdm-bench autogdm-envgen autogdm-stl autogdm-case
                  autogdm-solve autogdm-disperse)
+# The Slurm executor through a real local Slurm (scripts/slurm_local.sh); 77 = skipped.
+add_test(NAME Dataset.SlurmExecutorBuildsThroughARealLocalSlurm
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/slurm_dataset_test.sh ${AUTOGDM_RUNTIME_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(Dataset.SlurmExecutorBuildsThroughARealLocalSlurm PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77
+                     RUN_SERIAL TRUE)
