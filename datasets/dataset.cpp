@@ -272,6 +272,7 @@ Json build_environment(const DatasetPlan& plan, int index,
   auto started = std::chrono::steady_clock::now();
   Json status = {{"name", name}, {"index", index}, {"status", "failed"}};
   std::string reason;
+  Json stage_seconds = Json::object();
   int attempt = 0;
   for (; attempt <= plan.retries; ++attempt) {
     EnvironmentSeeds seeds = environment_seeds(plan.seed, index, attempt);
@@ -291,18 +292,32 @@ Json build_environment(const DatasetPlan& plan, int index,
     fs::create_directories(env_dir / "logs");
     std::ofstream log(env_dir / "logs" / "run.log", std::ios::app);
     log << "# autogdm dataset: attempt " << attempt + 1 << "\n";
-    std::string last_error;
+    std::string last_error, current;
+    auto stage_started = std::chrono::steady_clock::now();
+    // Stage wall times from when `autogdm run` announces each stage (a skipped one costs 0).
+    auto close_stage = [&] {
+      if (current.empty()) return;
+      stage_seconds[current] =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - stage_started).count();
+      current.clear();
+    };
     int rc = run_streaming(
         {autogdm_executable(), "run", env_dir.string(), "--config", config_path.string()},
         [&](const std::string& line) {
           log << line << '\n';
           log.flush();
           size_t at = line.find("] ");
-          if (line.rfind("autogdm run: [", 0) == 0 && at != std::string::npos &&
-              line.find(": running") != std::string::npos && on_stage)
-            on_stage(line.substr(at + 2, line.find(':', at) - at - 2));
+          if (line.rfind("autogdm run: [", 0) == 0 && at != std::string::npos) {
+            close_stage();
+            if (line.find(": running") != std::string::npos) {
+              current = line.substr(at + 2, line.find(':', at) - at - 2);
+              stage_started = std::chrono::steady_clock::now();
+              if (on_stage) on_stage(current);
+            }
+          }
           if (line.find("error") != std::string::npos) last_error = line;
         });
+    close_stage();
     if (rc == 0 && fs::exists(env_dir / "gas.h5")) {
       reason.clear();
       break;
@@ -320,10 +335,7 @@ Json build_environment(const DatasetPlan& plan, int index,
   if (reason.empty()) {
     status["status"] = "done";
     Json env = read_json_file(env_dir / "env.json");
-    Json stages = Json::object();
-    for (const auto& [stage, record] : env["stages"].items())
-      stages[stage] = record.value("wall_seconds", 0.0);
-    status["stage_seconds"] = stages;
+    status["stage_seconds"] = stage_seconds;
     const Json& r = env["stages"];
     status["statistics"] = plume_statistics(env_dir, thumbnail_path(plan.dir, name));
     status["statistics"]["free_fraction"] = r["envgen"]["result"].value("free_fraction", 0.0);

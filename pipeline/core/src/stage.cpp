@@ -104,7 +104,6 @@ Json run_stage(const Stage& stage, const OptionSet& options, Log& log) {
     record["outputs"][output] = sha256_file_hex(path);
   }
   record["result"] = result;
-  record["wall_seconds"] = log.elapsed_s();
   env["stages"][stage.name] = record;
   write_json_file(dir / kEnvFileName, env);
   log.info("done in " + format_significant(log.elapsed_s(), 3) + " s");
