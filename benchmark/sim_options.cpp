@@ -11,6 +11,8 @@ void declare_sim_options(OptionSet& o) {
       {"success_radius", "an agent this close to the source (horizontally) has found it, m", 1.5});
   o.declare({"flight_height", "metres; negative: the source's height", -1.0});
   o.declare({"laser_range", "laser ranger reach, m", 4.0});
+  o.declare({"crash_laser", "a laser reading below this is a crash, m", 0.1});
+  o.declare({"crash_agents", "two agents closer than this both crash, m", 0.5});
   o.declare({"velocity_gain", "P gain of the velocity controller, 1/s", 5.0});
   o.declare({"gas_update", "seconds between gas (and wind) reading updates; 0: every step", 1.0});
   o.declare({"gas_time", "hold (the frame at or before t) or linear (between frames)",
@@ -38,6 +40,8 @@ SimOptions sim_options(const OptionSet& o) {
   s.speed = o.get<double>("speed");
   s.success_radius = o.get<double>("success_radius");
   s.laser_range = o.get<double>("laser_range");
+  s.crash_laser = o.get<double>("crash_laser");
+  s.crash_agents = o.get<double>("crash_agents");
   s.velocity_gain = o.get<double>("velocity_gain");
   s.gas_update = o.get<double>("gas_update");
   s.gas_linear = gas_time == "linear";
