@@ -29,12 +29,6 @@ std::string safe_name(const std::string& s) {
   return out;
 }
 
-std::string duration_text(double s) {
-  if (s < 90) return format_significant(s, 2) + " s";
-  if (s < 5400) return format_significant(s / 60, 2) + " min";
-  return format_significant(s / 3600, 2) + " h";
-}
-
 }  // namespace
 
 std::vector<fs::path> find_environments(const fs::path& dataset) {
@@ -186,7 +180,7 @@ BenchResults run_benchmark(
         double elapsed = std::chrono::duration<double>(now - started).count();
         double eta = elapsed / double(finished) * double(total - finished);
         std::cerr << "bench: environment " << e + 1 << "/" << ne << " (" << info.name << "), runs "
-                  << finished << "/" << total << ", ETA " << duration_text(eta) << '\n';
+                  << finished << "/" << total << ", ETA " << format_duration(eta) << '\n';
       }
     });
     if (after_environment && info.failure.empty()) after_environment(world, e, results);

@@ -188,12 +188,6 @@ fs::path sibling(const fs::path& out, const std::string& suffix) {
   return out.parent_path() / (out.stem().string() + suffix);
 }
 
-std::string duration_text(double s) {
-  if (s < 90) return format_significant(s, 2) + " s";
-  if (s < 5400) return format_significant(s / 60, 2) + " min";
-  return format_significant(s / 3600, 2) + " h";
-}
-
 void write_png(const fs::path& path, const cv::Mat& image) {
   std::vector<uchar> bytes;
   if (!cv::imencode(".png", image, bytes)) throw Error(path.string() + ": cannot encode PNG");
@@ -421,7 +415,7 @@ EvolveResult evolve(const EvolveConfig& config) {
                 << format_significant(record.best, 4) << ", median "
                 << format_significant(record.median, 4) << ", "
                 << format_significant(record.wall_seconds, 3) << " s, ETA "
-                << duration_text(per * (config.generations - g - 1)) << '\n';
+                << format_duration(per * (config.generations - g - 1)) << '\n';
     }
   }
 

@@ -179,6 +179,17 @@ Json plume_statistics(const fs::path& env_dir, const fs::path& thumbnail) {
 
 }  // namespace
 
+Json yaml_file_to_json(const fs::path& path) {
+  try {
+    YAML::Node root = YAML::LoadFile(path.string());
+    if (!root.IsNull() && !root.IsMap())
+      throw Error(path.string() + ": a config file must be a map");
+    return root.IsNull() ? Json::object() : yaml_to_json(root);
+  } catch (const YAML::Exception& e) {
+    throw Error(path.string() + ": not valid YAML: " + e.what());
+  }
+}
+
 std::string environment_name(int index, int count) {
   int width = 4;
   for (int n = count - 1; n >= 10000; n /= 10) ++width;

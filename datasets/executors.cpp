@@ -19,12 +19,6 @@ namespace autogdm {
 namespace fs = std::filesystem;
 namespace {
 
-std::string duration_text(double s) {
-  if (s < 90) return format_significant(s, 2) + " s";
-  if (s < 5400) return format_significant(s / 60, 2) + " min";
-  return format_significant(s / 3600, 2) + " h";
-}
-
 bool is_done(const DatasetPlan& plan, int k) {
   fs::path s = plan.dir / ".build" / (environment_name(k, plan.count) + ".json");
   if (!fs::exists(s)) return false;
@@ -94,7 +88,8 @@ int build_local(const DatasetPlan& plan, int jobs, bool quiet) {
                        std::to_string(plan.count) + " done, " + std::to_string(failed) + " failed";
     for (const auto& [env, stage] : running) line += "; " + env + ": " + stage;
     if (finished > 0)
-      line += "; ETA " + duration_text(elapsed / finished * double(todo.size() - size_t(finished)));
+      line +=
+          "; ETA " + format_duration(elapsed / finished * double(todo.size() - size_t(finished)));
     std::cerr << line << '\n';
   };
   std::vector<std::thread> workers;

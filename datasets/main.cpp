@@ -13,30 +13,6 @@ namespace {
 
 using namespace autogdm;
 
-Json yaml_file_to_json(const std::string& path) {
-  std::function<Json(const YAML::Node&)> convert = [&](const YAML::Node& n) -> Json {
-    if (n.IsMap()) {
-      Json j = Json::object();
-      for (const auto& item : n) j[item.first.as<std::string>()] = convert(item.second);
-      return j;
-    }
-    if (n.IsSequence()) {
-      Json j = Json::array();
-      for (const auto& item : n) j.push_back(convert(item));
-      return j;
-    }
-    if (n.IsScalar()) return n.Scalar();
-    return nullptr;
-  };
-  try {
-    YAML::Node root = YAML::LoadFile(path);
-    if (!root.IsNull() && !root.IsMap()) throw Error(path + ": a config file must be a map");
-    return root.IsNull() ? Json::object() : convert(root);
-  } catch (const YAML::Exception& e) {
-    throw Error(path + ": not valid YAML: " + e.what());
-  }
-}
-
 std::string command_line(int argc, char** argv) {
   std::string s = "autogdm dataset";
   for (int i = 1; i < argc; ++i) {

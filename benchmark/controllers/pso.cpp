@@ -16,9 +16,7 @@ struct Particle {
   Rng rng;
   Vec2 velocity{}, goal{};
   double waypoint_time = 0;
-  double own_best = -std::numeric_limits<double>::infinity();
-  double swarm_best = -std::numeric_limits<double>::infinity();
-  Vec2 own_best_position{}, swarm_best_position{};
+  BestReadings best{};
 };
 
 class Pso : public PerAgentController<Particle> {
@@ -44,24 +42,11 @@ class Pso : public PerAgentController<Particle> {
 
   Vec2 command(Particle& s, const Observation& ob) override {
     Vec2 x = ob.position;
-    if (ob.gas > s.own_best) {
-      s.own_best = ob.gas;
-      s.own_best_position = x;
-    }
-    bool new_best = false;
-    auto consider = [&](double gas, Vec2 where) {
-      if (gas > threshold_ && gas > s.swarm_best) {
-        s.swarm_best = gas;
-        s.swarm_best_position = where;
-        new_best = true;
-      }
-    };
-    consider(ob.gas, x);
-    for (const Neighbour& n : ob.neighbours) consider(n.gas, n.position);
+    bool new_best = s.best.update(ob, threshold_);
     if (new_best || norm(s.goal - x) < d_wp_ || ob.t - s.waypoint_time > t_wp_) {
-      if (s.swarm_best > threshold_) {
-        s.velocity = w_ * s.velocity + c1_ * s.rng.uniform() * (s.own_best_position - x) +
-                     c2_ * s.rng.uniform() * (s.swarm_best_position - x);
+      if (s.best.swarm > threshold_) {
+        s.velocity = w_ * s.velocity + c1_ * s.rng.uniform() * (s.best.own_position - x) +
+                     c2_ * s.rng.uniform() * (s.best.swarm_position - x);
       } else {
         // No gas yet: inertia plus a random kick explores.
         s.velocity = w_ * s.velocity + Vec2{s.rng.uniform(-1, 1), s.rng.uniform(-1, 1)} * v_max_;

@@ -17,10 +17,7 @@ struct AgentState {
   Rng rng;
   Vec2 goal{}, velocity{};  // g and v of Eq. 2
   double waypoint_time = 0;
-  Vec2 own_best_position{};
-  double own_best = -std::numeric_limits<double>::infinity();
-  Vec2 swarm_best_position{};
-  double swarm_best = -std::numeric_limits<double>::infinity();
+  BestReadings best{};
   Mode mode = Mode::kLine;
   Vec2 line_start{};
   int line_laser = -1;
@@ -66,13 +63,13 @@ class SniffyBug : public PerAgentController<AgentState> {
   // Eq. 3 (exploring) and Eq. 4 (seeking), then Eq. 2.
   void new_waypoint(AgentState& s, const Observation& ob) {
     Vec2 x = ob.position;
-    if (s.swarm_best < threshold_) {
+    if (s.best.swarm < threshold_) {
       Vec2 r = x + random_offset(s.rng, r_range_);
       s.velocity = w_explore_ * (s.goal - x) + r_r_ * (r - x);
     } else {
       double alpha = s.rng.uniform(), beta = s.rng.uniform();
-      s.velocity = w_ * (s.goal - x) + phi_p_ * alpha * (s.own_best_position - x) +
-                   phi_g_ * beta * (s.swarm_best_position - x);
+      s.velocity = w_ * (s.goal - x) + phi_p_ * alpha * (s.best.own_position - x) +
+                   phi_g_ * beta * (s.best.swarm_position - x);
     }
     s.goal = x + s.velocity;
     s.waypoint_time = ob.t;
@@ -93,21 +90,7 @@ class SniffyBug : public PerAgentController<AgentState> {
 
   Vec2 step_agent(AgentState& s, const Observation& ob) {
     Vec2 x = ob.position;
-    // Readings: own best, and a new swarm best from anyone above the detection threshold.
-    if (ob.gas > s.own_best) {
-      s.own_best = ob.gas;
-      s.own_best_position = x;
-    }
-    bool new_best = false;
-    auto consider = [&](double gas, Vec2 where) {
-      if (gas > s.swarm_best && gas > threshold_) {
-        s.swarm_best = gas;
-        s.swarm_best_position = where;
-        new_best = true;
-      }
-    };
-    consider(ob.gas, x);
-    for (const Neighbour& n : ob.neighbours) consider(n.gas, n.position);
+    bool new_best = s.best.update(ob, threshold_);
     if (new_best || norm(s.goal - x) < d_wp_ || ob.t - s.waypoint_time > t_wp_) new_waypoint(s, ob);
 
     bool close = agent_close(ob);

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cmath>
+#include <limits>
 
 #include "../controller.hpp"
 #include "autogdm/pipeline/random.hpp"
@@ -95,6 +96,33 @@ class PerAgentController : public Controller {
  private:
   RunInfo info_;
   std::vector<State> states_;
+};
+
+// What a PSO-style agent remembers of the readings: the best one it made itself and where, and the
+// best above the detection threshold that anyone in the swarm reported and where (own frame).
+struct BestReadings {
+  double own = -std::numeric_limits<double>::infinity();
+  double swarm = -std::numeric_limits<double>::infinity();
+  Vec2 own_position{}, swarm_position{};
+
+  // Takes this step's own and neighbours' readings; true when the swarm's best improved.
+  bool update(const Observation& ob, double threshold) {
+    if (ob.gas > own) {
+      own = ob.gas;
+      own_position = ob.position;
+    }
+    bool improved = false;
+    auto consider = [&](double gas, Vec2 where) {
+      if (gas > threshold && gas > swarm) {
+        swarm = gas;
+        swarm_position = where;
+        improved = true;
+      }
+    };
+    consider(ob.gas, ob.position);
+    for (const Neighbour& n : ob.neighbours) consider(n.gas, n.position);
+    return improved;
+  }
 };
 
 // Wind unit vector pointing upwind (body frame), or zero without a usable reading.

@@ -44,4 +44,10 @@ long long parse_integer(std::string_view text, std::string_view what) {
   return value;
 }
 
+std::string format_duration(double s) {
+  if (s < 90) return format_significant(s, 2) + " s";
+  if (s < 5400) return format_significant(s / 60, 2) + " min";
+  return format_significant(s / 3600, 2) + " h";
+}
+
 }  // namespace autogdm

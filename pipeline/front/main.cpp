@@ -30,6 +30,7 @@ void print_help() {
                "  run       run every stage on a folder, skipping those up to date\n"
                "  bench     score gas-source-localization controllers on gas tensors\n"
                "  evolve    evolve a controller's parameters on a dataset (pagmo2)\n"
+               "  dataset   build, verify and publish environment sets (local or Slurm)\n"
                "  inspect   what a gas.h5 or wind.h5 holds, checksums, values at a point\n"
                "  render    pictures (and video) of gas and wind files\n"
                "  --version print the version\n";
