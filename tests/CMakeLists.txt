@@ -61,7 +61,7 @@ add_dependencies(bench_test autogdm autogdm-bench spiral_controller wrong_abi_co
                  misbehaving_controller_4)
 autogdm_test(evolve_test unit/evolve_test.cpp integration/evolve_test.cpp)
 target_link_libraries(evolve_test PRIVATE autogdm_evolution)
-add_dependencies(evolve_test autogdm autogdm-evolve autogdm-bench)
+add_dependencies(evolve_test autogdm autogdm-evolve autogdm-bench spiral_controller)
 # Real OpenFOAM on tiny environments (datasets/presets/tiny.yaml).
 autogdm_test(dataset_test integration/dataset_test.cpp)
 add_dependencies(dataset_test autogdm autogdm-dataset autogdm-bench autogdm-envgen autogdm-stl autogdm-case

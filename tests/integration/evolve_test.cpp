@@ -116,6 +116,18 @@ TEST_F(EvolveDataset, ExtendingARunAndThreadCountsDoNotChangeTheResult) {
       << other.output;
 }
 
+TEST_F(EvolveDataset, APluginThatDeclaresItsParametersEvolves) {
+  std::string lib = std::string(AUTOGDM_BIN_DIR) + "/../examples/libspiral_controller.so";
+  auto r = run_command(evolve("lib/evolved.json", "--generations 2 --controller lib:" + lib,
+                              "--population 4 --run-length 20"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  Json j = read_json_file(path("lib/evolved.json"));
+  EXPECT_EQ(j["genes"], Json::array({"threshold", "leg"}));
+  double leg = j["parameters"]["leg"];
+  EXPECT_GE(leg, 0.1);
+  EXPECT_LE(leg, 3.0);
+}
+
 TEST_F(EvolveDataset, ControllersWithoutParametersAreRefused) {
   auto r =
       run_command(evolve("x/evolved.json", "--generations 1 --controller 'exec:python3 x.py'"));
