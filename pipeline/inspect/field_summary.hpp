@@ -20,6 +20,7 @@ FieldSummary summarise_field(const FieldFile& file);
 
 // The text `autogdm inspect` prints.
 // The provenance is summarised (which stages, tool and solver) unless full_provenance.
-std::string describe_field(const FieldFile& file, const FieldSummary& summary, bool full_provenance = false);
+std::string describe_field(const FieldFile& file, const FieldSummary& summary,
+                           bool full_provenance = false);
 
 }  // namespace autogdm
