@@ -6,8 +6,10 @@
 #include <thread>
 
 #include "autogdm/formats/error.hpp"
+#include "autogdm/pipeline/option_set.hpp"
 #include "autogdm/pipeline/version.hpp"
 #include "executors.hpp"
+#include "stage_registry.hpp"
 
 namespace {
 
@@ -88,6 +90,14 @@ int main(int argc, char** argv) {
       plan.dir = out;
       plan.seed = uint64_t(seed);
       plan.preset = preset;
+      if (!config.empty()) {
+        // A typo stops the build here, naming file and line, not in every environment's run.
+        for (const Stage* stage : pipeline_stages()) {
+          OptionSet options(stage->name);
+          stage->declare(options);
+          options.apply_config_file(config);
+        }
+      }
       plan.config = config.empty() ? Json::object() : yaml_file_to_json(config);
       plan.command = command_line(argc, argv);
       int cores = int(std::max(1u, std::thread::hardware_concurrency()));

@@ -146,6 +146,23 @@ TEST(Dataset, AFailingEnvironmentIsRecordedWithItsReasonAfterRetries) {
       << other.output;
 }
 
+TEST(Dataset, AConfigTypoStopsTheBuildBeforeAnyEnvironment) {
+  TempDir dir;
+  {
+    std::ofstream config(dir / "typo.yaml");
+    config << "envgen:\n  size: 4x3\n  romos: 1\n";
+  }
+  std::string d = (dir / "set").string();
+  auto r = run_command("autogdm dataset build --out " + d + " --count 3 --config " +
+                       (dir / "typo.yaml").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find(
+                "typo.yaml:3: 'romos' is not an option of stage envgen (did you mean 'rooms'?)"),
+            std::string::npos)
+      << r.output;
+  EXPECT_FALSE(std::filesystem::exists(d + "/env-0000"));
+}
+
 TEST(Dataset, VerifyNamesWhatIsMissing) {
   TempDir dir;
   auto r = run_command("autogdm dataset verify " + dir.path().string());
