@@ -68,10 +68,10 @@ int report(const DatasetPlan& plan, bool quiet) {
 }  // namespace
 
 int build_local(const DatasetPlan& plan, int jobs, bool quiet) {
-  std::vector<int> todo;
+  std::vector<int> pending;
   for (int k = 0; k < plan.count; ++k)
-    if (!is_done(plan, k)) todo.push_back(k);
-  int already = plan.count - int(todo.size());
+    if (!is_done(plan, k)) pending.push_back(k);
+  int already = plan.count - int(pending.size());
   if (!quiet && already)
     std::cerr << "dataset: " << already << " environments already done, left as they are\n";
   std::mutex mutex;
@@ -89,21 +89,21 @@ int build_local(const DatasetPlan& plan, int jobs, bool quiet) {
     for (const auto& [env, stage] : running) line += "; " + env + ": " + stage;
     if (finished > 0)
       line +=
-          "; ETA " + format_duration(elapsed / finished * double(todo.size() - size_t(finished)));
+          "; ETA " + format_duration(elapsed / finished * double(pending.size() - size_t(finished)));
     std::cerr << line << '\n';
   };
   std::vector<std::thread> workers;
   for (int j = 0; j < std::max(1, jobs); ++j) {
     workers.emplace_back([&] {
-      for (size_t i; (i = next++) < todo.size();) {
-        std::string name = environment_name(todo[i], plan.count);
+      for (size_t i; (i = next++) < pending.size();) {
+        std::string name = environment_name(pending[i], plan.count);
         {
           std::lock_guard lock(mutex);
           running[name] = "starting";
         }
         Json status;
         try {
-          status = build_environment(plan, todo[i], [&](const std::string& stage) {
+          status = build_environment(plan, pending[i], [&](const std::string& stage) {
             std::lock_guard lock(mutex);
             running[name] = stage;
             changed.notify_all();
@@ -121,7 +121,7 @@ int build_local(const DatasetPlan& plan, int jobs, bool quiet) {
   }
   {
     std::unique_lock lock(mutex);
-    while (finished < int(todo.size())) {
+    while (finished < int(pending.size())) {
       changed.wait_for(lock, std::chrono::seconds(10));
       print();
     }
