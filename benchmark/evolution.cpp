@@ -20,6 +20,7 @@
 #include "autogdm/pipeline/version.hpp"
 #include "bench_runner.hpp"
 #include "controllers/builtin.hpp"
+#include "png_file.hpp"
 
 namespace autogdm {
 namespace fs = std::filesystem;
@@ -186,12 +187,6 @@ double median_of(std::vector<double> v) {
 
 fs::path sibling(const fs::path& out, const std::string& suffix) {
   return out.parent_path() / (out.stem().string() + suffix);
-}
-
-void write_png(const fs::path& path, const cv::Mat& image) {
-  std::vector<uchar> bytes;
-  if (!cv::imencode(".png", image, bytes)) throw Error(path.string() + ": cannot encode PNG");
-  write_file_atomic(path, std::string(bytes.begin(), bytes.end()));
 }
 
 // Cost per generation, best and median (the paper's Fig. 6).

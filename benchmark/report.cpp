@@ -10,6 +10,7 @@
 #include "autogdm/formats/number_format.hpp"
 #include "autogdm/pipeline/random.hpp"
 #include "autogdm/pipeline/version.hpp"
+#include "png_file.hpp"
 
 namespace autogdm {
 namespace fs = std::filesystem;
@@ -41,14 +42,6 @@ std::string fixed(double v, int decimals) {
 std::string fixed_interval(const Estimate& e, int decimals, double scale = 1) {
   return fixed(e.mean * scale, decimals) + " [" + fixed(e.low * scale, decimals) + ", " +
          fixed(e.high * scale, decimals) + "]";
-}
-
-fs::path write_png(const fs::path& path, const cv::Mat& image) {
-  std::vector<uchar> bytes;
-  if (!cv::imencode(".png", image, bytes)) throw Error(path.string() + ": cannot encode PNG");
-  fs::create_directories(path.parent_path());
-  write_file_atomic(path, std::string(bytes.begin(), bytes.end()));
-  return path;
 }
 
 const cv::Scalar kAgentColours[] = {{40, 40, 230},  {230, 120, 30}, {40, 180, 40},

@@ -25,6 +25,7 @@
 #include "autogdm/formats/sha256.hpp"
 #include "autogdm/pipeline/random.hpp"
 #include "autogdm/pipeline/version.hpp"
+#include "png_file.hpp"
 #include "world.hpp"
 
 namespace autogdm {
@@ -169,9 +170,7 @@ Json plume_statistics(const fs::path& env_dir, const fs::path& thumbnail) {
   cv::Mat small;
   double scale = 160.0 / std::max(w.nx, w.ny);
   cv::resize(img, small, cv::Size(), scale, scale, cv::INTER_AREA);
-  std::vector<uchar> png;
-  cv::imencode(".png", small, png);
-  write_file_atomic(thumbnail, std::string(png.begin(), png.end()));
+  write_png(thumbnail, small);
   return {{"plume_area_fraction", free ? double(above) / double(free) : 0.0},
           {"peak_mean_ppm", top},
           {"source", {w.source.x, w.source.y, w.source_z}}};
@@ -475,9 +474,7 @@ Json collect_dataset(const fs::path& dir) {
     cv::putText(sheet, e["name"].get<std::string>(), {c * cell + 5, r * (cell + label) + cell + 8},
                 cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   }
-  std::vector<uchar> png;
-  cv::imencode(".png", sheet, png);
-  write_file_atomic(dir / "contact_sheet.png", std::string(png.begin(), png.end()));
+  write_png(dir / "contact_sheet.png", sheet);
   return manifest;
 }
 
