@@ -168,6 +168,18 @@ TEST(Dataset, VerifyNamesWhatIsMissing) {
   auto r = run_command("autogdm dataset verify " + dir.path().string());
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("manifest.json: missing"), std::string::npos) << r.output;
+  // A truncated manifest, and one of a newer format.
+  { std::ofstream(dir / "manifest.json") << "{\"format\": \"autogdm.dataset\", \"envir"; }
+  r = run_command("autogdm dataset verify " + dir.path().string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("BAD " + (dir / "manifest.json").string()), std::string::npos)
+      << r.output;
+  {
+    std::ofstream(dir / "manifest.json") << R"({"format": "autogdm.dataset", "format_version": 7})";
+  }
+  r = run_command("autogdm dataset verify " + dir.path().string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("format version 7 is newer"), std::string::npos) << r.output;
 }
 
 }  // namespace

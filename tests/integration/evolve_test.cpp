@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <fstream>
 #include <thread>
 
 #include "autogdm/formats/json_file.hpp"
@@ -126,6 +127,18 @@ TEST_F(EvolveDataset, APluginThatDeclaresItsParametersEvolves) {
   double leg = j["parameters"]["leg"];
   EXPECT_GE(leg, 0.1);
   EXPECT_LE(leg, 3.0);
+}
+
+TEST_F(EvolveDataset, ADamagedCheckpointIsNamedNotUsed) {
+  std::filesystem::create_directories(path("damaged"));
+  {
+    std::ofstream f(path("damaged/evolved.checkpoint.json"));
+    f << "{\"format\": \"autogdm.evolve-checkpoint\", \"generations_d";
+  }
+  auto r = run_command(evolve("damaged/evolved.json", "--generations 2"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("damaged/evolved.checkpoint.json"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(path("damaged/evolved.json")));
 }
 
 TEST_F(EvolveDataset, ControllersWithoutParametersAreRefused) {
