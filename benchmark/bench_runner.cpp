@@ -136,7 +136,7 @@ BenchResults run_benchmark(
       info.source = world.source;
       info.flight_height = world.flight_height;
       for (size_t r = 0; r < nr; ++r)
-        spawns[r] = draw_spawns(world, config.sim, spawn_seed(config.seed, world.name, int(r)));
+        spawns[r] = spawns_for(world, config.sim, spawn_seed(config.seed, world.name, int(r)));
     } catch (const Error& error) {
       info.failure = error.what();
       std::cerr << "bench: environment " << info.name << " fails all its runs: " << info.failure
@@ -162,7 +162,8 @@ BenchResults run_benchmark(
                         (safe_name(info.name) + "-r" + std::to_string(r) + ".log");
           uint64_t controller_seed = mix_seed(spawn_seed(config.seed, info.name, int(r)), 1);
           SimOptions sim = config.sim;
-          if (r == 0 && int(e) < config.plot_runs) sim.track_every = 0.2;
+          if (config.tracks == "all" || (r == 0 && int(e) < config.plot_runs))
+            sim.track_every = config.track_dt;
           out = run_controller(spec, world, sim, spawns[r], controller_seed, context);
           if (out.ok && spec.kind == ControllerSpec::Kind::kExec) {
             std::error_code ec;

@@ -37,6 +37,14 @@ struct Command {
   Vec2 velocity;  // body frame
 };
 
+// Where an agent started in the arena's frame (origin at the centre of the arena's bounding box,
+// axes as the world's). Sniffy Bug's code uses the global frame (random waypoints drawn in the
+// arena's bounds, an initial goal at the origin); controllers that keep to odometry ignore it.
+struct ArenaPose {
+  Vec2 position;
+  double yaw = 0;  // radians, counter-clockwise from +x
+};
+
 struct RunInfo {
   int agents = 3;
   double dt = 0.1;
@@ -45,6 +53,8 @@ struct RunInfo {
   double laser_range = 4;
   uint64_t seed = 1;
   bool has_wind = false;
+  Vec2 arena_half_size{5, 5};    // half the arena's bounding box, m
+  std::vector<ArenaPose> starts;  // per agent
 };
 
 // A controller drives all agents of a swarm; it keeps one state per agent and must decide each

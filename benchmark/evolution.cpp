@@ -99,7 +99,7 @@ class Evaluator {
     spawns_.clear();
     for (size_t j = 0; j < draws_.environments.size(); ++j) {
       const World& w = worlds_[draws_.environments[j]];
-      spawns_.push_back(draw_spawns(w, config_.sim, seed_of(j)));
+      spawns_.push_back(spawns_for(w, config_.sim, seed_of(j)));
     }
   }
   const Draws& draws() const { return draws_; }

@@ -58,6 +58,7 @@ int main(int argc, char** argv) {
     c.seed = uint64_t(o.get<long long>("seed"));
     c.threads = int(o.get<long long>("threads"));
     c.quiet = o.get<bool>("quiet");
+    apply_rules(o);
     c.sim = sim_options(o);
     c.world = world_options(o);
     c.limits = run_limits(o);

@@ -31,6 +31,9 @@ void declare(OptionSet& o) {
   o.declare(
       {"bootstrap", "bootstrap resamples for intervals and p-values (the paper: 100000)", 10000LL});
   o.declare({"plot_runs", "trajectory plots of repeat 0 for this many environments", 3LL});
+  o.declare({"tracks", "plots (tracks of the plotted runs only) or all (every run's, in tracks.csv)",
+             std::string("plots")});
+  o.declare({"track_dt", "seconds between recorded track points", 0.2});
   o.declare({"threads", "worker threads; 0 = all cores (results are the same for any count)", 0LL,
              false, false, false});
   o.declare({"quiet", "no progress on stderr", false, false, false, false});
@@ -80,7 +83,13 @@ int main(int argc, char** argv) {
     c.seed = uint64_t(o.get<long long>("seed"));
     c.threads = int(o.get<long long>("threads"));
     c.plot_runs = int(o.get<long long>("plot_runs"));
+    c.tracks = o.get<std::string>("tracks");
+    c.track_dt = o.get<double>("track_dt");
+    if (c.tracks != "plots" && c.tracks != "all")
+      throw Error("--tracks must be plots or all, not '" + c.tracks + "'");
+    if (!(c.track_dt > 0)) throw Error("--track-dt must be positive");
     c.quiet = o.get<bool>("quiet");
+    apply_rules(o);
     c.sim = sim_options(o);
     c.world = world_options(o);
     c.limits = run_limits(o);

@@ -143,13 +143,13 @@ void write_report(const fs::path& out, const BenchResults& results, const Summar
          "run_avg_distance_m,run_collisions,run_path_efficiency,agent_reached,"
          "agent_time_to_source_s,agent_avg_distance_m,agent_crashed,agent_crash_time_s,"
          "agent_crash_reason,agent_path_length_m,agent_shortest_path_m,agent_path_efficiency,"
-         "spawn_x_m,spawn_y_m,heading_deg\n";
+         "spawn_x_m,spawn_y_m,heading_deg,agent_min_distance_m\n";
   for (size_t c = 0; c < results.controllers.size(); ++c) {
     const std::string label = csv_field(results.controllers[c].label);
     for (const RunResult& r : results.runs[c]) {
       std::string run = label + "," + csv_field(r.environment) + "," + std::to_string(r.repeat);
       if (!r.ok) {
-        csv << run << ",,failed," << csv_field(r.failure) << ",,,,,,,,,,,,,,,,,\n";
+        csv << run << ",,failed," << csv_field(r.failure) << ",,,,,,,,,,,,,,,,,,\n";
         continue;
       }
       std::string totals = std::string(r.success ? "1" : "0") + "," + num(r.time_to_source) + "," +
@@ -162,11 +162,31 @@ void write_report(const fs::path& out, const BenchResults& results, const Summar
             << "," << (g.crashed ? num(g.crash_time) : "") << "," << g.crash_reason << ","
             << num(g.path_length) << "," << num(g.shortest_path) << "," << num(g.path_efficiency)
             << "," << num(g.spawn.position.x) << "," << num(g.spawn.position.y) << ","
-            << num(g.spawn.heading * 180 / M_PI) << "\n";
+            << num(g.spawn.heading * 180 / M_PI) << "," << num(g.min_distance) << "\n";
       }
     }
   }
   write_file_atomic(out / "runs.csv", csv.str());
+  // tracks.csv: every recorded track point (bench --tracks all records every run's).
+  std::ostringstream tracks;
+  tracks << "controller,environment,repeat,agent,t_s,x_m,y_m\n";
+  bool any_track = false;
+  for (size_t c = 0; c < results.controllers.size(); ++c) {
+    const std::string label = csv_field(results.controllers[c].label);
+    for (const RunResult& r : results.runs[c]) {
+      for (size_t a = 0; a < r.agents.size(); ++a) {
+        const std::vector<Vec2>& track = r.agents[a].track;
+        double every = track.size() > 1 ? r.track_dt : 0;
+        for (size_t k = 0; k < track.size(); ++k) {
+          any_track = true;
+          double t = k + 1 == track.size() ? r.run_length : double(k) * every;
+          tracks << label << "," << csv_field(r.environment) << "," << r.repeat << "," << a << ","
+                 << num(t) << "," << num(track[k].x) << "," << num(track[k].y) << "\n";
+        }
+      }
+    }
+  }
+  if (any_track) write_file_atomic(out / "tracks.csv", tracks.str());
 
   const auto& metrics = run_metrics();
   Json j;

@@ -1,8 +1,16 @@
 #include "sim_options.hpp"
 
+#include <algorithm>
+
+#include "autogdm/formats/number_format.hpp"
+
 namespace autogdm {
 
 void declare_sim_options(OptionSet& o) {
+  o.declare({"rules",
+             "world rule set: swarmulator (the Sniffy Bug paper's simulator code) or autogdm-1 "
+             "(autogdm's earlier rules); each rule option below still overrides",
+             std::string("swarmulator")});
   o.declare({"agents", "agents per run", 3LL});
   o.declare({"run_length", "seconds per run", 100.0});
   o.declare({"dt", "seconds per control step", 0.1});
@@ -10,11 +18,33 @@ void declare_sim_options(OptionSet& o) {
   o.declare(
       {"success_radius", "an agent this close to the source (horizontally) has found it, m", 1.5});
   o.declare({"flight_height", "metres; negative: the source's height", -1.0});
-  o.declare({"laser_range", "laser ranger reach, m", 4.0});
-  o.declare({"crash_laser", "a laser reading below this is a crash, m", 0.1});
-  o.declare({"crash_agents", "two agents closer than this both crash, m", 0.5});
-  o.declare({"velocity_gain", "P gain of the velocity controller, 1/s", 5.0});
-  o.declare({"gas_update", "seconds between gas (and wind) reading updates; 0: every step", 1.0});
+  o.declare({"laser_range", "laser ranger reach, m; 0: the arena's diagonal", 0.0});
+  o.declare({"laser_offset",
+             "added to every laser reading, m; negative: half a cell on cell walls (a 1-cell wall "
+             "read from its centre line, like the line wall it stands for), 0 on line walls",
+             -1.0});
+  o.declare({"walls", "auto (line_walls.csv when the environment has one), cells or lines",
+             std::string("auto")});
+  o.declare({"crash_laser", "a laser reading at or below this is a crash, m", 0.1});
+  o.declare({"crash_agents", "two agents this close crash, m", 0.5});
+  o.declare({"crash_check",
+             "before-move (the agent does not move while a reading or gap is under its limit) or "
+             "after-move (checked at the new position)",
+             std::string("before-move")});
+  o.declare({"crashed_agents",
+             "visible (crashed agents keep sensing, broadcasting and being avoided) or removed",
+             std::string("visible")});
+  o.declare({"dynamics",
+             "particle-oriented-xy (per-axis saturation, acceleration = gain x velocity error) or "
+             "point-mass (speed clamp, velocity blended by gain x dt)",
+             std::string("particle-oriented-xy")});
+  o.declare({"velocity_gain", "gain of the velocity response, 1/s", 1.0});
+  o.declare({"gas_update", "seconds between gas (and wind) reading updates; 0: every step", 0.0});
+  o.declare({"gas_sampling", "cell (the value of the cell holding the agent) or bilinear",
+             std::string("cell")});
+  o.declare({"gas_quantum",
+             "readings truncated to multiples of this, ppm (GADEN's integer 1e-3 ppm); 0: none",
+             0.001});
   o.declare({"gas_time", "hold (the frame at or before t) or linear (between frames)",
              std::string("hold")});
   o.declare(
@@ -23,11 +53,38 @@ void declare_sim_options(OptionSet& o) {
   o.declare({"range_noise", "standard deviation of relative positions between agents, m", 0.0});
   o.declare({"spawn_clearance", "least distance from a spawn to a wall, m", 0.5});
   o.declare({"spawn_min_source", "least distance from a spawn to the source, m", 3.0});
+  o.declare({"spawn_min_gap", "least distance between two spawns, m (more than --crash-agents)",
+             0.8});
+  o.declare({"spawns",
+             "random, env (the environment's spawns.json, the same every repeat) or auto (env "
+             "when it has one)",
+             std::string("auto")});
   o.declare({"step_timeout", "plug-ins: seconds a step may take", 1.0});
   o.declare({"run_timeout", "plug-ins: seconds a whole run may take", 600.0});
   o.declare(
       {"start_timeout", "exec: plug-ins: seconds to start and answer the begin message", 20.0});
 }
+
+void apply_rules(OptionSet& o) {
+  for (const auto& [name, text] : rule_preset(o.get<std::string>("rules"))) {
+    if (o.source(name) == OptionSource::kDefault) o.set_text(name, text, OptionSource::kPreset);
+  }
+}
+
+namespace {
+const std::string& one_of(const OptionSet& o, const std::string& name,
+                          std::initializer_list<const char*> allowed) {
+  const std::string& v = o.get<std::string>(name);
+  std::string list;
+  for (const char* a : allowed) {
+    if (v == a) return v;
+    list += (list.empty() ? "" : ", ") + std::string(a);
+  }
+  std::string dashed = name;
+  std::replace(dashed.begin(), dashed.end(), '_', '-');
+  throw Error("--" + dashed + " must be one of " + list + ", not '" + v + "'");
+}
+}  // namespace
 
 SimOptions sim_options(const OptionSet& o) {
   const std::string& gas_time = o.get<std::string>("gas_time");
@@ -49,14 +106,30 @@ SimOptions sim_options(const OptionSet& o) {
   s.range_noise = o.get<double>("range_noise");
   s.spawn_clearance = o.get<double>("spawn_clearance");
   s.spawn_min_source = o.get<double>("spawn_min_source");
+  s.rules = one_of(o, "rules", {"swarmulator", "autogdm-1"});
+  s.particle_dynamics = one_of(o, "dynamics", {"particle-oriented-xy", "point-mass"}) ==
+                        "particle-oriented-xy";
+  s.crash_before_move = one_of(o, "crash_check", {"before-move", "after-move"}) == "before-move";
+  s.crashed_visible = one_of(o, "crashed_agents", {"visible", "removed"}) == "visible";
+  s.gas_cell_lookup = one_of(o, "gas_sampling", {"cell", "bilinear"}) == "cell";
+  s.gas_quantum = o.get<double>("gas_quantum");
+  s.laser_offset = o.get<double>("laser_offset");
+  s.spawn_min_gap = o.get<double>("spawn_min_gap");
+  s.spawn_max_gap = std::max(s.spawn_max_gap, s.spawn_min_gap + 0.5);
+  s.spawns = one_of(o, "spawns", {"auto", "random", "env"});
+  if (s.gas_quantum < 0) throw Error("--gas-quantum must not be negative");
+  if (!(s.spawn_min_gap > s.crash_agents))
+    throw Error("--spawn-min-gap (" + format_number(s.spawn_min_gap) +
+                " m) must exceed --crash-agents (" + format_number(s.crash_agents) +
+                " m), or agents could start crashed");
   if (s.agents < 1) throw Error("--agents must be at least 1");
   if (!(s.dt > 0) || !(s.run_length >= s.dt) || !(s.speed > 0) || !(s.success_radius > 0))
     throw Error(
         "--dt, --run-length, --speed and --success-radius must be positive (run length >= dt)");
-  if (!(s.laser_range > 0) || !(s.velocity_gain > 0) || s.gas_update < 0 || s.range_noise < 0)
+  if (s.laser_range < 0 || !(s.velocity_gain > 0) || s.gas_update < 0 || s.range_noise < 0)
     throw Error(
-        "--laser-range and --velocity-gain must be positive, --gas-update and "
-        "--range-noise not negative");
+        "--velocity-gain must be positive, --laser-range, --gas-update and --range-noise not "
+        "negative");
   return s;
 }
 
@@ -64,6 +137,7 @@ WorldOptions world_options(const OptionSet& o) {
   WorldOptions w;
   w.flight_height = o.get<double>("flight_height");
   w.anemometer = o.get<bool>("anemometer");
+  w.walls = one_of(o, "walls", {"auto", "cells", "lines"});
   return w;
 }
 

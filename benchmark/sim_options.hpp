@@ -9,6 +9,8 @@ namespace autogdm {
 
 // The simulation protocol's options, shared by autogdm bench and autogdm evolve.
 void declare_sim_options(OptionSet& options);
+// Sets the options --rules names to that rule set's values, except those given explicitly.
+void apply_rules(OptionSet& options);
 // Checks them (throws naming the option) and returns them.
 SimOptions sim_options(const OptionSet& options);
 WorldOptions world_options(const OptionSet& options);

@@ -1,5 +1,6 @@
 #include "simulator.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -86,6 +87,46 @@ std::vector<Spawn> draw_spawns(const World& w, const SimOptions& o, uint64_t see
               " m apart");
 }
 
+const std::vector<std::string>& rule_set_names() {
+  static const std::vector<std::string> names = {"swarmulator", "autogdm-1"};
+  return names;
+}
+
+const std::vector<std::pair<std::string, std::string>>& rule_preset(const std::string& rules) {
+  // swarmulator: Duisterhof/sniffybug-swarmulator at b3fec82 (docs/benchmark.md cites each line).
+  static const std::vector<std::pair<std::string, std::string>> swarmulator = {
+      {"dynamics", "particle-oriented-xy"}, {"velocity_gain", "1"},
+      {"crash_check", "before-move"},       {"crash_laser", "0.1"},
+      {"crash_agents", "0.5"},              {"gas_update", "0"},
+      {"gas_time", "hold"},                 {"gas_sampling", "cell"},
+      {"gas_quantum", "0.001"},             {"laser_range", "0"},
+      {"laser_offset", "-1"},               {"crashed_agents", "visible"},
+      {"spawn_min_gap", "0.8"},             {"spawns", "auto"}};
+  // autogdm-1: the rules autogdm's bench had before (turn 1), kept for comparison.
+  static const std::vector<std::pair<std::string, std::string>> autogdm1 = {
+      {"dynamics", "point-mass"}, {"velocity_gain", "5"},
+      {"crash_check", "after-move"}, {"crash_laser", "0.1"},
+      {"crash_agents", "0.5"},       {"gas_update", "1"},
+      {"gas_time", "hold"},          {"gas_sampling", "bilinear"},
+      {"gas_quantum", "0"},          {"laser_range", "4"},
+      {"laser_offset", "0"},         {"crashed_agents", "removed"},
+      {"spawn_min_gap", "0.5"},      {"spawns", "random"}};
+  if (rules == "swarmulator") return swarmulator;
+  if (rules == "autogdm-1") return autogdm1;
+  throw Error("--rules must be swarmulator or autogdm-1, not '" + rules + "'");
+}
+
+std::vector<Spawn> spawns_for(const World& w, const SimOptions& o, uint64_t seed) {
+  bool own = o.spawns == "env" || (o.spawns == "auto" && !w.env_spawns.empty());
+  if (!own) return draw_spawns(w, o, seed);
+  if (int(w.env_spawns.size()) < o.agents)
+    throw Error(w.gas_path.parent_path().string() + "/spawns.json: holds " +
+                std::to_string(w.env_spawns.size()) + " spawns, fewer than the " +
+                std::to_string(o.agents) + " agents");
+  // As Swarmulator: agent k starts at spawn point k with heading k, every run.
+  return {w.env_spawns.begin(), w.env_spawns.begin() + o.agents};
+}
+
 RunResult simulate(const World& w, const SimOptions& o, Controller& controller,
                    const std::vector<Spawn>& spawns, uint64_t controller_seed) {
   auto started = std::chrono::steady_clock::now();
@@ -102,6 +143,12 @@ RunResult simulate(const World& w, const SimOptions& o, Controller& controller,
   info.laser_range = o.laser_range;
   info.seed = controller_seed;
   info.has_wind = !w.wind.empty();
+  Vec2 arena_centre = (w.arena_min + w.arena_max) * 0.5;
+  info.arena_half_size = (w.arena_max - w.arena_min) * 0.5;
+  for (const Spawn& s : spawns) info.starts.push_back({s.position - arena_centre, s.heading});
+  // Swarmulator's lasers reach past the whole arena (environment.env_diagonal).
+  const double laser_range = o.laser_range > 0 ? o.laser_range : norm(w.arena_max - w.arena_min);
+  const double laser_offset = o.laser_offset >= 0 ? o.laser_offset : (w.line_walls ? 0 : w.cell / 2);
 
   std::vector<Vec2> pos(static_cast<size_t>(n)), vel(static_cast<size_t>(n));
   std::vector<double> cos_h(static_cast<size_t>(n)), sin_h(static_cast<size_t>(n)),
@@ -118,6 +165,7 @@ RunResult simulate(const World& w, const SimOptions& o, Controller& controller,
     AgentResult& r = result.agents[a];
     r.spawn = spawns[a];
     r.time_to_source = o.run_length;
+    r.min_distance = norm(spawns[a].position - w.source);
     double shortest = w.shortest_path(spawns[a].position);
     r.shortest_path = std::max(0.0, shortest - o.success_radius);
   }
@@ -128,8 +176,17 @@ RunResult simulate(const World& w, const SimOptions& o, Controller& controller,
     return Vec2{cos_h[a] * v.x - sin_h[a] * v.y, sin_h[a] * v.x + cos_h[a] * v.y};
   };
   auto read_lasers = [&](int a) {
-    for (int k = 0; k < 4; ++k)
-      lasers[a][k] = w.walls.ray(pos[a], to_world(a, laser_direction(k)), o.laser_range);
+    for (int k = 0; k < 4; ++k) {
+      double d = w.walls.ray(pos[a], to_world(a, laser_direction(k)), laser_range);
+      lasers[a][k] = std::min(laser_range, d + laser_offset);
+    }
+  };
+  auto quantize = [&](double v) {
+    return o.gas_quantum > 0 ? std::floor(v / o.gas_quantum + 1e-6) * o.gas_quantum : v;
+  };
+  auto sample = [&](const FieldSlice& f, double t, Vec2 p, int c) {
+    return o.gas_cell_lookup ? double(f.cell_at_time(t, p.x, p.y, c))
+                             : double(f.at_time(t, o.gas_linear, p.x, p.y, c));
   };
   auto crash = [&](int a, double t, std::string reason) {
     if (crashed[a]) return;
@@ -144,6 +201,8 @@ RunResult simulate(const World& w, const SimOptions& o, Controller& controller,
   controller.begin(info);
   const long steps = std::lround(o.run_length / o.dt);
   const long track_stride = o.track_every > 0 ? std::max(1L, std::lround(o.track_every / o.dt)) : 0;
+  result.run_length = o.run_length;
+  result.track_dt = double(track_stride) * o.dt;
   double gas_time = -1;
   bool reached_any = false;
   for (long step = 0; step < steps; ++step) {
@@ -154,6 +213,25 @@ RunResult simulate(const World& w, const SimOptions& o, Controller& controller,
     double sample_t = o.gas_update > 0 ? std::floor(t / o.gas_update + 1e-9) * o.gas_update : t;
     bool refresh = sample_t != gas_time;
     gas_time = sample_t;
+    if (o.crash_before_move) {
+      // Swarmulator's agent_thread.h: a move happens only while every laser reads above
+      // crash_laser and the nearest other agent (crashed or not) is farther than crash_agents;
+      // otherwise the agent stops there for good.
+      for (int a = 0; a < n; ++a) {
+        if (crashed[a]) continue;
+        double nearest = 1e300;
+        int nearest_id = -1;
+        for (int b = 0; b < n; ++b) {
+          if (b == a || (crashed[b] && !o.crashed_visible)) continue;
+          double d = norm(pos[b] - pos[a]);
+          if (d < nearest) nearest = d, nearest_id = b;
+        }
+        if (*std::min_element(lasers[a].begin(), lasers[a].end()) <= o.crash_laser)
+          crash(a, t, "laser");
+        else if (nearest <= o.crash_agents)
+          crash(a, t, "agent " + std::to_string(nearest_id));
+      }
+    }
     for (int a = 0; a < n; ++a) {
       Observation& ob = obs[a];
       ob.agent = a;
@@ -162,12 +240,12 @@ RunResult simulate(const World& w, const SimOptions& o, Controller& controller,
       ob.position = to_body(a, pos[a] - spawns[a].position);
       ob.velocity = to_body(a, vel[a]);
       ob.laser = lasers[a];
-      if (refresh) gas[a] = w.gas.at_time(o.gas_start + sample_t, o.gas_linear, pos[a].x, pos[a].y);
+      if (refresh) gas[a] = quantize(sample(w.gas, o.gas_start + sample_t, pos[a], 0));
       ob.gas = gas[a];
       ob.has_wind = info.has_wind;
       if (info.has_wind && refresh) {
-        Vec2 wind{w.wind.at_time(o.gas_start + sample_t, o.gas_linear, pos[a].x, pos[a].y, 0),
-                  w.wind.at_time(o.gas_start + sample_t, o.gas_linear, pos[a].x, pos[a].y, 1)};
+        Vec2 wind{sample(w.wind, o.gas_start + sample_t, pos[a], 0),
+                  sample(w.wind, o.gas_start + sample_t, pos[a], 1)};
         ob.wind = to_body(a, wind);
       }
     }
@@ -177,7 +255,7 @@ RunResult simulate(const World& w, const SimOptions& o, Controller& controller,
       ob.neighbours.clear();
       if (crashed[a]) continue;
       for (int b = 0; b < n; ++b) {
-        if (b == a || crashed[b]) continue;
+        if (b == a || (crashed[b] && !o.crashed_visible)) continue;
         Vec2 rel = to_body(a, pos[b] - pos[a]);
         if (o.range_noise > 0) rel += Vec2{gaussian(noise), gaussian(noise)} * o.range_noise;
         ob.neighbours.push_back({b, ob.position + rel, gas[b]});
@@ -201,11 +279,21 @@ RunResult simulate(const World& w, const SimOptions& o, Controller& controller,
                          " at t = " + format_number(t) + " s is not a finite number";
         break;
       }
-      if (norm(cmd) > o.speed) cmd = with_length(cmd, o.speed);
-      Vec2 target = to_world(a, cmd);
-      double blend = std::min(1.0, o.velocity_gain * o.dt);
-      vel[a] += (target - vel[a]) * blend;
-      Vec2 next = pos[a] + vel[a] * o.dt;
+      Vec2 next;
+      if (o.particle_dynamics) {
+        // Swarmulator's particle_oriented_xy: each body-frame component saturated at the speed,
+        // a = gain (v_cmd - v) in the world frame, v += a dt, x += v dt + a dt^2 / 2.
+        cmd = {std::clamp(cmd.x, -o.speed, o.speed), std::clamp(cmd.y, -o.speed, o.speed)};
+        Vec2 acc = (to_world(a, cmd) - vel[a]) * o.velocity_gain;
+        vel[a] += acc * o.dt;
+        next = pos[a] + vel[a] * o.dt + acc * (0.5 * o.dt * o.dt);
+      } else {
+        if (norm(cmd) > o.speed) cmd = with_length(cmd, o.speed);
+        Vec2 target = to_world(a, cmd);
+        double blend = std::min(1.0, o.velocity_gain * o.dt);
+        vel[a] += (target - vel[a]) * blend;
+        next = pos[a] + vel[a] * o.dt;
+      }
       double hit = w.walls.first_hit(pos[a], next);
       AgentResult& r = result.agents[a];
       if (hit >= 0) {
@@ -222,6 +310,7 @@ RunResult simulate(const World& w, const SimOptions& o, Controller& controller,
     for (int a = 0; a < n; ++a) {
       if (crashed[a]) continue;
       read_lasers(a);
+      if (o.crash_before_move) continue;
       for (double l : lasers[a]) {
         if (l < o.crash_laser) {
           crash(a, t_next, "laser");
@@ -229,7 +318,7 @@ RunResult simulate(const World& w, const SimOptions& o, Controller& controller,
         }
       }
     }
-    for (int a = 0; a < n; ++a) {
+    for (int a = 0; a < n && !o.crash_before_move; ++a) {
       for (int b = a + 1; b < n; ++b) {
         if (crashed[a] || crashed[b]) continue;
         if (norm(pos[a] - pos[b]) < o.crash_agents) {
@@ -242,6 +331,7 @@ RunResult simulate(const World& w, const SimOptions& o, Controller& controller,
       AgentResult& r = result.agents[a];
       double d = norm(pos[a] - w.source);
       r.avg_distance += d;
+      r.min_distance = std::min(r.min_distance, d);
       if (!r.reached && d <= o.success_radius) {
         r.reached = true;
         r.time_to_source = t_next;
@@ -287,6 +377,7 @@ Json run_result_to_json(const RunResult& r) {
                       {"path_to_reach", a.path_to_reach},
                       {"shortest_path", a.shortest_path},
                       {"path_efficiency", a.path_efficiency},
+                      {"min_distance", a.min_distance},
                       {"track", track}});
   }
   return {{"environment", r.environment},
@@ -299,6 +390,8 @@ Json run_result_to_json(const RunResult& r) {
           {"collisions", r.collisions},
           {"path_efficiency", r.path_efficiency},
           {"wall_seconds", r.wall_seconds},
+          {"run_length", r.run_length},
+          {"track_dt", r.track_dt},
           {"agents", agents}};
 }
 
@@ -314,6 +407,8 @@ RunResult run_result_from_json(const Json& j) {
   r.collisions = j.at("collisions").get<int>();
   r.path_efficiency = j.at("path_efficiency").get<double>();
   r.wall_seconds = j.at("wall_seconds").get<double>();
+  r.run_length = j.at("run_length").get<double>();
+  r.track_dt = j.at("track_dt").get<double>();
   for (const Json& a : j.at("agents")) {
     AgentResult x;
     x.spawn = {{a.at("spawn")[0].get<double>(), a.at("spawn")[1].get<double>()},
@@ -328,6 +423,7 @@ RunResult run_result_from_json(const Json& j) {
     x.path_to_reach = a.at("path_to_reach").get<double>();
     x.shortest_path = a.at("shortest_path").get<double>();
     x.path_efficiency = a.at("path_efficiency").get<double>();
+    x.min_distance = a.at("min_distance").get<double>();
     for (const Json& p : a.at("track")) x.track.push_back({p[0].get<double>(), p[1].get<double>()});
     r.agents.push_back(std::move(x));
   }

@@ -8,8 +8,11 @@
 
 namespace autogdm {
 
-// The protocol of one benchmark run (REFERENCE.md section 4; defaults are the paper's).
+// The protocol of one benchmark run. The struct's defaults are the `autogdm-1` world rules (the
+// rules of autogdm before the `swarmulator` set); the command line's defaults are `swarmulator`
+// (rule_presets() and docs/benchmark.md list both, with their sources).
 struct SimOptions {
+  std::string rules = "autogdm-1";
   int agents = 3;
   double dt = 0.1;
   double run_length = 100;
@@ -27,17 +30,28 @@ struct SimOptions {
   double spawn_min_source = 3;   // least distance from a spawn to the source
   double spawn_min_gap = 0.5, spawn_max_gap = 1.5;  // between an agent and its nearest neighbour
   double track_every = 0;  // seconds between recorded track points; 0: none
+  // World rules that differ between the rule sets.
+  bool particle_dynamics = false;  // per-axis saturation, a = gain (v_cmd - v), x += v dt + a dt^2/2
+  bool crash_before_move = false;  // lasers and agent gaps checked before a move (the agent stays)
+  bool gas_cell_lookup = false;    // the value of the cell holding the agent, not bilinear
+  double gas_quantum = 0;          // readings truncated to multiples of this, ppm (0: none)
+  double laser_offset = 0;         // added to every reading, m; < 0: half a cell on cell walls
+  bool crashed_visible = false;    // crashed agents still sense, broadcast and are seen
+  // Spawns: "random" (draw_spawns), "env" (the environment's spawns.json, the same every
+  // repeat) or "auto" (env when it has one).
+  std::string spawns = "random";
 };
 
-struct Spawn {
-  Vec2 position;
-  double heading = 0;  // the constant yaw, radians
-};
+// The option values of a named world rule set ("swarmulator" or "autogdm-1"), by option name.
+const std::vector<std::pair<std::string, std::string>>& rule_preset(const std::string& rules);
+const std::vector<std::string>& rule_set_names();
 
 // Spawns for one (environment, repeat): in the source's free region, clear of walls, at least
 // spawn_min_source from the source, each agent spawn_min_gap .. spawn_max_gap from its nearest
 // other agent, random headings. Depends only on the world and the seed, never on the controller.
 std::vector<Spawn> draw_spawns(const World& world, const SimOptions& options, uint64_t seed);
+// The spawns of one (environment, repeat) as the options say: drawn, or the environment's own.
+std::vector<Spawn> spawns_for(const World& world, const SimOptions& options, uint64_t seed);
 
 struct AgentResult {
   Spawn spawn;
@@ -51,6 +65,7 @@ struct AgentResult {
   double path_to_reach = 0;    // travelled until first within the success radius
   double shortest_path = 0;    // from the spawn to the success circle along free cells
   double path_efficiency = 0;  // shortest_path / path_to_reach; 0 when never reached
+  double min_distance = 0;     // least horizontal distance to the source over the run
   std::vector<Vec2> track;     // world positions every track_every seconds
 };
 
@@ -65,6 +80,8 @@ struct RunResult {
   int collisions = 0;
   double path_efficiency = 0;  // of the first agent to reach the source; 0 if none did
   double wall_seconds = 0;
+  double run_length = 0;  // simulated seconds
+  double track_dt = 0;    // seconds between track points (the last one is at the run's end)
   std::vector<AgentResult> agents;
 };
 

@@ -4,10 +4,12 @@
 #include <cmath>
 #include <limits>
 
+#include "autogdm/formats/error.hpp"
+#include "autogdm/formats/number_format.hpp"
+
 namespace autogdm {
 
-WallMap::WallMap(const std::vector<uint8_t>& solid, int nx, int ny, double cell, Vec2 origin)
-    : origin_(origin) {
+WallMap::WallMap(const std::vector<uint8_t>& solid, int nx, int ny, double cell, Vec2 origin) {
   auto is_solid = [&](int i, int j) {
     return i < 0 || j < 0 || i >= nx || j >= ny || solid[size_t(j) * nx + i] != 0;
   };
@@ -39,15 +41,38 @@ WallMap::WallMap(const std::vector<uint8_t>& solid, int nx, int ny, double cell,
   }
 
   // Buckets of about ten cells: few segments each, few buckets per ray.
-  bucket_ = cell * 10;
-  bx_ = nx / 10 + 2;
-  by_ = ny / 10 + 2;
+  build_buckets(cell * 10, origin, nx / 10 + 2, ny / 10 + 2);
+}
+
+WallMap::WallMap(std::vector<WallSegment> segments, double margin)
+    : segments_(std::move(segments)), margin_(margin) {
+  Vec2 lo{1e300, 1e300}, hi{-1e300, -1e300};
+  for (WallSegment& s : segments_) {
+    if (s.a.x != s.b.x && s.a.y != s.b.y)
+      throw Error("a wall segment from (" + format_number(s.a.x) + ", " + format_number(s.a.y) +
+                  ") to (" + format_number(s.b.x) + ", " + format_number(s.b.y) +
+                  ") is neither horizontal nor vertical");
+    if (s.b.x < s.a.x || s.b.y < s.a.y) std::swap(s.a, s.b);
+    lo = {std::min(lo.x, s.a.x), std::min(lo.y, s.a.y)};
+    hi = {std::max(hi.x, s.b.x), std::max(hi.y, s.b.y)};
+  }
+  if (segments_.empty()) lo = hi = {};
+  Vec2 origin = lo - Vec2{1, 1};
+  build_buckets(1.0, origin, int(std::ceil(hi.x - origin.x)) + 2,
+                int(std::ceil(hi.y - origin.y)) + 2);
+}
+
+void WallMap::build_buckets(double bucket, Vec2 origin, int bx, int by) {
+  bucket_ = bucket;
+  origin_ = origin;
+  bx_ = bx;
+  by_ = by;
   std::vector<std::vector<uint32_t>> lists(size_t(bx_) * by_);
   for (uint32_t id = 0; id < segments_.size(); ++id) {
     const WallSegment& s = segments_[id];
     int i0, i1, j0, j1;
-    bucket_range(s.a.x, s.b.x, 0, i0, i1);
-    bucket_range(s.a.y, s.b.y, 1, j0, j1);
+    bucket_range(s.a.x - margin_, s.b.x + margin_, 0, i0, i1);
+    bucket_range(s.a.y - margin_, s.b.y + margin_, 1, j0, j1);
     for (int j = j0; j <= j1; ++j)
       for (int i = i0; i <= i1; ++i) lists[size_t(j) * bx_ + i].push_back(id);
   }
@@ -81,7 +106,37 @@ double WallMap::intersect(const WallSegment& s, Vec2 p, Vec2 d, double t_max) {
   return (y >= s.a.y && y <= s.b.y) ? t : -1;
 }
 
+// Swarmulator's reading of a ray against one segment (sw/math/auxiliary.h, getIntersect and
+// onSegment with their 0.05 m margin): the intersection of the two lines counts when it lies within
+// `margin` of both bounding boxes; the reading is its distance, also when it lies behind.
+static double swarmulator_intersect(const WallSegment& s, Vec2 p, Vec2 d, double range,
+                                    double margin) {
+  double t;
+  if (s.a.y == s.b.y) {
+    if (d.y == 0) return -1;  // parallel lines never meet in getIntersect
+    t = (s.a.y - p.y) / d.y;
+  } else {
+    if (d.x == 0) return -1;
+    t = (s.a.x - p.x) / d.x;
+  }
+  Vec2 hit = p + d * t, end = p + d * range;
+  auto inside = [&](Vec2 q, Vec2 a, Vec2 b) {
+    return q.x <= std::max(a.x, b.x) + margin && q.x >= std::min(a.x, b.x) - margin &&
+           q.y <= std::max(a.y, b.y) + margin && q.y >= std::min(a.y, b.y) - margin;
+  };
+  if (!inside(hit, s.a, s.b) || !inside(hit, p, end)) return -1;
+  return std::abs(t);
+}
+
 double WallMap::ray(Vec2 from, Vec2 dir, double max_range) const {
+  if (margin_ > 0) {
+    double best = max_range;
+    for (const WallSegment& s : segments_) {
+      double t = swarmulator_intersect(s, from, dir, max_range, margin_);
+      if (t >= 0 && t < best) best = t;
+    }
+    return best;
+  }
   // Walk the buckets along the ray (Amanatides & Woo) and stop once the nearest hit found lies
   // within the buckets already walked.
   double best = max_range;
@@ -121,6 +176,7 @@ double WallMap::ray(Vec2 from, Vec2 dir, double max_range) const {
 }
 
 double WallMap::ray_brute_force(Vec2 from, Vec2 dir, double max_range) const {
+  if (margin_ > 0) return ray(from, dir, max_range);
   double best = max_range;
   for (const WallSegment& s : segments_) {
     double t = intersect(s, from, dir, best);

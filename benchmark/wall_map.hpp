@@ -21,6 +21,11 @@ class WallMap {
   WallMap() = default;
   // solid: nx * ny cells, index j * nx + i; cell (i, j) covers origin + cell * [i, i+1] x [j, j+1].
   WallMap(const std::vector<uint8_t>& solid, int nx, int ny, double cell, Vec2 origin);
+  // Given axis-aligned segments (Swarmulator's walls.txt). With a margin > 0, rays see a segment
+  // as Swarmulator's getIntersect/onSegment do: an intersection counts when it lies within
+  // `margin` of the segment's and of the ray's bounding boxes (so up to `margin` behind the
+  // sensor too, read as its distance). Moves (first_hit) always use the exact segments.
+  WallMap(std::vector<WallSegment> segments, double margin);
 
   // Distance along the unit direction `dir` from `from` to the first wall, or max_range.
   double ray(Vec2 from, Vec2 dir, double max_range) const;
@@ -36,7 +41,10 @@ class WallMap {
   static double intersect(const WallSegment& s, Vec2 from, Vec2 d, double t_max);
   void bucket_range(double lo, double hi, int axis, int& first, int& last) const;
 
+  void build_buckets(double bucket, Vec2 origin, int bx, int by);
+
   std::vector<WallSegment> segments_;
+  double margin_ = 0;
   Vec2 origin_;
   double bucket_ = 1;
   int bx_ = 0, by_ = 0;

@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <fstream>
 #include <queue>
 
 #include "autogdm/formats/error.hpp"
 #include "autogdm/formats/number_format.hpp"
+#include "autogdm/formats/json_file.hpp"
 #include "autogdm/formats/sha256.hpp"
 
 namespace autogdm {
@@ -22,6 +24,56 @@ void lower_and_weight(double u, int n, int& lo, double& w) {
 }
 
 }  // namespace
+
+std::vector<WallSegment> read_line_walls(const fs::path& path) {
+  std::ifstream in(path);
+  if (!in) throw Error(path.string() + ": cannot be read");
+  std::string line;
+  std::vector<WallSegment> out;
+  int number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    if (number == 1 && line.rfind("x0", 0) == 0) continue;  // the header
+    if (line.empty()) continue;
+    std::vector<double> v;
+    std::string where = path.string() + ":" + std::to_string(number);
+    size_t pos = 0;
+    for (;;) {
+      size_t comma = line.find(',', pos);
+      std::string field =
+          line.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
+      while (!field.empty() && (field.back() == '\r' || field.back() == ' ')) field.pop_back();
+      v.push_back(parse_double(field, where));
+      if (comma == std::string::npos) break;
+      pos = comma + 1;
+    }
+    if (v.size() != 4)
+      throw Error(path.string() + ":" + std::to_string(number) + ": expected 4 numbers x0,y0,x1,y1");
+    out.push_back({{v[0], v[1]}, {v[2], v[3]}});
+  }
+  if (out.empty()) throw Error(path.string() + ": holds no wall segments");
+  try {
+    WallMap check(out, kSwarmulatorMargin);
+  } catch (const Error& e) {
+    throw Error(path.string() + ": " + e.what());
+  }
+  return out;
+}
+
+std::vector<Spawn> read_spawns(const fs::path& path) {
+  Json j = read_json_file(path);
+  std::vector<Spawn> out;
+  try {
+    for (const Json& s : j.at("spawns"))
+      out.push_back({{s.at("x").get<double>(), s.at("y").get<double>()},
+                     s.at("heading_rad").get<double>()});
+  } catch (const Json::exception& e) {
+    throw Error(path.string() + ": not a spawn list {\"spawns\": [{\"x\", \"y\", \"heading_rad\"}]}: " +
+                e.what());
+  }
+  if (out.empty()) throw Error(path.string() + ": holds no spawns");
+  return out;
+}
 
 FieldSlice::FieldSlice(const FieldFile& file, double z, int components) : components_(components) {
   const Grid3& g = file.meta().grid;
@@ -72,6 +124,14 @@ float FieldSlice::at_time(double t, bool linear, double x, double y, int c) cons
   if (!linear || k1 == 0 || k1 >= times_.size()) return a;
   double w = (t - times_[k0]) / (times_[k1] - times_[k0]);
   return float((1 - w) * a + w * at(k1, x, y, c));
+}
+
+float FieldSlice::cell_at_time(double t, double x, double y, int c) const {
+  auto after = std::upper_bound(times_.begin(), times_.end(), t);
+  size_t k = after == times_.begin() ? 0 : size_t(after - times_.begin()) - 1;
+  int i = std::clamp(int(std::floor((x - origin_.x) / cell_)), 0, nx_ - 1);
+  int j = std::clamp(int(std::floor((y - origin_.y) / cell_)), 0, ny_ - 1);
+  return frames_[k][(size_t(j) * nx_ + i) * components_ + c];
 }
 
 std::vector<float> FieldSlice::time_average() const {
@@ -133,7 +193,29 @@ World load_world(const fs::path& path, const WorldOptions& options) {
   for (int j = 0; j < w.ny; ++j)
     for (int i = 0; i < w.nx; ++i)
       w.solid[size_t(j) * w.nx + i] = meta.occupancy[g.index(i, j, k)] == kCellSolid;
-  w.walls = WallMap(w.solid, w.nx, w.ny, w.cell, w.origin);
+  w.arena_min = w.origin;
+  w.arena_max = w.origin + Vec2{w.nx * w.cell, w.ny * w.cell};
+  fs::path lines_path = folder / "line_walls.csv";
+  if (options.walls != "auto" && options.walls != "cells" && options.walls != "lines")
+    throw Error("--walls must be auto, cells or lines, not '" + options.walls + "'");
+  if (options.walls == "lines" && !fs::exists(lines_path))
+    throw Error(lines_path.string() + ": missing (--walls lines needs an imported environment)");
+  if (options.walls != "cells" && fs::exists(lines_path)) {
+    std::vector<WallSegment> segments = read_line_walls(lines_path);
+    w.arena_min = w.arena_max = segments.front().a;
+    for (const WallSegment& s : segments) {
+      for (Vec2 p : {s.a, s.b}) {
+        w.arena_min = {std::min(w.arena_min.x, p.x), std::min(w.arena_min.y, p.y)};
+        w.arena_max = {std::max(w.arena_max.x, p.x), std::max(w.arena_max.y, p.y)};
+      }
+    }
+    w.walls = WallMap(std::move(segments), kSwarmulatorMargin);
+    w.line_walls = true;
+  } else {
+    w.walls = WallMap(w.solid, w.nx, w.ny, w.cell, w.origin);
+  }
+  fs::path spawns_path = folder / "spawns.json";
+  if (fs::exists(spawns_path)) w.env_spawns = read_spawns(spawns_path);
 
   int si = int(std::floor((w.source.x - w.origin.x) / w.cell));
   int sj = int(std::floor((w.source.y - w.origin.y) / w.cell));

@@ -26,6 +26,8 @@ class FieldSlice {
   float at(size_t k, double x, double y, int c = 0) const;
   // Hold: the frame at or before t; linear: between the frames around t (clamped at both ends).
   float at_time(double t, bool linear, double x, double y, int c = 0) const;
+  // The value of the cell holding (x, y) (clamped to the grid), frame held at or before t.
+  float cell_at_time(double t, double x, double y, int c = 0) const;
   // The mean over frames of component 0, nx * ny values.
   std::vector<float> time_average() const;
   int nx() const { return nx_; }
@@ -42,6 +44,14 @@ class FieldSlice {
 struct WorldOptions {
   double flight_height = -1;  // metres; < 0: the height of the first gas source
   bool anemometer = true;     // read wind.h5 beside gas.h5 when there is one
+  // "cells": walls from the occupancy's cell edges; "lines": the environment's line_walls.csv
+  // (an imported Swarmulator environment's own segments); "auto": lines when there are some.
+  std::string walls = "auto";
+};
+
+struct Spawn {
+  Vec2 position;
+  double heading = 0;  // the constant yaw, radians (counter-clockwise from +x)
 };
 
 // One environment as the simulator sees it: the walls at flight height, the gas (and wind) at
@@ -60,6 +70,9 @@ struct World {
   std::vector<uint8_t> region;         // 1 where a cell is free and connected to the source's
   std::vector<double> path_to_source;  // metres along free cells (8-connected), -1 unreachable
   WallMap walls;
+  bool line_walls = false;          // walls are line_walls.csv's segments, not cell edges
+  Vec2 arena_min, arena_max;        // the walls' bounding box (the grid's extent for cell walls)
+  std::vector<Spawn> env_spawns;    // spawns.json of the environment folder, when it has one
   FieldSlice gas;
   FieldSlice wind;  // empty without an anemometer
   double gas_end = 0;
@@ -69,6 +82,14 @@ struct World {
   double shortest_path(Vec2 p) const;
   Vec2 cell_centre(int i, int j) const { return origin + Vec2{(i + 0.5) * cell, (j + 0.5) * cell}; }
 };
+
+// Swarmulator's onSegment tolerance (sw/math/auxiliary.h), used for line walls.
+inline constexpr double kSwarmulatorMargin = 0.05;
+
+// line_walls.csv: a header "x0_m,y0_m,x1_m,y1_m", then one axis-aligned segment a line.
+std::vector<WallSegment> read_line_walls(const std::filesystem::path& path);
+// spawns.json: {"spawns": [{"x": m, "y": m, "heading_rad": yaw counter-clockwise from +x}, ...]}.
+std::vector<Spawn> read_spawns(const std::filesystem::path& path);
 
 // Loads an environment folder holding gas.h5 (and optionally wind.h5), or a gas.h5 file.
 World load_world(const std::filesystem::path& path, const WorldOptions& options);

@@ -27,6 +27,7 @@ const BuiltinController* find_builtin(const std::string& name);
 
 // One per file in controllers/.
 BuiltinController sniffy_bug_controller();
+BuiltinController sniffy_bug_prose_controller();
 BuiltinController pso_controller();
 BuiltinController ecoli_controller();
 BuiltinController random_walker_controller();

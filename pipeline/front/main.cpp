@@ -31,6 +31,8 @@ void print_help() {
                "  bench     score gas-source-localization controllers on gas tensors\n"
                "  evolve    evolve a controller's parameters on a dataset (pagmo2)\n"
                "  dataset   build, verify and publish environment sets (local or Slurm)\n"
+               "  import    environment folders from other tools (swarmulator: the Sniffy Bug "
+               "paper's simulator)\n"
                "  inspect   what a gas.h5 or wind.h5 holds, checksums, values at a point\n"
                "  render    pictures (and video) of gas and wind files\n"
                "  --version print the version\n";
