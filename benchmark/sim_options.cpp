@@ -38,6 +38,10 @@ void declare_sim_options(OptionSet& o) {
              "particle-oriented-xy (per-axis saturation, acceleration = gain x velocity error) or "
              "point-mass (speed clamp, velocity blended by gain x dt)",
              std::string("particle-oriented-xy")});
+  o.declare({"clock",
+             "after-agent-0 (agents 1.. see the time after agent 0's step, as Swarmulator's "
+             "sequential clock) or shared",
+             std::string("after-agent-0")});
   o.declare({"velocity_gain", "gain of the velocity response, 1/s", 1.0});
   o.declare({"gas_update", "seconds between gas (and wind) reading updates; 0: every step", 0.0});
   o.declare({"gas_sampling", "cell (the value of the cell holding the agent) or bilinear",
@@ -113,6 +117,7 @@ SimOptions sim_options(const OptionSet& o) {
   s.crashed_visible = one_of(o, "crashed_agents", {"visible", "removed"}) == "visible";
   s.gas_cell_lookup = one_of(o, "gas_sampling", {"cell", "bilinear"}) == "cell";
   s.gas_quantum = o.get<double>("gas_quantum");
+  s.clock_after_first = one_of(o, "clock", {"after-agent-0", "shared"}) == "after-agent-0";
   s.laser_offset = o.get<double>("laser_offset");
   s.spawn_min_gap = o.get<double>("spawn_min_gap");
   s.spawn_max_gap = std::max(s.spawn_max_gap, s.spawn_min_gap + 0.5);

@@ -101,7 +101,8 @@ const std::vector<std::pair<std::string, std::string>>& rule_preset(const std::s
       {"gas_time", "hold"},                 {"gas_sampling", "cell"},
       {"gas_quantum", "0.001"},             {"laser_range", "0"},
       {"laser_offset", "-1"},               {"crashed_agents", "visible"},
-      {"spawn_min_gap", "0.8"},             {"spawns", "auto"}};
+      {"spawn_min_gap", "0.8"},             {"spawns", "auto"},
+      {"clock", "after-agent-0"}};
   // autogdm-1: the rules autogdm's bench had before (turn 1), kept for comparison.
   static const std::vector<std::pair<std::string, std::string>> autogdm1 = {
       {"dynamics", "point-mass"}, {"velocity_gain", "5"},
@@ -110,7 +111,8 @@ const std::vector<std::pair<std::string, std::string>>& rule_preset(const std::s
       {"gas_time", "hold"},          {"gas_sampling", "bilinear"},
       {"gas_quantum", "0"},          {"laser_range", "4"},
       {"laser_offset", "0"},         {"crashed_agents", "removed"},
-      {"spawn_min_gap", "0.5"},      {"spawns", "random"}};
+      {"spawn_min_gap", "0.5"},      {"spawns", "random"},
+      {"clock", "shared"}};
   if (rules == "swarmulator") return swarmulator;
   if (rules == "autogdm-1") return autogdm1;
   throw Error("--rules must be swarmulator or autogdm-1, not '" + rules + "'");
@@ -211,6 +213,7 @@ RunResult simulate(const World& w, const SimOptions& o, Controller& controller,
       for (int a = 0; a < n; ++a) result.agents[a].track.push_back(pos[a]);
     // Gas (and wind) readings update every gas_update seconds of simulated time.
     double sample_t = o.gas_update > 0 ? std::floor(t / o.gas_update + 1e-9) * o.gas_update : t;
+    const double t_next_tick = (step + 1) * o.dt;
     bool refresh = sample_t != gas_time;
     gas_time = sample_t;
     if (o.crash_before_move) {
@@ -236,7 +239,9 @@ RunResult simulate(const World& w, const SimOptions& o, Controller& controller,
       Observation& ob = obs[a];
       ob.agent = a;
       ob.crashed = crashed[a];
-      ob.t = t;
+      // Swarmulator advances its clock after agent 0's update (agent_thread.h), so in a sequential
+      // pass the others see the next tick's time.
+      ob.t = a > 0 && o.clock_after_first ? t_next_tick : t;
       ob.position = to_body(a, pos[a] - spawns[a].position);
       ob.velocity = to_body(a, vel[a]);
       ob.laser = lasers[a];

@@ -37,6 +37,7 @@ struct SimOptions {
   double gas_quantum = 0;          // readings truncated to multiples of this, ppm (0: none)
   double laser_offset = 0;         // added to every reading, m; < 0: half a cell on cell walls
   bool crashed_visible = false;    // crashed agents still sense, broadcast and are seen
+  bool clock_after_first = false;  // agents 1.. see t + dt (Swarmulator's clock ticks after agent 0)
   // Spawns: "random" (draw_spawns), "env" (the environment's spawns.json, the same every
   // repeat) or "auto" (env when it has one).
   std::string spawns = "random";

@@ -24,6 +24,7 @@ const std::map<std::string, Preset>& presets() {
       {"classic",
        {"rooms",
         {{"rooms", IntRange{1, 5}},
+         {"wall_fraction", DoubleRange{0.2, 0.6}},
          {"boxes", IntRange{0, 2}},
          {"short_walls", IntRange{0, 2}},
          {"extra_connections", IntRange{0, 2}}}}},
@@ -59,6 +60,10 @@ void declare(OptionSet& o) {
   o.declare({"rooms", "number of rooms, N or MIN:MAX (preset default)", IntRange{1, 5}});
   o.declare({"min_room", "smallest room side in metres", 2.0});
   o.declare({"door_width", "door width range in metres (>= 0.8)", DoubleRange{0.8, 1.2}});
+  o.declare({"wall_fraction",
+             "share of each partition wall that stands: 1 = whole walls with a door; below 1 a "
+             "stub from one end, the rest open (AutoGDM's look)",
+             DoubleRange{1, 1}});
   o.declare(
       {"corridor_width", "office corridor width range in metres (>= 0.8)", DoubleRange{1.2, 1.8}});
   o.declare({"wall_thickness", "wall thickness in metres (a whole number of cells, >= 1)", 0.1});
@@ -107,6 +112,9 @@ LayoutParams layout_params(const OptionSet& o) {
   p.rooms = o.get<IntRange>("rooms");
   p.min_room = o.get<double>("min_room");
   p.door_width = o.get<DoubleRange>("door_width");
+  p.wall_fraction = o.get<DoubleRange>("wall_fraction");
+  if (!(p.wall_fraction.min > 0) || p.wall_fraction.max > 1)
+    throw Error("--wall-fraction must lie in (0, 1]");
   p.corridor_width = o.get<DoubleRange>("corridor_width");
   p.extra_connections = o.get<IntRange>("extra_connections");
   p.boxes = o.get<IntRange>("boxes");
@@ -140,13 +148,15 @@ Json generate(const OptionSet& o, Log& log, OccupancyGrid& grid) {
     }
     log.info("preset " + o.get<std::string>("preset") + ", seed " + std::to_string(seed) +
              ", attempt " + std::to_string(attempt + 1) + ": " + std::to_string(layout.rooms) +
-             " rooms, " + std::to_string(layout.doors) + " doors, " + std::to_string(layout.boxes) +
+             " rooms, " + std::to_string(layout.doors) + " doors, " +
+             std::to_string(layout.openings) + " open walls, " + std::to_string(layout.boxes) +
              " boxes, " + std::to_string(layout.short_walls) + " short walls; flow region " +
              format_number(std::round(fraction * 1000) / 10) + " % of the floor");
     grid = std::move(layout.grid);
     return {{"attempt", attempt + 1},
             {"rooms", layout.rooms},
             {"doors", layout.doors},
+            {"openings", layout.openings},
             {"boxes", layout.boxes},
             {"short_walls", layout.short_walls},
             {"pinches_closed", pinches}};

@@ -133,15 +133,19 @@ class Builder {
             std::to_string(p_.rooms.min);
       return false;
     }
-    // Doors after all walls stand, so no later wall can cut a door down.
+    // Openings and doors after all walls stand, so no later wall can cut one down.
     for (const Wall& wall : split_walls) {
+      if (p_.wall_fraction.min < 1 && open_stub(layout.grid, wall)) {
+        ++layout.openings;
+        continue;
+      }
       if (!carve_door(layout.grid, wall)) {
         why = "no room for a door in a partition wall";
         return false;
       }
       ++layout.doors;
+      walls_.push_back(wall);  // extra doors go into whole walls only
     }
-    walls_ = split_walls;
     return true;
   }
 
@@ -221,6 +225,34 @@ class Builder {
 
   bool splittable(const Rect& r, bool along_y) const {
     return (along_y ? r.width() : r.height()) >= 2 * min_room_ + t_;
+  }
+
+  // Leaves a stub of a drawn share of the wall at one end and opens the rest, unless a wall
+  // touches the part that would open (its end would then stand free next to the stub, maybe
+  // closer than a passage). Tries a few draws; false: the wall keeps its door instead.
+  bool open_stub(OccupancyGrid& grid, const Wall& wall) {
+    const Rect& w = wall.cells;
+    int s0 = wall.along_y ? w.y0 : w.x0, s1 = wall.along_y ? w.y1 : w.x1;
+    int passage = cells_for(kMinPassage, p_.cell);
+    for (int attempt = 0; attempt < 4; ++attempt) {
+      double f = rng_.uniform(p_.wall_fraction.min, p_.wall_fraction.max);
+      bool keep_low = rng_.uniform() < 0.5;
+      int kept = std::max(1, int(std::lround(f * (s1 - s0))));
+      if (s1 - s0 - kept < passage) continue;
+      int o0 = keep_low ? s0 + kept : s0, o1 = keep_low ? s1 : s1 - kept;
+      bool touched = false;
+      for (int s = o0; s < o1 && !touched; ++s) {
+        for (int side : {0, 1}) {
+          int x = wall.along_y ? (side ? w.x1 : w.x0 - 1) : s;
+          int y = wall.along_y ? s : (side ? w.y1 : w.y0 - 1);
+          touched = touched || !grid.is_free(x, y);
+        }
+      }
+      if (touched) continue;
+      fill(grid, wall.along_y ? Rect{w.x0, o0, w.x1, o1} : Rect{o0, w.y0, o1, w.y1}, 1);
+      return true;
+    }
+    return false;
   }
 
   // Opens a door of drawn width in the wall where both sides are free over the door and one cell
