@@ -79,7 +79,11 @@ void declare(OptionSet& o) {
   o.declare(
       {"image", "import this floor plan (PNG, JPEG, PGM) instead of generating", std::string()});
   o.declare({"threshold", "image: gray level 0-255 between solid and free; -1 = Otsu", -1LL});
-  o.declare({"invert", "image: dark pixels are free", false});
+  o.declare({"invert", "image: dark pixels are free (the same as --floor dark)", false});
+  o.declare({"floor",
+             "image: light (free is lighter), dark, or auto (the majority inside the border is "
+             "the floor)",
+             std::string("auto")});
   o.declare({"scale", "image: metres per pixel; 0 = one pixel per cell", 0.0});
   o.declare(
       {"speck_area", "image: free or solid islands smaller than this (m^2) are removed", 0.05});
@@ -180,6 +184,11 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
     params.threshold = int(o.get<long long>("threshold"));
     params.invert = o.get<bool>("invert");
     params.scale = o.get<double>("scale");
+    params.floor = o.get<std::string>("floor");
+    if (o.source("size") != OptionSource::kDefault) {
+      params.width_m = o.get<Size2>("size").x;
+      params.height_m = o.get<Size2>("size").y;
+    }
     params.cell = cell;
     params.speck_area = o.get<double>("speck_area");
     ImportedPlan plan = import_floor_plan(params);
@@ -195,7 +204,11 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
                " of the image, below --min-free-fraction");
     }
     log.info("imported " + image + " (" + result["image"]["format"].get<std::string>() +
-             ", threshold " + format_number(result["threshold"].get<double>()) + ") as " +
+             ", threshold " + format_number(result["threshold"].get<double>()) + ", " +
+             result["floor"].get<std::string>() + " floor (" +
+             result["floor_from"].get<std::string>() + "), " +
+             format_number(result["scale_m_per_px"].get<double>()) + " m/px from " +
+             result["scale_from"].get<std::string>() + ") as " +
              std::to_string(grid.width) + " x " + std::to_string(grid.height) + " cells");
   }
   int64_t free_cells = grid.count_free();

@@ -72,9 +72,36 @@ ImportedPlan import_floor_plan(const ImageImportParams& params) {
     if (params.threshold > 255) throw Error("--threshold must be within 0..255 (or -1 for Otsu)");
     cv::threshold(gray, free_mask, params.threshold, 255, cv::THRESH_BINARY);
   }
-  if (params.invert) cv::bitwise_not(free_mask, free_mask);
+  std::string floor = params.invert ? "dark" : params.floor;
+  std::string floor_reason = params.invert ? "--invert" : "given";
+  if (floor == "auto") {
+    int mx = free_mask.cols / 20, my = free_mask.rows / 20;
+    cv::Mat inside = free_mask(cv::Rect(mx, my, free_mask.cols - 2 * mx, free_mask.rows - 2 * my));
+    double light = cv::countNonZero(inside), total = double(inside.total());
+    double dark_share = total > 0 ? 1 - light / total : 0;
+    // Only when both classes are there: a plain image keeps "light is free".
+    bool both = light >= 0.001 * total && light <= 0.999 * total;
+    floor = both && dark_share > 0.5 ? "dark" : "light";
+    floor_reason = "auto: " + format_number(std::round(dark_share * 1000) / 10) +
+                   " % of the pixels inside the border are dark";
+  } else if (floor != "light" && floor != "dark") {
+    throw Error("--floor must be auto, light or dark, not '" + floor + "'");
+  }
+  if (floor == "dark") cv::bitwise_not(free_mask, free_mask);
 
   double scale = params.scale > 0 ? params.scale : params.cell;
+  std::string scale_from = params.scale > 0 ? "--scale" : "one pixel per cell";
+  if (params.scale <= 0 && (params.width_m > 0 || params.height_m > 0)) {
+    double sx = params.width_m / free_mask.cols, sy = params.height_m / free_mask.rows;
+    if (params.width_m > 0 && params.height_m > 0 && std::abs(sx - sy) > 0.02 * std::max(sx, sy))
+      throw Error(name + ": --size " + format_number(params.width_m) + "x" +
+                  format_number(params.height_m) + " m does not fit its " +
+                  std::to_string(free_mask.cols) + " x " + std::to_string(free_mask.rows) +
+                  " px (" + format_number(sx) + " vs " + format_number(sy) +
+                  " m/px); give --scale instead");
+    scale = params.width_m > 0 ? sx : sy;
+    scale_from = "--size";
+  }
   double factor = scale / params.cell;  // output cells per pixel
   int out_w = std::max(1, int(std::lround(free_mask.cols * factor)));
   int out_h = std::max(1, int(std::lround(free_mask.rows * factor)));
@@ -104,8 +131,8 @@ ImportedPlan import_floor_plan(const ImageImportParams& params) {
   }
   if (grid.count_free() == 0) {
     throw Error(name + ": the image has no free pixels (threshold " +
-                format_number(used_threshold) + (params.invert ? ", inverted" : "") +
-                "); free space must be lighter than walls, or pass --invert / --threshold");
+                format_number(used_threshold) + ", " + floor + " floor, " + floor_reason +
+                "); pass --floor light|dark or --threshold");
   }
 
   Json report;
@@ -117,6 +144,9 @@ ImportedPlan import_floor_plan(const ImageImportParams& params) {
   report["threshold"] = used_threshold;
   report["threshold_method"] = params.threshold < 0 ? "otsu" : "given";
   report["scale_m_per_px"] = scale;
+  report["scale_from"] = scale_from;
+  report["floor"] = floor;
+  report["floor_from"] = floor_reason;
   int64_t min_cells = int64_t(std::floor(params.speck_area / (params.cell * params.cell) + 1e-9));
   report["specks_removed"] = remove_specks(grid, min_cells);
   int64_t border = close_border(grid);

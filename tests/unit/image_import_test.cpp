@@ -90,3 +90,39 @@ TEST(ImageImport, BadImagesNameTheFile) {
 }
 
 }  // namespace autogdm
+
+namespace autogdm {
+
+// An AutoGDM-style plan: a dark floor, light walls (a border and one wall stub), 140 px for 10 m.
+TEST(ImageImport, DarkFloorIsDetectedAndSizeGivesTheScale) {
+  test::TempDir dir;
+  cv::Mat plan(140, 140, CV_8UC1, cv::Scalar(0));
+  for (cv::Rect r : {cv::Rect(0, 0, 140, 3), cv::Rect(0, 137, 140, 3), cv::Rect(0, 0, 3, 140),
+                     cv::Rect(137, 0, 3, 140), cv::Rect(69, 0, 2, 60)})
+    plan(r).setTo(cv::Scalar(255));
+  cv::imwrite((dir / "plan.png").string(), plan);
+  ImageImportParams p;
+  p.image = dir / "plan.png";
+  p.width_m = 10;
+  p.height_m = 10;
+  ImportedPlan plan_auto = import_floor_plan(p);
+  EXPECT_EQ(plan_auto.report["floor"], "dark");
+  EXPECT_TRUE(has(plan_auto.report["floor_from"].get<std::string>(), "auto"));
+  EXPECT_NEAR(plan_auto.report["scale_m_per_px"].get<double>(), 10.0 / 140, 1e-12);
+  EXPECT_EQ(plan_auto.grid.width, 100);
+  EXPECT_EQ(plan_auto.grid.height, 100);
+  EXPECT_GT(double(plan_auto.grid.count_free()) / 1e4, 0.85);
+  // The stub survives: cells at x = 5 m in the top 4 m are solid.
+  EXPECT_FALSE(plan_auto.grid.is_free(50, 80));
+  // Forcing the light floor makes the walls the floor: a thin region, not the room.
+  p.floor = "light";
+  EXPECT_LT(double(import_floor_plan(p).grid.count_free()) / 1e4, 0.2);
+  // A size that does not fit the pixels' aspect is refused, naming the file.
+  p.floor = "auto";
+  p.height_m = 14;
+  std::string message = error_of([&] { import_floor_plan(p); });
+  EXPECT_TRUE(has(message, "plan.png")) << message;
+  EXPECT_TRUE(has(message, "--size")) << message;
+}
+
+}  // namespace autogdm
