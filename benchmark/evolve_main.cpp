@@ -26,7 +26,10 @@ int main(int argc, char** argv) {
     o.declare({"generations", "generations (the paper: 400)", 400LL});
     o.declare({"environments", "environments drawn per generation", 10LL});
     o.declare({"doping", "draw hard environments more often (Eq. 7); else uniformly", false});
-    o.declare({"collision_penalty", "cost added per agent that collided", 1.0});
+    o.declare({"collision_penalty",
+               "cost added per agent that collided (the paper's prose: 1.0; its code: 0, "
+               "commented out; --rules swarmulator sets 0, autogdm-1 1)",
+               0.0});
     o.declare({"crossover", "exponential crossover probability", 0.9});
     o.declare({"mutation", "polynomial mutation probability", 0.1});
     o.declare({"mutation_index",

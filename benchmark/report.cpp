@@ -56,6 +56,8 @@ const std::vector<Metric>& run_metrics() {
       {"avg_distance", "avg distance", "m", false,
        [](const RunResult& r) { return r.avg_distance; }},
       {"time_to_source", "avg time to source", "s", false,
+       [](const RunResult& r) { return r.agents_time_to_source; }},
+      {"first_arrival", "first arrival", "s", false,
        [](const RunResult& r) { return r.time_to_source; }},
       {"collisions", "collisions per run", "", false,
        [](const RunResult& r) { return double(r.collisions); }},
@@ -116,18 +118,18 @@ Summary summarize(const BenchResults& results, int resamples, uint64_t seed) {
 
 std::string score_table(const Summary& summary) {
   std::ostringstream t;
-  t << "| controller | success [%] | avg distance [m] | avg time to source [s] | collisions per "
-       "run | "
-       "path efficiency | runs |\n|---|---|---|---|---|---|---|\n";
+  t << "| controller | success [%] | avg distance [m] | avg time to source [s] | first arrival "
+       "[s] | collisions per run | path efficiency | runs |\n|---|---|---|---|---|---|---|---|\n";
   for (const ControllerSummary& c : summary.controllers) {
     t << "| " << c.label;
     if (c.completed == 0) {
-      t << " | - | - | - | - | - | 0 of " << c.runs << " (all failed) |\n";
+      t << " | - | - | - | - | - | - | 0 of " << c.runs << " (all failed) |\n";
       continue;
     }
     t << " | " << fixed_interval(c.metrics[0], 0) << " | " << fixed_interval(c.metrics[1], 2)
-      << " | " << fixed_interval(c.metrics[2], 1) << " | " << fixed_interval(c.metrics[3], 2)
-      << " | " << fixed_interval(c.metrics[4], 2) << " | " << c.completed;
+      << " | " << fixed_interval(c.metrics[2], 1) << " | " << fixed_interval(c.metrics[3], 1)
+      << " | " << fixed_interval(c.metrics[4], 2) << " | " << fixed_interval(c.metrics[5], 2)
+      << " | " << c.completed;
     if (c.completed != c.runs) t << " of " << c.runs << " (" << c.runs - c.completed << " failed)";
     t << " |\n";
   }

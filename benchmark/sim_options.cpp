@@ -57,11 +57,15 @@ void declare_sim_options(OptionSet& o) {
   o.declare({"range_noise", "standard deviation of relative positions between agents, m", 0.0});
   o.declare({"spawn_clearance", "least distance from a spawn to a wall, m", 0.5});
   o.declare({"spawn_min_source", "least distance from a spawn to the source, m", 3.0});
+  o.declare({"never_time",
+             "seconds an agent that never reaches the source counts in the mean time to source; "
+             "0: the run length (the paper's analysis: 100)",
+             100.0});
   o.declare({"spawn_min_gap", "least distance between two spawns, m (more than --crash-agents)",
              0.8});
   o.declare({"spawns",
-             "random, env (the environment's spawns.json, the same every repeat) or auto (env "
-             "when it has one)",
+             "auto (an imported environment's free points drawn as Swarmulator's in_area start, "
+             "else random), random, or env (the environment's fixed spawn_pnts, every repeat)",
              std::string("auto")});
   o.declare({"step_timeout", "plug-ins: seconds a step may take", 1.0});
   o.declare({"run_timeout", "plug-ins: seconds a whole run may take", 600.0});
@@ -71,7 +75,8 @@ void declare_sim_options(OptionSet& o) {
 
 void apply_rules(OptionSet& o) {
   for (const auto& [name, text] : rule_preset(o.get<std::string>("rules"))) {
-    if (o.source(name) == OptionSource::kDefault) o.set_text(name, text, OptionSource::kPreset);
+    if (o.has(name) && o.source(name) == OptionSource::kDefault)
+      o.set_text(name, text, OptionSource::kPreset);
   }
 }
 
@@ -117,6 +122,7 @@ SimOptions sim_options(const OptionSet& o) {
   s.crashed_visible = one_of(o, "crashed_agents", {"visible", "removed"}) == "visible";
   s.gas_cell_lookup = one_of(o, "gas_sampling", {"cell", "bilinear"}) == "cell";
   s.gas_quantum = o.get<double>("gas_quantum");
+  s.never_time = o.get<double>("never_time");
   s.clock_after_first = one_of(o, "clock", {"after-agent-0", "shared"}) == "after-agent-0";
   s.laser_offset = o.get<double>("laser_offset");
   s.spawn_min_gap = o.get<double>("spawn_min_gap");

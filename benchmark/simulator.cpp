@@ -102,7 +102,8 @@ const std::vector<std::pair<std::string, std::string>>& rule_preset(const std::s
       {"gas_quantum", "0.001"},             {"laser_range", "0"},
       {"laser_offset", "-1"},               {"crashed_agents", "visible"},
       {"spawn_min_gap", "0.8"},             {"spawns", "auto"},
-      {"clock", "after-agent-0"}};
+      {"clock", "after-agent-0"},           {"never_time", "100"},
+      {"collision_penalty", "0"}};
   // autogdm-1: the rules autogdm's bench had before (turn 1), kept for comparison.
   static const std::vector<std::pair<std::string, std::string>> autogdm1 = {
       {"dynamics", "point-mass"}, {"velocity_gain", "5"},
@@ -112,21 +113,44 @@ const std::vector<std::pair<std::string, std::string>>& rule_preset(const std::s
       {"gas_quantum", "0"},          {"laser_range", "4"},
       {"laser_offset", "0"},         {"crashed_agents", "removed"},
       {"spawn_min_gap", "0.5"},      {"spawns", "random"},
-      {"clock", "shared"}};
+      {"clock", "shared"},           {"never_time", "0"},
+      {"collision_penalty", "1"}};
   if (rules == "swarmulator") return swarmulator;
   if (rules == "autogdm-1") return autogdm1;
   throw Error("--rules must be swarmulator or autogdm-1, not '" + rules + "'");
 }
 
 std::vector<Spawn> spawns_for(const World& w, const SimOptions& o, uint64_t seed) {
-  bool own = o.spawns == "env" || (o.spawns == "auto" && !w.env_spawns.empty());
-  if (!own) return draw_spawns(w, o, seed);
-  if (int(w.env_spawns.size()) < o.agents)
-    throw Error(w.gas_path.parent_path().string() + "/spawns.json: holds " +
-                std::to_string(w.env_spawns.size()) + " spawns, fewer than the " +
-                std::to_string(o.agents) + " agents");
-  // As Swarmulator: agent k starts at spawn point k with heading k, every run.
-  return {w.env_spawns.begin(), w.env_spawns.begin() + o.agents};
+  std::string where = (w.gas_path.parent_path() / "spawns.json").string();
+  bool fixed = o.spawns == "env";
+  bool candidates = o.spawns == "auto" && !w.spawn_candidates.empty();
+  if (fixed) {
+    if (int(w.env_spawns.size()) < o.agents)
+      throw Error(where + ": holds " + std::to_string(w.env_spawns.size()) +
+                  " fixed spawns, fewer than the " + std::to_string(o.agents) + " agents");
+    // As Swarmulator with spawn_pnts.txt: agent k starts at point k with heading k, every run.
+    return {w.env_spawns.begin(), w.env_spawns.begin() + o.agents};
+  }
+  if (!candidates) return draw_spawns(w, o, seed);
+  // As Swarmulator's "in_area" start: rows of the free points drawn at random, at least
+  // spawn_min_gap apart, headings uniform.
+  Rng rng(seed);
+  const auto& c = w.spawn_candidates;
+  for (int attempt = 0; attempt < 1000; ++attempt) {
+    std::vector<Spawn> out;
+    for (int tries = 0; tries < 200 && int(out.size()) < o.agents; ++tries) {
+      Vec2 p = c[size_t(rng.uniform_int(0, (long long)c.size() - 1))];
+      bool apart = true;
+      for (const Spawn& s : out) apart = apart && norm(s.position - p) >= o.spawn_min_gap;
+      if (apart && w.in_region(p)) out.push_back({p, 0});
+    }
+    if (int(out.size()) != o.agents) continue;
+    for (Spawn& s : out) s.heading = rng.uniform(-M_PI, M_PI);
+    return out;
+  }
+  throw Error(where + ": no " + std::to_string(o.agents) + " of its " +
+              std::to_string(c.size()) + " free points lie in the source's region " +
+              format_number(o.spawn_min_gap) + " m apart");
 }
 
 RunResult simulate(const World& w, const SimOptions& o, Controller& controller,
@@ -361,6 +385,9 @@ RunResult simulate(const World& w, const SimOptions& o, Controller& controller,
     if (track_stride) r.track.push_back(pos[size_t(&r - result.agents.data())]);
   }
   result.avg_distance = distance_sum / std::max(1, n);
+  double never = o.never_time > 0 ? o.never_time : o.run_length;
+  for (const AgentResult& r : result.agents)
+    result.agents_time_to_source += (r.reached ? r.time_to_source : never) / std::max(1, n);
   result.wall_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   return result;
@@ -391,6 +418,7 @@ Json run_result_to_json(const RunResult& r) {
           {"failure", r.failure},
           {"success", r.success},
           {"time_to_source", r.time_to_source},
+          {"agents_time_to_source", r.agents_time_to_source},
           {"avg_distance", r.avg_distance},
           {"collisions", r.collisions},
           {"path_efficiency", r.path_efficiency},
@@ -408,6 +436,7 @@ RunResult run_result_from_json(const Json& j) {
   r.failure = j.at("failure").get<std::string>();
   r.success = j.at("success").get<bool>();
   r.time_to_source = j.at("time_to_source").get<double>();
+  r.agents_time_to_source = j.at("agents_time_to_source").get<double>();
   r.avg_distance = j.at("avg_distance").get<double>();
   r.collisions = j.at("collisions").get<int>();
   r.path_efficiency = j.at("path_efficiency").get<double>();

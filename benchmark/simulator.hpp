@@ -41,6 +41,9 @@ struct SimOptions {
   // Spawns: "random" (draw_spawns), "env" (the environment's spawns.json, the same every
   // repeat) or "auto" (env when it has one).
   std::string spawns = "random";
+  // What an agent that never reaches the source counts in the mean time to source, s; <= 0: the
+  // run length. The paper's analysis uses first_in_source's initial 100 s.
+  double never_time = 0;
 };
 
 // The option values of a named world rule set ("swarmulator" or "autogdm-1"), by option name.
@@ -76,7 +79,8 @@ struct RunResult {
   bool ok = true;
   std::string failure;  // why a run did not finish (a plug-in's crash, time-out, bad answer)
   bool success = false;
-  double time_to_source = 0;
+  double time_to_source = 0;         // first arrival of any agent (run length if none)
+  double agents_time_to_source = 0;  // mean over agents of their first arrival (never_time if not)
   double avg_distance = 0;
   int collisions = 0;
   double path_efficiency = 0;  // of the first agent to reach the source; 0 if none did

@@ -60,19 +60,21 @@ std::vector<WallSegment> read_line_walls(const fs::path& path) {
   return out;
 }
 
-std::vector<Spawn> read_spawns(const fs::path& path) {
+void read_spawns(const fs::path& path, std::vector<Spawn>& spawns, std::vector<Vec2>& candidates) {
   Json j = read_json_file(path);
-  std::vector<Spawn> out;
   try {
-    for (const Json& s : j.at("spawns"))
-      out.push_back({{s.at("x").get<double>(), s.at("y").get<double>()},
-                     s.at("heading_rad").get<double>()});
+    for (const Json& s : j.value("spawns", Json::array()))
+      spawns.push_back({{s.at("x").get<double>(), s.at("y").get<double>()},
+                        s.at("heading_rad").get<double>()});
+    for (const Json& c : j.value("candidates", Json::array()))
+      candidates.push_back({c.at(0).get<double>(), c.at(1).get<double>()});
   } catch (const Json::exception& e) {
-    throw Error(path.string() + ": not a spawn list {\"spawns\": [{\"x\", \"y\", \"heading_rad\"}]}: " +
+    throw Error(path.string() +
+                ": not a spawn list {\"spawns\": [{\"x\", \"y\", \"heading_rad\"}], "
+                "\"candidates\": [[x, y]]}: " +
                 e.what());
   }
-  if (out.empty()) throw Error(path.string() + ": holds no spawns");
-  return out;
+  if (spawns.empty() && candidates.empty()) throw Error(path.string() + ": holds no spawns");
 }
 
 FieldSlice::FieldSlice(const FieldFile& file, double z, int components) : components_(components) {
@@ -215,7 +217,7 @@ World load_world(const fs::path& path, const WorldOptions& options) {
     w.walls = WallMap(w.solid, w.nx, w.ny, w.cell, w.origin);
   }
   fs::path spawns_path = folder / "spawns.json";
-  if (fs::exists(spawns_path)) w.env_spawns = read_spawns(spawns_path);
+  if (fs::exists(spawns_path)) read_spawns(spawns_path, w.env_spawns, w.spawn_candidates);
 
   int si = int(std::floor((w.source.x - w.origin.x) / w.cell));
   int sj = int(std::floor((w.source.y - w.origin.y) / w.cell));

@@ -72,7 +72,8 @@ struct World {
   WallMap walls;
   bool line_walls = false;          // walls are line_walls.csv's segments, not cell edges
   Vec2 arena_min, arena_max;        // the walls' bounding box (the grid's extent for cell walls)
-  std::vector<Spawn> env_spawns;    // spawns.json of the environment folder, when it has one
+  std::vector<Spawn> env_spawns;    // spawns.json's fixed spawns (Swarmulator's spawn_pnts.txt)
+  std::vector<Vec2> spawn_candidates;  // spawns.json's free points (Swarmulator's free_pnts.txt)
   FieldSlice gas;
   FieldSlice wind;  // empty without an anemometer
   double gas_end = 0;
@@ -88,8 +89,10 @@ inline constexpr double kSwarmulatorMargin = 0.05;
 
 // line_walls.csv: a header "x0_m,y0_m,x1_m,y1_m", then one axis-aligned segment a line.
 std::vector<WallSegment> read_line_walls(const std::filesystem::path& path);
-// spawns.json: {"spawns": [{"x": m, "y": m, "heading_rad": yaw counter-clockwise from +x}, ...]}.
-std::vector<Spawn> read_spawns(const std::filesystem::path& path);
+// spawns.json: {"spawns": [{"x": m, "y": m, "heading_rad": yaw counter-clockwise from +x}, ...],
+// "candidates": [[x, y], ...] (optional: points to draw spawns from)}.
+void read_spawns(const std::filesystem::path& path, std::vector<Spawn>& spawns,
+                 std::vector<Vec2>& candidates);
 
 // Loads an environment folder holding gas.h5 (and optionally wind.h5), or a gas.h5 file.
 World load_world(const std::filesystem::path& path, const WorldOptions& options);

@@ -364,6 +364,8 @@ ImportReport import_swarmulator(const fs::path& source, const fs::path& out, boo
                 format_number(src[1]) + ") m lies in a wall of walls.txt");
 
   std::vector<std::array<double, 3>> spawns;
+  std::vector<std::vector<double>> free_points;
+  if (fs::exists(source / "free_pnts.txt")) free_points = read_rows(source / "free_pnts.txt", 2);
   fs::path spawn_file = source / "spawn_pnts.txt", heading_file = source / "headings.txt";
   if (fs::exists(spawn_file)) {
     std::vector<std::vector<double>> points = read_rows(spawn_file, 2);
@@ -389,13 +391,16 @@ ImportReport import_swarmulator(const fs::path& source, const fs::path& out, boo
   try {
     write_file_atomic(temp / "occupancy.png", encode_occupancy_png(occupancy));
     write_file_atomic(temp / "line_walls.csv", segments_csv(walls));
-    if (!spawns.empty()) {
-      Json list = Json::array();
+    if (!spawns.empty() || !free_points.empty()) {
+      Json list = Json::array(), candidates = Json::array();
       for (const auto& s : spawns) list.push_back({{"x", s[0]}, {"y", s[1]}, {"heading_rad", s[2]}});
+      for (const auto& p : free_points) candidates.push_back({p[0], p[1]});
       write_json_file(temp / "spawns.json",
                       {{"spawns", list},
-                       {"from", "spawn_pnts.txt and headings.txt (agent k: point k, heading k; "
-                                "yaw = pi/2 - compass heading)"}});
+                       {"candidates", candidates},
+                       {"from",
+                        "spawns: spawn_pnts.txt and headings.txt (agent k: point k, heading k; yaw "
+                        "= pi/2 - compass heading); candidates: free_pnts.txt"}});
     }
     FieldMetadata meta;
     meta.kind = FieldKind::kGas;
@@ -445,7 +450,8 @@ ImportReport import_swarmulator(const fs::path& source, const fs::path& out, boo
       writer.finish();
     }
     Json files = Json::object();
-    for (const char* name : {"walls.txt", "gas_data.bin", "spawn_pnts.txt", "headings.txt"})
+    for (const char* name :
+         {"walls.txt", "gas_data.bin", "spawn_pnts.txt", "headings.txt", "free_pnts.txt"})
       if (fs::exists(source / name)) files[name] = sha256_file_hex(source / name);
     write_json_file(temp / "env.json",
                     {{"import",
