@@ -112,7 +112,7 @@ const std::vector<std::pair<std::string, std::string>>& rule_preset(const std::s
       {"gas_time", "hold"},          {"gas_sampling", "bilinear"},
       {"gas_quantum", "0"},          {"laser_range", "4"},
       {"laser_offset", "0"},         {"crashed_agents", "removed"},
-      {"spawn_min_gap", "0.5"},      {"spawns", "random"},
+      {"spawn_min_gap", "0.6"},      {"spawns", "random"},
       {"clock", "shared"},           {"never_time", "0"},
       {"collision_penalty", "1"}};
   if (rules == "swarmulator") return swarmulator;
@@ -282,7 +282,7 @@ RunResult simulate(const World& w, const SimOptions& o, Controller& controller,
       // The other agents still flying, as UWB ranging and the radio give them.
       Observation& ob = obs[a];
       ob.neighbours.clear();
-      if (crashed[a]) continue;
+      if (crashed[a] && !o.crashed_visible) continue;
       for (int b = 0; b < n; ++b) {
         if (b == a || (crashed[b] && !o.crashed_visible)) continue;
         Vec2 rel = to_body(a, pos[b] - pos[a]);

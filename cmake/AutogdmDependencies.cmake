@@ -89,6 +89,12 @@ else()
   target_link_libraries(autogdm_zstd INTERFACE ${AUTOGDM_ZSTD_LIBRARY})
 endif()
 
+# zlib: GADEN's result frames (autogdm import swarmulator).
+find_package(ZLIB QUIET)
+if(NOT ZLIB_FOUND)
+  autogdm_missing("zlib" zlib1g-dev)
+endif()
+
 find_package(Python3 COMPONENTS Interpreter QUIET)
 
 find_package(Pagmo QUIET)

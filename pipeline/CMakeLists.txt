@@ -48,7 +48,6 @@ target_link_libraries(autogdm_solve PUBLIC autogdm_case autogdm_openfoam)
 add_executable(autogdm-solve solve/main.cpp)
 target_link_libraries(autogdm-solve PRIVATE autogdm_solve)
 
-find_package(ZLIB REQUIRED)
 add_library(autogdm_import import/swarmulator_import.cpp)
 target_include_directories(autogdm_import PUBLIC import)
 target_link_libraries(autogdm_import PUBLIC autogdm_formats PRIVATE ZLIB::ZLIB)

@@ -40,8 +40,10 @@ target_link_libraries(disperse_test PRIVATE autogdm_disperse autogdm_hdf5)
 # Real OpenFOAM runs (tiny cases); they need the openfoam package (scripts/setup.sh).
 autogdm_test(solve_test integration/solve_test.cpp)
 target_link_libraries(solve_test PRIVATE autogdm_solve)
-autogdm_test(bench_sim_test unit/bench_sim_test.cpp)
+autogdm_test(bench_sim_test unit/bench_sim_test.cpp unit/bench_rules_test.cpp)
 target_link_libraries(bench_sim_test PRIVATE autogdm_bench)
+autogdm_test(import_test unit/import_test.cpp)
+target_link_libraries(import_test PRIVATE autogdm_import autogdm_bench ZLIB::ZLIB)
 # Controller plug-ins for the benchmark's failure tests (and the C example, as a working one).
 foreach(mode 1 2 3 4)
   add_library(misbehaving_controller_${mode} MODULE plugins/misbehaving_controller.c)

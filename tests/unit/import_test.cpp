@@ -1,0 +1,239 @@
+// autogdm import swarmulator on small hand-written environments in the Swarmulator format, and on
+// bad input. (The real rand_env_1 comparison is a benchmark run; see docs/benchmark.md.)
+#include <gtest/gtest.h>
+#include <zlib.h>
+
+#include <cmath>
+#include <cstring>
+#include <fstream>
+
+#include "autogdm/formats/atomic_file.hpp"
+#include "autogdm/formats/field_file.hpp"
+#include "autogdm/formats/json_file.hpp"
+#include "autogdm/formats/occupancy_image.hpp"
+#include "swarmulator_import.hpp"
+#include "test_support.hpp"
+#include "world.hpp"
+
+namespace autogdm {
+namespace {
+
+using test::error_of;
+using test::has;
+using test::TempDir;
+namespace fs = std::filesystem;
+
+void write_text(const fs::path& p, const std::string& text) {
+  std::ofstream(p, std::ios::binary) << text;
+}
+
+template <class T>
+void put(std::string& b, T v) {
+  b.append(reinterpret_cast<const char*>(&v), sizeof v);
+}
+
+// A 2 x 2 m arena (-1 .. 1) of single-line walls with a stub at x = 0 from y = 0 to 1, a 20 x 20
+// gas grid, two frames: cell (i, j) of frame f holds 1000 (f + 1) + 20 i + j (1e-3 ppm).
+constexpr int kCells = 20;
+int gas_value(int f, int i, int j) { return 1000 * (f + 1) + 20 * i + j; }
+
+std::string gas_bin(int frames) {
+  std::string b;
+  put<uint32_t>(b, 0);
+  put<uint32_t>(b, 0);
+  put<int32_t>(b, frames - 1);
+  put<uint64_t>(b, 54);
+  auto floats = [&](std::initializer_list<float> v) {
+    put<uint64_t>(b, v.size());
+    for (float x : v) put(b, x);
+  };
+  floats({0.55f, 1.55f, 0.5f});
+  floats({0, 0, 0});
+  floats({2, 2, 1});
+  floats({0.1f, 0.1f, 0.1f});
+  put<uint64_t>(b, 3);
+  for (int32_t n : {kCells, kCells, 10}) put(b, n);
+  put<uint64_t>(b, uint64_t(frames));
+  for (int f = 0; f < frames; ++f) {
+    put<uint64_t>(b, kCells);
+    for (int i = 0; i < kCells; ++i) {
+      put<uint64_t>(b, kCells);
+      for (int j = 0; j < kCells; ++j) put<int32_t>(b, gas_value(f, i, j));
+    }
+  }
+  put<uint64_t>(b, uint64_t(frames));
+  for (int f = 0; f < frames; ++f) put<int32_t>(b, gas_value(f, kCells - 1, kCells - 1));
+  return b;
+}
+
+std::string deflate(const std::string& text) {
+  uLongf size = compressBound(uLong(text.size()));
+  std::string out(size, '\0');
+  compress(reinterpret_cast<Bytef*>(out.data()), &size,
+           reinterpret_cast<const Bytef*>(text.data()), uLong(text.size()));
+  out.resize(size);
+  return out;
+}
+
+std::string gaden_frame(int f) {
+  std::string t =
+      "env_min(m) 0.0000 0.0000 0.0000\nenv_max(m) 2.0000 2.0000 1.0000\n"
+      "NumCells_XYZ 20 20 10\nCellSizes_XYZ[m] 0.1000 0.1000 0.1000\n"
+      "GasSourceLocation_XYZ[m] 0.5500 1.5500 0.5000\nGasType ethanol\n"
+      "Cell_x\t Cell_y\t Cell_z\t Gas_conc[10^-3ppm]\t Wind_u[10^-3m/s]\t Wind_v[10^-3m/s]\t "
+      "Wind_w[10^-3m/s]\n";
+  t += "3 4 0 " + std::to_string(gas_value(f, 3, 4)) + " 500 -250 0\n";
+  t += "3 4 1 99999 0 0 0\n";  // a higher layer: not read
+  t += "5 5 0 7 100 200 0\n";
+  return t;
+}
+
+void write_environment(const fs::path& d, bool bin = true, bool frames = true) {
+  fs::create_directories(d);
+  write_text(d / "walls.txt",
+             "-1.0 1.0 1.0 1.0\n-1.0 -1.0 1.0 -1.0\n-1.0 -1.0 -1.0 1.0\n1.0 -1.0 1.0 1.0\n"
+             "0.0 1.0 0.0 0.0\n");
+  if (bin) write_text(d / "gas_data.bin", gas_bin(2));
+  if (frames) {
+    fs::create_directories(d / "gas_simulations");
+    for (int f = 0; f < 2; ++f)
+      write_text(d / "gas_simulations" / ("iteration_" + std::to_string(f)),
+                 deflate(gaden_frame(f)));
+  }
+  write_text(d / "spawn_pnts.txt", "0.5 -0.5\n-0.5 -0.5\n");
+  write_text(d / "headings.txt", "0.0\n1.5707963267948966\n");
+  write_text(d / "free_pnts.txt", "0.5 -0.5\n-0.5 -0.5\n0.5 0.5\n");
+}
+
+TEST(SwarmulatorImport, WritesTheEnvironmentTheSimulatorReads) {
+  TempDir dir;
+  write_environment(dir / "src");
+  ImportReport r = import_swarmulator(dir / "src", dir / "env", false);
+  EXPECT_EQ(r.nx, 20);
+  EXPECT_EQ(r.frames, 2);
+  EXPECT_NEAR(r.cell, 0.1, 1e-12);
+  EXPECT_TRUE(r.wind);
+  EXPECT_EQ(r.wall_segments, 5);
+
+  FieldFile gas(dir / "env" / "gas.h5");
+  const Grid3& g = gas.meta().grid;
+  EXPECT_EQ(g.nz, 1);
+  EXPECT_NEAR(g.origin[0], -1, 1e-12);
+  EXPECT_NEAR(g.origin[2], 0.45, 1e-12);  // one layer centred on the source's height
+  // The source is the gas data's location plus the walls' lower-left corner.
+  EXPECT_NEAR(gas.meta().sources[0].position[0], -0.45, 1e-6);
+  EXPECT_NEAR(gas.meta().sources[0].position[1], 0.55, 1e-6);
+  // gas_data.bin's values (not the frames'), 1e-3 ppm -> ppm, x index outer.
+  std::vector<float> f1 = gas.read_frame(1);
+  EXPECT_NEAR(f1[g.index(3, 4, 0)], gas_value(1, 3, 4) * 1e-3, 1e-6);
+  EXPECT_NEAR(f1[g.index(17, 2, 0)], gas_value(1, 17, 2) * 1e-3, 1e-6);
+  // The wind from the GADEN frames' lowest layer.
+  FieldFile wind(dir / "env" / "wind.h5");
+  std::vector<float> w0 = wind.read_frame(0);
+  EXPECT_NEAR(w0[g.index(3, 4, 0) * 3], 0.5, 1e-6);
+  EXPECT_NEAR(w0[g.index(3, 4, 0) * 3 + 1], -0.25, 1e-6);
+  EXPECT_NEAR(w0[g.index(6, 6, 0) * 3], 0, 1e-9);
+
+  // Single-line walls close the cell beside them; the stub at x = 0 closes column 9 above y = 0.
+  OccupancyGrid occ = read_occupancy_png(dir / "env" / "occupancy.png");
+  EXPECT_FALSE(occ.is_free(0, 10));
+  EXPECT_FALSE(occ.is_free(19, 10));
+  EXPECT_FALSE(occ.is_free(9, 15));
+  EXPECT_TRUE(occ.is_free(9, 5));
+  EXPECT_TRUE(occ.is_free(10, 15));
+
+  // Spawns: agent k at point k, yaw = pi/2 - compass heading; the free points as candidates.
+  World world = load_world(dir / "env", {});
+  EXPECT_TRUE(world.line_walls);
+  EXPECT_EQ(world.walls.segments().size(), 5u);
+  EXPECT_NEAR(world.arena_max.x, 1, 1e-12);
+  ASSERT_EQ(world.env_spawns.size(), 2u);
+  EXPECT_NEAR(world.env_spawns[0].heading, M_PI / 2, 1e-9);
+  EXPECT_NEAR(world.env_spawns[1].heading, 0, 1e-9);
+  EXPECT_NEAR(world.env_spawns[1].position.x, -0.5, 1e-12);
+  EXPECT_EQ(world.spawn_candidates.size(), 3u);
+  EXPECT_TRUE(fs::exists(dir / "env" / "env.json"));
+}
+
+TEST(SwarmulatorImport, FramesAloneGiveGasAndWind) {
+  TempDir dir;
+  write_environment(dir / "src", false, true);
+  ImportReport r = import_swarmulator(dir / "src", dir / "env", false);
+  EXPECT_EQ(r.gas_from, "gas_simulations/");
+  FieldFile gas(dir / "env" / "gas.h5");
+  const Grid3& g = gas.meta().grid;
+  std::vector<float> f0 = gas.read_frame(0);
+  EXPECT_NEAR(f0[g.index(3, 4, 0)], gas_value(0, 3, 4) * 1e-3, 1e-6);
+  EXPECT_NEAR(f0[g.index(5, 5, 0)], 0.007, 1e-6);
+  EXPECT_NEAR(f0[g.index(1, 1, 0)], 0, 1e-9);  // cells a frame does not list hold no gas
+}
+
+TEST(SwarmulatorImport, GasDataAloneGivesNoWindFile) {
+  TempDir dir;
+  write_environment(dir / "src", true, false);
+  ImportReport r = import_swarmulator(dir / "src", dir / "env", false);
+  EXPECT_FALSE(r.wind);
+  EXPECT_FALSE(fs::exists(dir / "env" / "wind.h5"));
+  EXPECT_TRUE(load_world(dir / "env", {}).wind.empty());  // the anemometer has no wind data
+}
+
+TEST(SwarmulatorImport, BadInputNamesTheFileAndWritesNothing) {
+  auto expect_refused = [](const std::function<void(const fs::path&)>& spoil, const char* file,
+                           const char* what) {
+    TempDir dir;
+    write_environment(dir / "src");
+    spoil(dir / "src");
+    std::string message = error_of([&] { import_swarmulator(dir / "src", dir / "env", false); });
+    EXPECT_TRUE(has(message, file)) << message;
+    EXPECT_TRUE(has(message, what)) << message;
+    EXPECT_FALSE(fs::exists(dir / "env")) << message;
+    for (const auto& e : fs::directory_iterator(dir.path()))
+      EXPECT_EQ(e.path().filename().string().find(".env.tmp"), std::string::npos);
+  };
+  expect_refused(
+      [](const fs::path& d) {
+        std::string b = gas_bin(2);
+        write_text(d / "gas_data.bin", b.substr(0, b.size() / 2));
+      },
+      "gas_data.bin", "truncated");
+  expect_refused([](const fs::path& d) { write_text(d / "walls.txt", "0 0 1 1\n"); },
+                 "walls.txt:1", "diagonal");
+  expect_refused([](const fs::path& d) { write_text(d / "walls.txt", "-1 1 1 1\n0 0 1\n"); },
+                 "walls.txt:2", "expected x0 y0 x1 y1");
+  expect_refused([](const fs::path& d) { fs::remove(d / "walls.txt"); }, "walls.txt", "missing");
+  expect_refused(
+      [](const fs::path& d) {
+        fs::remove(d / "gas_data.bin");
+        fs::remove_all(d / "gas_simulations");
+      },
+      "src", "neither gas_data.bin nor gas_simulations");
+  expect_refused(
+      [](const fs::path& d) { write_text(d / "gas_simulations" / "iteration_0", "not zlib"); },
+      "iteration_0", "zlib");
+  expect_refused([](const fs::path& d) { write_text(d / "headings.txt", "0.3\n"); },
+                 "headings.txt", "1 headings for the 2 points");
+  // A wall through the source's cell.
+  expect_refused(
+      [](const fs::path& d) {
+        write_text(d / "walls.txt",
+                   "-1.0 1.0 1.0 1.0\n-1.0 -1.0 1.0 -1.0\n-1.0 -1.0 -1.0 1.0\n1.0 -1.0 1.0 1.0\n"
+                   "-0.4 1.0 -0.4 0.0\n");
+      },
+      "src", "lies in a wall");
+}
+
+TEST(SwarmulatorImport, AnExistingFolderIsKeptUnlessForced) {
+  TempDir dir;
+  write_environment(dir / "src");
+  fs::create_directories(dir / "env");
+  write_text(dir / "env" / "mine.txt", "keep");
+  EXPECT_TRUE(has(error_of([&] { import_swarmulator(dir / "src", dir / "env", false); }),
+                  "--force"));
+  EXPECT_TRUE(fs::exists(dir / "env" / "mine.txt"));
+  import_swarmulator(dir / "src", dir / "env", true);
+  EXPECT_FALSE(fs::exists(dir / "env" / "mine.txt"));
+  EXPECT_TRUE(fs::exists(dir / "env" / "gas.h5"));
+}
+
+}  // namespace
+}  // namespace autogdm
