@@ -21,7 +21,7 @@ struct BenchConfig {
   SimOptions sim;
   WorldOptions world;
   RunContext limits;
-  int plot_runs = 3;  // record tracks of repeat 0 in the first plot_runs environments
+  int plot_runs = 3;             // record tracks of repeat 0 in the first plot_runs environments
   std::string tracks = "plots";  // "plots": those only; "all": every run's (tracks.csv)
   double track_dt = 0.2;         // seconds between track points
   bool quiet = false;

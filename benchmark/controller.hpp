@@ -53,7 +53,7 @@ struct RunInfo {
   double laser_range = 4;
   uint64_t seed = 1;
   bool has_wind = false;
-  Vec2 arena_half_size{5, 5};    // half the arena's bounding box, m
+  Vec2 arena_half_size{5, 5};     // half the arena's bounding box, m
   std::vector<ArenaPose> starts;  // per agent
 };
 

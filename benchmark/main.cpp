@@ -31,7 +31,8 @@ void declare(OptionSet& o) {
   o.declare(
       {"bootstrap", "bootstrap resamples for intervals and p-values (the paper: 100000)", 10000LL});
   o.declare({"plot_runs", "trajectory plots of repeat 0 for this many environments", 3LL});
-  o.declare({"tracks", "plots (tracks of the plotted runs only) or all (every run's, in tracks.csv)",
+  o.declare({"tracks",
+             "plots (tracks of the plotted runs only) or all (every run's, in tracks.csv)",
              std::string("plots")});
   o.declare({"track_dt", "seconds between recorded track points", 0.2});
   o.declare({"threads", "worker threads; 0 = all cores (results are the same for any count)", 0LL,

@@ -61,8 +61,8 @@ void declare_sim_options(OptionSet& o) {
              "seconds an agent that never reaches the source counts in the mean time to source; "
              "0: the run length (the paper's analysis: 100)",
              100.0});
-  o.declare({"spawn_min_gap", "least distance between two spawns, m (more than --crash-agents)",
-             0.8});
+  o.declare(
+      {"spawn_min_gap", "least distance between two spawns, m (more than --crash-agents)", 0.8});
   o.declare({"spawns",
              "auto (an imported environment's free points drawn as Swarmulator's in_area start, "
              "else random), random, or env (the environment's fixed spawn_pnts, every repeat)",
@@ -116,8 +116,8 @@ SimOptions sim_options(const OptionSet& o) {
   s.spawn_clearance = o.get<double>("spawn_clearance");
   s.spawn_min_source = o.get<double>("spawn_min_source");
   s.rules = one_of(o, "rules", {"swarmulator", "autogdm-1"});
-  s.particle_dynamics = one_of(o, "dynamics", {"particle-oriented-xy", "point-mass"}) ==
-                        "particle-oriented-xy";
+  s.particle_dynamics =
+      one_of(o, "dynamics", {"particle-oriented-xy", "point-mass"}) == "particle-oriented-xy";
   s.crash_before_move = one_of(o, "crash_check", {"before-move", "after-move"}) == "before-move";
   s.crashed_visible = one_of(o, "crashed_agents", {"visible", "removed"}) == "visible";
   s.gas_cell_lookup = one_of(o, "gas_sampling", {"cell", "bilinear"}) == "cell";

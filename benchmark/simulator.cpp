@@ -95,26 +95,31 @@ const std::vector<std::string>& rule_set_names() {
 const std::vector<std::pair<std::string, std::string>>& rule_preset(const std::string& rules) {
   // swarmulator: Duisterhof/sniffybug-swarmulator at b3fec82 (docs/benchmark.md cites each line).
   static const std::vector<std::pair<std::string, std::string>> swarmulator = {
-      {"dynamics", "particle-oriented-xy"}, {"velocity_gain", "1"},
-      {"crash_check", "before-move"},       {"crash_laser", "0.1"},
-      {"crash_agents", "0.5"},              {"gas_update", "0"},
-      {"gas_time", "hold"},                 {"gas_sampling", "cell"},
-      {"gas_quantum", "0.001"},             {"laser_range", "0"},
-      {"laser_offset", "-1"},               {"crashed_agents", "visible"},
-      {"spawn_min_gap", "0.8"},             {"spawns", "auto"},
-      {"clock", "after-agent-0"},           {"never_time", "100"},
+      {"dynamics", "particle-oriented-xy"},
+      {"velocity_gain", "1"},
+      {"crash_check", "before-move"},
+      {"crash_laser", "0.1"},
+      {"crash_agents", "0.5"},
+      {"gas_update", "0"},
+      {"gas_time", "hold"},
+      {"gas_sampling", "cell"},
+      {"gas_quantum", "0.001"},
+      {"laser_range", "0"},
+      {"laser_offset", "-1"},
+      {"crashed_agents", "visible"},
+      {"spawn_min_gap", "0.8"},
+      {"spawns", "auto"},
+      {"clock", "after-agent-0"},
+      {"never_time", "100"},
       {"collision_penalty", "0"}};
   // autogdm-1: the rules autogdm's bench had before (turn 1), kept for comparison.
   static const std::vector<std::pair<std::string, std::string>> autogdm1 = {
-      {"dynamics", "point-mass"}, {"velocity_gain", "5"},
-      {"crash_check", "after-move"}, {"crash_laser", "0.1"},
-      {"crash_agents", "0.5"},       {"gas_update", "1"},
-      {"gas_time", "hold"},          {"gas_sampling", "bilinear"},
-      {"gas_quantum", "0"},          {"laser_range", "4"},
-      {"laser_offset", "0"},         {"crashed_agents", "removed"},
-      {"spawn_min_gap", "0.6"},      {"spawns", "random"},
-      {"clock", "shared"},           {"never_time", "0"},
-      {"collision_penalty", "1"}};
+      {"dynamics", "point-mass"}, {"velocity_gain", "5"},       {"crash_check", "after-move"},
+      {"crash_laser", "0.1"},     {"crash_agents", "0.5"},      {"gas_update", "1"},
+      {"gas_time", "hold"},       {"gas_sampling", "bilinear"}, {"gas_quantum", "0"},
+      {"laser_range", "4"},       {"laser_offset", "0"},        {"crashed_agents", "removed"},
+      {"spawn_min_gap", "0.6"},   {"spawns", "random"},         {"clock", "shared"},
+      {"never_time", "0"},        {"collision_penalty", "1"}};
   if (rules == "swarmulator") return swarmulator;
   if (rules == "autogdm-1") return autogdm1;
   throw Error("--rules must be swarmulator or autogdm-1, not '" + rules + "'");
@@ -148,9 +153,9 @@ std::vector<Spawn> spawns_for(const World& w, const SimOptions& o, uint64_t seed
     for (Spawn& s : out) s.heading = rng.uniform(-M_PI, M_PI);
     return out;
   }
-  throw Error(where + ": no " + std::to_string(o.agents) + " of its " +
-              std::to_string(c.size()) + " free points lie in the source's region " +
-              format_number(o.spawn_min_gap) + " m apart");
+  throw Error(where + ": no " + std::to_string(o.agents) + " of its " + std::to_string(c.size()) +
+              " free points lie in the source's region " + format_number(o.spawn_min_gap) +
+              " m apart");
 }
 
 RunResult simulate(const World& w, const SimOptions& o, Controller& controller,
@@ -174,7 +179,8 @@ RunResult simulate(const World& w, const SimOptions& o, Controller& controller,
   for (const Spawn& s : spawns) info.starts.push_back({s.position - arena_centre, s.heading});
   // Swarmulator's lasers reach past the whole arena (environment.env_diagonal).
   const double laser_range = o.laser_range > 0 ? o.laser_range : norm(w.arena_max - w.arena_min);
-  const double laser_offset = o.laser_offset >= 0 ? o.laser_offset : (w.line_walls ? 0 : w.cell / 2);
+  const double laser_offset =
+      o.laser_offset >= 0 ? o.laser_offset : (w.line_walls ? 0 : w.cell / 2);
 
   std::vector<Vec2> pos(static_cast<size_t>(n)), vel(static_cast<size_t>(n));
   std::vector<double> cos_h(static_cast<size_t>(n)), sin_h(static_cast<size_t>(n)),

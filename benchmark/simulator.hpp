@@ -31,13 +31,15 @@ struct SimOptions {
   double spawn_min_gap = 0.5, spawn_max_gap = 1.5;  // between an agent and its nearest neighbour
   double track_every = 0;  // seconds between recorded track points; 0: none
   // World rules that differ between the rule sets.
-  bool particle_dynamics = false;  // per-axis saturation, a = gain (v_cmd - v), x += v dt + a dt^2/2
+  bool particle_dynamics =
+      false;  // per-axis saturation, a = gain (v_cmd - v), x += v dt + a dt^2/2
   bool crash_before_move = false;  // lasers and agent gaps checked before a move (the agent stays)
   bool gas_cell_lookup = false;    // the value of the cell holding the agent, not bilinear
   double gas_quantum = 0;          // readings truncated to multiples of this, ppm (0: none)
   double laser_offset = 0;         // added to every reading, m; < 0: half a cell on cell walls
   bool crashed_visible = false;    // crashed agents still sense, broadcast and are seen
-  bool clock_after_first = false;  // agents 1.. see t + dt (Swarmulator's clock ticks after agent 0)
+  bool clock_after_first =
+      false;  // agents 1.. see t + dt (Swarmulator's clock ticks after agent 0)
   // Spawns: "random" (draw_spawns), "env" (the environment's spawns.json, the same every
   // repeat) or "auto" (env when it has one).
   std::string spawns = "random";

@@ -7,8 +7,8 @@
 #include <queue>
 
 #include "autogdm/formats/error.hpp"
-#include "autogdm/formats/number_format.hpp"
 #include "autogdm/formats/json_file.hpp"
+#include "autogdm/formats/number_format.hpp"
 #include "autogdm/formats/sha256.hpp"
 
 namespace autogdm {
@@ -48,7 +48,8 @@ std::vector<WallSegment> read_line_walls(const fs::path& path) {
       pos = comma + 1;
     }
     if (v.size() != 4)
-      throw Error(path.string() + ":" + std::to_string(number) + ": expected 4 numbers x0,y0,x1,y1");
+      throw Error(path.string() + ":" + std::to_string(number) +
+                  ": expected 4 numbers x0,y0,x1,y1");
     out.push_back({{v[0], v[1]}, {v[2], v[3]}});
   }
   if (out.empty()) throw Error(path.string() + ": holds no wall segments");
@@ -64,8 +65,8 @@ void read_spawns(const fs::path& path, std::vector<Spawn>& spawns, std::vector<V
   Json j = read_json_file(path);
   try {
     for (const Json& s : j.value("spawns", Json::array()))
-      spawns.push_back({{s.at("x").get<double>(), s.at("y").get<double>()},
-                        s.at("heading_rad").get<double>()});
+      spawns.push_back(
+          {{s.at("x").get<double>(), s.at("y").get<double>()}, s.at("heading_rad").get<double>()});
     for (const Json& c : j.value("candidates", Json::array()))
       candidates.push_back({c.at(0).get<double>(), c.at(1).get<double>()});
   } catch (const Json::exception& e) {

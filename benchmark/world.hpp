@@ -70,9 +70,9 @@ struct World {
   std::vector<uint8_t> region;         // 1 where a cell is free and connected to the source's
   std::vector<double> path_to_source;  // metres along free cells (8-connected), -1 unreachable
   WallMap walls;
-  bool line_walls = false;          // walls are line_walls.csv's segments, not cell edges
-  Vec2 arena_min, arena_max;        // the walls' bounding box (the grid's extent for cell walls)
-  std::vector<Spawn> env_spawns;    // spawns.json's fixed spawns (Swarmulator's spawn_pnts.txt)
+  bool line_walls = false;             // walls are line_walls.csv's segments, not cell edges
+  Vec2 arena_min, arena_max;           // the walls' bounding box (the grid's extent for cell walls)
+  std::vector<Spawn> env_spawns;       // spawns.json's fixed spawns (Swarmulator's spawn_pnts.txt)
   std::vector<Vec2> spawn_candidates;  // spawns.json's free points (Swarmulator's free_pnts.txt)
   FieldSlice gas;
   FieldSlice wind;  // empty without an anemometer

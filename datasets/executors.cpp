@@ -88,8 +88,8 @@ int build_local(const DatasetPlan& plan, int jobs, bool quiet) {
                        std::to_string(plan.count) + " done, " + std::to_string(failed) + " failed";
     for (const auto& [env, stage] : running) line += "; " + env + ": " + stage;
     if (finished > 0)
-      line +=
-          "; ETA " + format_duration(elapsed / finished * double(pending.size() - size_t(finished)));
+      line += "; ETA " +
+              format_duration(elapsed / finished * double(pending.size() - size_t(finished)));
     std::cerr << line << '\n';
   };
   std::vector<std::thread> workers;

@@ -232,8 +232,8 @@ class SniffyBugCode : public PerAgentController<SniffyBugCodeState> {
   // update_follow_laser: back towards the line from whichever side the agent drifted to.
   void update_follow_laser(SniffyBugCodeState& s) const {
     double now = heading_to(pos_, s.goal);
-    bool clockwise = fix_slips_ ? std::remainder(now - s.line_heading, 2 * M_PI) > 0
-                                : now > s.line_heading;
+    bool clockwise =
+        fix_slips_ ? std::remainder(now - s.line_heading, 2 * M_PI) > 0 : now > s.line_heading;
     s.following = clockwise ? s.upper : s.lower;
   }
 

@@ -1,8 +1,8 @@
 // Sniffy Bug as the paper's prose tells it (kept as sniffy-bug-prose; sniffy-bug follows the
-// paper's code, sniffy_bug.cpp). Duisterhof, Li, Burgués, De Wagter, de Croon, "Sniffy Bug: a fully autonomous swarm
-// of gas-seeking nano quadcopters in cluttered environments", IROS 2021 (section III-B, Eq. 2-6,
-// Algorithm 1 of Appendix A, Table I). Waypoints from particle swarm optimisation, tracked by a
-// bug algorithm with line following, wall following and attraction-repulsion swarming.
+// paper's code, sniffy_bug.cpp). Duisterhof, Li, Burgués, De Wagter, de Croon, "Sniffy Bug: a fully
+// autonomous swarm of gas-seeking nano quadcopters in cluttered environments", IROS 2021 (section
+// III-B, Eq. 2-6, Algorithm 1 of Appendix A, Table I). Waypoints from particle swarm optimisation,
+// tracked by a bug algorithm with line following, wall following and attraction-repulsion swarming.
 #include <cmath>
 #include <limits>
 

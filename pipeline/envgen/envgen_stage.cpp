@@ -157,12 +157,9 @@ Json generate(const OptionSet& o, Log& log, OccupancyGrid& grid) {
              " boxes, " + std::to_string(layout.short_walls) + " short walls; flow region " +
              format_number(std::round(fraction * 1000) / 10) + " % of the floor");
     grid = std::move(layout.grid);
-    return {{"attempt", attempt + 1},
-            {"rooms", layout.rooms},
-            {"doors", layout.doors},
-            {"openings", layout.openings},
-            {"boxes", layout.boxes},
-            {"short_walls", layout.short_walls},
+    return {{"attempt", attempt + 1},   {"rooms", layout.rooms},
+            {"doors", layout.doors},    {"openings", layout.openings},
+            {"boxes", layout.boxes},    {"short_walls", layout.short_walls},
             {"pinches_closed", pinches}};
   }
   throw Error("could not generate a " + o.get<std::string>("preset") +
@@ -208,8 +205,8 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
              result["floor"].get<std::string>() + " floor (" +
              result["floor_from"].get<std::string>() + "), " +
              format_number(result["scale_m_per_px"].get<double>()) + " m/px from " +
-             result["scale_from"].get<std::string>() + ") as " +
-             std::to_string(grid.width) + " x " + std::to_string(grid.height) + " cells");
+             result["scale_from"].get<std::string>() + ") as " + std::to_string(grid.width) +
+             " x " + std::to_string(grid.height) + " cells");
   }
   int64_t free_cells = grid.count_free();
   result["free_cells"] = free_cells;

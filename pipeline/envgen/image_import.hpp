@@ -10,8 +10,8 @@ namespace autogdm {
 
 struct ImageImportParams {
   std::filesystem::path image;
-  int threshold = -1;        // gray level 0..255 separating solid from free; -1: Otsu's method
-  bool invert = false;       // dark pixels are free (the same as floor = "dark")
+  int threshold = -1;   // gray level 0..255 separating solid from free; -1: Otsu's method
+  bool invert = false;  // dark pixels are free (the same as floor = "dark")
   // "light" (free is lighter than the threshold), "dark", or "auto": the majority of the pixels
   // inside the image's border (its outer 5 % left out) is the floor, when both classes occur.
   std::string floor = "auto";

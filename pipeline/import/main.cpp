@@ -31,10 +31,9 @@ int main(int argc, char** argv) {
   try {
     ImportReport r = import_swarmulator(source, out, force);
     std::cerr << "import: " << out << ": " << r.nx << " x " << r.ny << " cells of "
-              << format_number(r.cell) << " m (" << r.solid_cells << " solid), "
-              << r.wall_segments << " wall segments, " << r.frames << " gas frames from "
-              << r.gas_from << ", " << (r.wind ? "wind.h5 written" : "no wind data") << ", "
-              << r.spawns << " spawns\n";
+              << format_number(r.cell) << " m (" << r.solid_cells << " solid), " << r.wall_segments
+              << " wall segments, " << r.frames << " gas frames from " << r.gas_from << ", "
+              << (r.wind ? "wind.h5 written" : "no wind data") << ", " << r.spawns << " spawns\n";
     return 0;
   } catch (const Error& e) {
     std::cerr << "autogdm import: " << e.what() << '\n';

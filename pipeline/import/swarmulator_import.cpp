@@ -37,7 +37,8 @@ class BinaryReader {
     uint64_t n = get<uint64_t>(what);
     if (n > (b_.size() - o_) / sizeof(T))
       throw Error(path_.string() + ": " + what + " claims " + std::to_string(n) +
-                  " values at byte " + std::to_string(o_) + ", more than the file holds (truncated?)");
+                  " values at byte " + std::to_string(o_) +
+                  ", more than the file holds (truncated?)");
     std::vector<T> v(n);
     if (n) std::memcpy(v.data(), b_.data() + o_, n * sizeof(T));
     o_ += n * sizeof(T);
@@ -278,8 +279,9 @@ SwarmulatorGas read_swarmulator_iterations(const fs::path& folder) {
     for (int n = 0; n < 7 && std::getline(text, line); ++n) header.push_back(line);
     if (header.size() < 7 || header[2].rfind("NumCells", 0) != 0 ||
         header[4].rfind("GasSourceLocation", 0) != 0)
-      throw Error(path.string() + ": not a GADEN result frame (its header lacks NumCells_XYZ / "
-                                  "GasSourceLocation_XYZ)");
+      throw Error(path.string() +
+                  ": not a GADEN result frame (its header lacks NumCells_XYZ / "
+                  "GasSourceLocation_XYZ)");
     std::vector<double> cells = numbers_after_label(header[2]),
                         source = numbers_after_label(header[4]);
     if (cells.size() != 3 || source.size() != 3 || cells[0] < 1 || cells[1] < 1)
@@ -322,8 +324,7 @@ SwarmulatorGas read_swarmulator_iterations(const fs::path& folder) {
 
 ImportReport import_swarmulator(const fs::path& source, const fs::path& out, bool force) {
   if (!fs::is_directory(source)) throw Error(source.string() + ": not a folder");
-  if (fs::exists(out) && !force)
-    throw Error(out.string() + ": exists (--force replaces it)");
+  if (fs::exists(out) && !force) throw Error(out.string() + ": exists (--force replaces it)");
   WallsFile walls = read_walls(source / "walls.txt");
   ImportReport report;
   SwarmulatorGas gas;
@@ -393,7 +394,8 @@ ImportReport import_swarmulator(const fs::path& source, const fs::path& out, boo
     write_file_atomic(temp / "line_walls.csv", segments_csv(walls));
     if (!spawns.empty() || !free_points.empty()) {
       Json list = Json::array(), candidates = Json::array();
-      for (const auto& s : spawns) list.push_back({{"x", s[0]}, {"y", s[1]}, {"heading_rad", s[2]}});
+      for (const auto& s : spawns)
+        list.push_back({{"x", s[0]}, {"y", s[1]}, {"heading_rad", s[2]}});
       for (const auto& p : free_points) candidates.push_back({p[0], p[1]});
       write_json_file(temp / "spawns.json",
                       {{"spawns", list},

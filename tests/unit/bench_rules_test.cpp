@@ -53,8 +53,9 @@ TEST(Rules, EachSetGivesItsValuesAndExplicitOptionsWin) {
   EXPECT_FALSE(old.crashed_visible);
   EXPECT_EQ(rules("swarmulator", {{"velocity_gain", "3"}}).velocity_gain, 3);
   EXPECT_NE(test::error_of([] { rules("swarmulatr"); }).find("swarmulator"), std::string::npos);
-  EXPECT_NE(test::error_of([] { rules("swarmulator", {{"spawn_min_gap", "0.5"}}); })
-                .find("could start crashed"),
+  EXPECT_NE(test::error_of([] {
+              rules("swarmulator", {{"spawn_min_gap", "0.5"}});
+            }).find("could start crashed"),
             std::string::npos);
 }
 
@@ -122,7 +123,8 @@ TEST_F(RulesWorld, GasIsTheHeldFrameOfTheAgentsCellTruncatedToThousandths) {
   simulate(w, o, c, {{p, 0}}, 1);
   FieldFile gas(room() / "gas.h5");
   const Grid3& g = gas.meta().grid;
-  int i = int(std::floor((p.x - g.origin[0]) / g.cell)), j = int(std::floor((p.y - g.origin[1]) / g.cell));
+  int i = int(std::floor((p.x - g.origin[0]) / g.cell)),
+      j = int(std::floor((p.y - g.origin[1]) / g.cell));
   int k = int(std::floor((0.5 - g.origin[2]) / g.cell));
   for (int step : {0, 9, 10, 15}) {  // frames 0, 0, 1, 1
     size_t frame = size_t(step / 10);
@@ -167,12 +169,12 @@ TEST_F(RulesWorld, TheClockTicksAfterAgentZeroAndCrashedAgentsStayInTheWay) {
 TEST(LineWalls, RaysSeeSegmentsWithSwarmulatorsMargin) {
   WallMap walls(std::vector<WallSegment>{{{0, 1}, {1, 1}}, {{3, 0}, {3, 2}}}, kSwarmulatorMargin);
   EXPECT_NEAR(walls.ray({0.5, 0}, {0, 1}, 14), 1.0, 1e-12);
-  EXPECT_NEAR(walls.ray({1.04, 0}, {0, 1}, 14), 1.0, 1e-12);  // 4 cm past the end still hits
-  EXPECT_NEAR(walls.ray({1.06, 0}, {0, 1}, 14), 14, 1e-12);   // 6 cm past it does not
+  EXPECT_NEAR(walls.ray({1.04, 0}, {0, 1}, 14), 1.0, 1e-12);     // 4 cm past the end still hits
+  EXPECT_NEAR(walls.ray({1.06, 0}, {0, 1}, 14), 14, 1e-12);      // 6 cm past it does not
   EXPECT_NEAR(walls.ray({0.5, 1.03}, {0, 1}, 14), 0.03, 1e-12);  // 3 cm behind the sensor
   EXPECT_NEAR(walls.ray({0.5, 1.5}, {1, 0}, 14), 2.5, 1e-12);
   EXPECT_NEAR(walls.ray({-1, 1}, {1, 0}, 14), 4.0, 1e-12);  // parallel lines never meet
-  EXPECT_GT(walls.first_hit({0.5, 0.9}, {0.5, 1.1}), 0);   // moves cross the exact segment
+  EXPECT_GT(walls.first_hit({0.5, 0.9}, {0.5, 1.1}), 0);    // moves cross the exact segment
   EXPECT_LT(walls.first_hit({1.04, 0.9}, {1.04, 1.1}), 0);
   EXPECT_NE(test::error_of([] {
               WallMap diagonal(std::vector<WallSegment>{{{0, 0}, {1, 1}}}, kSwarmulatorMargin);

@@ -35,7 +35,9 @@ void put(std::string& b, T v) {
 // A 2 x 2 m arena (-1 .. 1) of single-line walls with a stub at x = 0 from y = 0 to 1, a 20 x 20
 // gas grid, two frames: cell (i, j) of frame f holds 1000 (f + 1) + 20 i + j (1e-3 ppm).
 constexpr int kCells = 20;
-int gas_value(int f, int i, int j) { return 1000 * (f + 1) + 20 * i + j; }
+int gas_value(int f, int i, int j) {
+  return 1000 * (f + 1) + 20 * i + j;
+}
 
 std::string gas_bin(int frames) {
   std::string b;
@@ -69,8 +71,8 @@ std::string gas_bin(int frames) {
 std::string deflate(const std::string& text) {
   uLongf size = compressBound(uLong(text.size()));
   std::string out(size, '\0');
-  compress(reinterpret_cast<Bytef*>(out.data()), &size,
-           reinterpret_cast<const Bytef*>(text.data()), uLong(text.size()));
+  compress(reinterpret_cast<Bytef*>(out.data()), &size, reinterpret_cast<const Bytef*>(text.data()),
+           uLong(text.size()));
   out.resize(size);
   return out;
 }
@@ -196,8 +198,8 @@ TEST(SwarmulatorImport, BadInputNamesTheFileAndWritesNothing) {
         write_text(d / "gas_data.bin", b.substr(0, b.size() / 2));
       },
       "gas_data.bin", "truncated");
-  expect_refused([](const fs::path& d) { write_text(d / "walls.txt", "0 0 1 1\n"); },
-                 "walls.txt:1", "diagonal");
+  expect_refused([](const fs::path& d) { write_text(d / "walls.txt", "0 0 1 1\n"); }, "walls.txt:1",
+                 "diagonal");
   expect_refused([](const fs::path& d) { write_text(d / "walls.txt", "-1 1 1 1\n0 0 1\n"); },
                  "walls.txt:2", "expected x0 y0 x1 y1");
   expect_refused([](const fs::path& d) { fs::remove(d / "walls.txt"); }, "walls.txt", "missing");
@@ -210,8 +212,8 @@ TEST(SwarmulatorImport, BadInputNamesTheFileAndWritesNothing) {
   expect_refused(
       [](const fs::path& d) { write_text(d / "gas_simulations" / "iteration_0", "not zlib"); },
       "iteration_0", "zlib");
-  expect_refused([](const fs::path& d) { write_text(d / "headings.txt", "0.3\n"); },
-                 "headings.txt", "1 headings for the 2 points");
+  expect_refused([](const fs::path& d) { write_text(d / "headings.txt", "0.3\n"); }, "headings.txt",
+                 "1 headings for the 2 points");
   // A wall through the source's cell.
   expect_refused(
       [](const fs::path& d) {
@@ -227,8 +229,8 @@ TEST(SwarmulatorImport, AnExistingFolderIsKeptUnlessForced) {
   write_environment(dir / "src");
   fs::create_directories(dir / "env");
   write_text(dir / "env" / "mine.txt", "keep");
-  EXPECT_TRUE(has(error_of([&] { import_swarmulator(dir / "src", dir / "env", false); }),
-                  "--force"));
+  EXPECT_TRUE(
+      has(error_of([&] { import_swarmulator(dir / "src", dir / "env", false); }), "--force"));
   EXPECT_TRUE(fs::exists(dir / "env" / "mine.txt"));
   import_swarmulator(dir / "src", dir / "env", true);
   EXPECT_FALSE(fs::exists(dir / "env" / "mine.txt"));
