@@ -97,21 +97,32 @@ struct WallsFile {
   double x_min = 1e300, x_max = -1e300, y_min = 1e300, y_max = -1e300;
 };
 
-WallsFile read_walls(const fs::path& path) {
+// Whitespace-separated numbers, `columns` per non-empty line; each row with its line number.
+std::vector<std::pair<int, std::vector<double>>> read_rows(const fs::path& path, size_t columns,
+                                                           const std::string& expected) {
   std::ifstream in(path);
-  if (!in) throw Error(path.string() + ": missing (the environment's wall segments)");
-  WallsFile w;
+  if (!in) throw Error(path.string() + ": cannot be read");
+  std::vector<std::pair<int, std::vector<double>>> rows;
   std::string line;
   for (int number = 1; std::getline(in, line); ++number) {
     std::istringstream ss(line);
     std::vector<double> v;
     std::string word;
-    while (ss >> word)
-      v.push_back(parse_double(word, path.string() + ":" + std::to_string(number)));
+    std::string where = path.string() + ":" + std::to_string(number);
+    while (ss >> word) v.push_back(parse_double(word, where));
     if (v.empty()) continue;
-    if (v.size() != 4)
-      throw Error(path.string() + ":" + std::to_string(number) + ": expected x0 y0 x1 y1, got " +
-                  std::to_string(v.size()) + " numbers");
+    if (v.size() != columns)
+      throw Error(where + ": expected " + expected + ", got " + std::to_string(v.size()) +
+                  " numbers");
+    rows.push_back({number, v});
+  }
+  return rows;
+}
+
+WallsFile read_walls(const fs::path& path) {
+  if (!fs::exists(path)) throw Error(path.string() + ": missing (the environment's wall segments)");
+  WallsFile w;
+  for (const auto& [number, v] : read_rows(path, 4, "x0 y0 x1 y1")) {
     if (v[0] != v[2] && v[1] != v[3])
       throw Error(path.string() + ":" + std::to_string(number) +
                   ": a diagonal wall segment (only horizontal and vertical ones are supported)");
@@ -125,26 +136,6 @@ WallsFile read_walls(const fs::path& path) {
   if (!(w.x_max > w.x_min) || !(w.y_max > w.y_min))
     throw Error(path.string() + ": the walls enclose no area");
   return w;
-}
-
-std::vector<std::vector<double>> read_rows(const fs::path& path, size_t columns) {
-  std::ifstream in(path);
-  if (!in) throw Error(path.string() + ": cannot be read");
-  std::vector<std::vector<double>> rows;
-  std::string line;
-  for (int number = 1; std::getline(in, line); ++number) {
-    std::istringstream ss(line);
-    std::vector<double> v;
-    std::string word;
-    while (ss >> word)
-      v.push_back(parse_double(word, path.string() + ":" + std::to_string(number)));
-    if (v.empty()) continue;
-    if (v.size() != columns)
-      throw Error(path.string() + ":" + std::to_string(number) + ": expected " +
-                  std::to_string(columns) + " numbers, got " + std::to_string(v.size()));
-    rows.push_back(v);
-  }
-  return rows;
 }
 
 // Solid cells from AutoGDM's walls: a cell is solid when wall lines run along both of its
@@ -365,21 +356,22 @@ ImportReport import_swarmulator(const fs::path& source, const fs::path& out, boo
                 format_number(src[1]) + ") m lies in a wall of walls.txt");
 
   std::vector<std::array<double, 3>> spawns;
-  std::vector<std::vector<double>> free_points;
-  if (fs::exists(source / "free_pnts.txt")) free_points = read_rows(source / "free_pnts.txt", 2);
+  std::vector<std::pair<int, std::vector<double>>> free_points;
+  if (fs::exists(source / "free_pnts.txt"))
+    free_points = read_rows(source / "free_pnts.txt", 2, "x y");
   fs::path spawn_file = source / "spawn_pnts.txt", heading_file = source / "headings.txt";
   if (fs::exists(spawn_file)) {
-    std::vector<std::vector<double>> points = read_rows(spawn_file, 2);
-    std::vector<std::vector<double>> headings;
-    if (fs::exists(heading_file)) headings = read_rows(heading_file, 1);
+    auto points = read_rows(spawn_file, 2, "x y");
+    std::vector<std::pair<int, std::vector<double>>> headings;
+    if (fs::exists(heading_file)) headings = read_rows(heading_file, 1, "one heading");
     if (headings.size() < points.size())
       throw Error(heading_file.string() + ": " + std::to_string(headings.size()) +
                   " headings for the " + std::to_string(points.size()) + " points of " +
                   spawn_file.string());
     for (size_t k = 0; k < points.size(); ++k) {
       // Compass heading (clockwise from +y) to yaw (counter-clockwise from +x).
-      double yaw = std::remainder(M_PI / 2 - headings[k][0], 2 * M_PI);
-      spawns.push_back({points[k][0], points[k][1], yaw});
+      double yaw = std::remainder(M_PI / 2 - headings[k].second[0], 2 * M_PI);
+      spawns.push_back({points[k].second[0], points[k].second[1], yaw});
     }
   }
 
@@ -396,7 +388,7 @@ ImportReport import_swarmulator(const fs::path& source, const fs::path& out, boo
       Json list = Json::array(), candidates = Json::array();
       for (const auto& s : spawns)
         list.push_back({{"x", s[0]}, {"y", s[1]}, {"heading_rad", s[2]}});
-      for (const auto& p : free_points) candidates.push_back({p[0], p[1]});
+      for (const auto& [line, p] : free_points) candidates.push_back({p[0], p[1]});
       write_json_file(temp / "spawns.json",
                       {{"spawns", list},
                        {"candidates", candidates},

@@ -6,6 +6,7 @@
 
 #include "autogdm/formats/field_file.hpp"
 #include "autogdm/pipeline/option_set.hpp"
+#include "constant_controller.hpp"
 #include "controllers/builtin.hpp"
 #include "sim_options.hpp"
 #include "simulator.hpp"
@@ -59,23 +60,7 @@ TEST(Rules, EachSetGivesItsValuesAndExplicitOptionsWin) {
             std::string::npos);
 }
 
-// Flies every agent with a fixed body-frame velocity and keeps what it saw.
-class Constant : public Controller {
- public:
-  explicit Constant(Vec2 v) : v_(v) {}
-  void begin(const RunInfo& info) override { info_ = info; }
-  void step(std::span<const Observation> obs, std::span<Command> out) override {
-    for (size_t a = 0; a < obs.size(); ++a) {
-      seen.push_back(obs[a]);
-      out[a].velocity = v_;
-    }
-  }
-  RunInfo info_;
-  std::vector<Observation> seen;
-
- private:
-  Vec2 v_;
-};
+using test::Constant;
 
 class RulesWorld : public ::testing::Test {
  protected:

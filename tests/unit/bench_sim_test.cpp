@@ -6,6 +6,7 @@
 #include "autogdm/formats/field_sampler.hpp"
 #include "autogdm/pipeline/random.hpp"
 #include "bench_runner.hpp"
+#include "constant_controller.hpp"
 #include "controller_spec.hpp"
 #include "simulator.hpp"
 #include "statistics.hpp"
@@ -152,23 +153,7 @@ TEST_F(SyntheticWorld, SpawningWhereThereIsNoRoomIsAClearError) {
             std::string::npos);
 }
 
-// Flies every agent with a fixed body-frame velocity.
-class Constant : public Controller {
- public:
-  explicit Constant(Vec2 v) : v_(v) {}
-  void begin(const RunInfo& info) override { info_ = info; }
-  void step(std::span<const Observation> obs, std::span<Command> out) override {
-    for (size_t a = 0; a < obs.size(); ++a) {
-      seen.push_back(obs[a]);
-      out[a].velocity = v_;
-    }
-  }
-  RunInfo info_;
-  std::vector<Observation> seen;
-
- private:
-  Vec2 v_;
-};
+using test::Constant;
 
 TEST_F(SyntheticWorld, AnAgentFlyingIntoAWallCrashesAndStops) {
   World w = load_world(room(), {});
