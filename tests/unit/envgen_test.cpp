@@ -155,3 +155,33 @@ TEST(Envgen, LargeEnvironment) {
 }
 
 }  // namespace autogdm
+
+namespace autogdm {
+
+TEST(Envgen, WallFractionLeavesStubsWithOpeningsOfAPassageAtLeast) {
+  // Two rooms, no obstacles: the one partition wall stands for 30 % of its length, the rest open.
+  for (int seed = 1; seed <= 10; ++seed) {
+    test::TempDir dir;
+    generate(dir / "e", {{"preset", "classic"},
+                         {"seed", std::to_string(seed)},
+                         {"rooms", "2"},
+                         {"boxes", "0"},
+                         {"short_walls", "0"},
+                         {"extra_connections", "0"},
+                         {"wall_fraction", "0.3"}});
+    Json result = read_json_file(dir / "e" / "env.json")["stages"]["envgen"]["result"];
+    EXPECT_EQ(result["openings"], 1) << seed;
+    EXPECT_EQ(result["doors"], 0) << seed;
+    OccupancyGrid g = read_occupancy_png(dir / "e" / "occupancy.png");
+    // Interior 98 x 98 cells; the stub is 30 % of 98 cells long and one cell thick.
+    EXPECT_EQ(g.count_free(), 98 * 98 - 29) << seed;
+    EXPECT_GE(narrowest_free_run(g), 8) << seed;
+  }
+  test::TempDir dir;
+  EXPECT_TRUE(has(error_of([&] {
+                    generate(dir / "e", {{"wall_fraction", "0:0.5"}});
+                  }),
+                  "--wall-fraction"));
+}
+
+}  // namespace autogdm
