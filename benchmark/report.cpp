@@ -243,16 +243,22 @@ void write_report(const fs::path& out, const BenchResults& results, const Summar
   write_json_file(out / "summary.json", j);
 
   std::ostringstream md;
+  double never = options.value("never_time", 0.0);
+  std::string never_text =
+      never > 0 ? format_number(never) + " s" : std::string("the run length");
   md << "# autogdm bench\n\n"
+     << "World rules: " << options.value("rules", std::string("autogdm-1")) << ". "
      << results.environments.size() << " environments x " << results.repeats
      << " repeats per controller; " << options.value("agents", 3) << " agents, "
      << format_number(options.value("run_length", 100.0)) << " s runs at "
      << format_number(options.value("speed", 0.5)) << " m/s, success within "
      << format_number(options.value("success_radius", 1.5))
      << " m. Means with 95 % bootstrap intervals (" << options.value("bootstrap", 0)
-     << " resamples). Time to source counts the run length when no agent got there; path "
-        "efficiency is the shortest feasible path over the path flown by the first agent to "
-        "arrive (0 when none did).\n\n"
+     << " resamples). Time to source is the mean over agents of their first arrival ("
+     << never_text
+     << " for an agent that never got there); first arrival is the first agent's (the run "
+        "length when none did); path efficiency is the shortest feasible path over the path "
+        "flown by the first agent to arrive (0 when none did).\n\n"
      << score_table(summary);
   if (!summary.comparisons.empty()) {
     md << "\n## Paired comparisons\n\nTwo-sided paired bootstrap p-values over the runs both "

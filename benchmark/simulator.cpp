@@ -138,16 +138,24 @@ std::vector<Spawn> spawns_for(const World& w, const SimOptions& o, uint64_t seed
   }
   if (!candidates) return draw_spawns(w, o, seed);
   // As Swarmulator's "in_area" start: rows of the free points drawn at random, at least
-  // spawn_min_gap apart, headings uniform.
+  // spawn_min_gap apart, headings uniform; none so near a wall (its segments with their margin)
+  // that it would start crashed.
   Rng rng(seed);
   const auto& c = w.spawn_candidates;
+  auto clear = [&](Vec2 p) {
+    for (const WallSegment& s : w.walls.segments()) {
+      Vec2 q{std::clamp(p.x, s.a.x, s.b.x), std::clamp(p.y, s.a.y, s.b.y)};
+      if (norm(p - q) <= o.crash_laser + kSwarmulatorMargin) return false;
+    }
+    return true;
+  };
   for (int attempt = 0; attempt < 1000; ++attempt) {
     std::vector<Spawn> out;
     for (int tries = 0; tries < 200 && int(out.size()) < o.agents; ++tries) {
       Vec2 p = c[size_t(rng.uniform_int(0, (long long)c.size() - 1))];
       bool apart = true;
       for (const Spawn& s : out) apart = apart && norm(s.position - p) >= o.spawn_min_gap;
-      if (apart && w.in_region(p)) out.push_back({p, 0});
+      if (apart && w.in_region(p) && clear(p)) out.push_back({p, 0});
     }
     if (int(out.size()) != o.agents) continue;
     for (Spawn& s : out) s.heading = rng.uniform(-M_PI, M_PI);
