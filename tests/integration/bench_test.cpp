@@ -2,6 +2,7 @@
 // plug-ins reported as failed runs, determinism across thread counts, and bad input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 
 #include "autogdm/formats/json_file.hpp"
@@ -121,9 +122,15 @@ TEST_F(BenchDataset, BuiltinsAndBothPluginKindsRunAndMisbehavingPluginsFailTheir
 TEST_F(BenchDataset, ResultsDoNotDependOnTheThreadCount) {
   std::string a = out("threads1"), b = out("threads2");
   std::string controllers = " --controller sniffy-bug:evolved --controller gradient --quiet";
-  ASSERT_EQ(run_command(bench("--threads 1 --out " + a + controllers)).exit_code, 0);
-  ASSERT_EQ(run_command(bench("--threads 2 --out " + b + controllers)).exit_code, 0);
+  ASSERT_EQ(run_command(bench("--threads 1 --tracks all --out " + a + controllers)).exit_code, 0);
+  ASSERT_EQ(run_command(bench("--threads 2 --tracks all --out " + b + controllers)).exit_code, 0);
   EXPECT_EQ(read_text(a + "/runs.csv"), read_text(b + "/runs.csv"));
+  // --tracks all: every run's tracks, a point every 0.2 s and one at the end of the 20 s run.
+  std::string tracks = read_text(a + "/tracks.csv");
+  EXPECT_EQ(tracks, read_text(b + "/tracks.csv"));
+  size_t rows = size_t(std::count(tracks.begin(), tracks.end(), '\n')) - 1;
+  EXPECT_EQ(rows, 2u /*controllers*/ * 2 /*environments*/ * 2 /*repeats*/ * 3 /*agents*/ * 101);
+  EXPECT_NE(tracks.find(",20,"), std::string::npos);
   Json ja = read_json_file(a + "/summary.json"), jb = read_json_file(b + "/summary.json");
   EXPECT_EQ(ja["controllers"][0]["metrics"], jb["controllers"][0]["metrics"]);
   EXPECT_EQ(ja["comparisons"], jb["comparisons"]);

@@ -151,6 +151,32 @@ TEST_F(RulesWorld, TheClockTicksAfterAgentZeroAndCrashedAgentsStayInTheWay) {
   EXPECT_EQ(r1.agents[2].crash_reason, "laser");
 }
 
+TEST_F(RulesWorld, TimeToSourceIsTheAgentsMeanWithNeverTimeAndTheLeastDistanceIsKept) {
+  World w = world();
+  SimOptions o = rules(
+      "swarmulator", {{"run_length", "20"}, {"dynamics", "point-mass"}, {"velocity_gain", "1e9"}});
+  // Agent 0 flies west from 3.3 m east of the source: within 1.5 m after 1.8 m, at 3.6 s (it
+  // then reaches x = 0.2 and stops). Agent 1 stays 4 m north-east of it and never arrives.
+  std::vector<Spawn> spawns = {{{w.source.x + 3.3, w.source.y}, M_PI},
+                               {{w.source.x + 3.0, w.source.y + 2.5}, 0}};
+  class Split : public Controller {
+   public:
+    void begin(const RunInfo&) override {}
+    void step(std::span<const Observation> obs, std::span<Command> out) override {
+      out[0].velocity = {0.5, 0};
+      (void)obs;
+    }
+  } c;
+  RunResult r = simulate(w, o, c, spawns, 1);
+  EXPECT_NEAR(r.time_to_source, 3.6, 0.1 + 1e-9);
+  EXPECT_NEAR(r.agents_time_to_source, (r.time_to_source + 100) / 2, 1e-9);
+  EXPECT_LT(r.agents[0].min_distance, 0.06);  // it flies over the source
+  EXPECT_NEAR(r.agents[1].min_distance, norm(spawns[1].position - w.source), 1e-9);
+  o.never_time = 0;  // the run length instead
+  EXPECT_NEAR(simulate(w, o, c, spawns, 1).agents_time_to_source, (r.time_to_source + 20) / 2,
+              1e-9);
+}
+
 TEST(LineWalls, RaysSeeSegmentsWithSwarmulatorsMargin) {
   WallMap walls(std::vector<WallSegment>{{{0, 1}, {1, 1}}, {{3, 0}, {3, 2}}}, kSwarmulatorMargin);
   EXPECT_NEAR(walls.ray({0.5, 0}, {0, 1}, 14), 1.0, 1e-12);

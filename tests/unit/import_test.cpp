@@ -11,6 +11,7 @@
 #include "autogdm/formats/field_file.hpp"
 #include "autogdm/formats/json_file.hpp"
 #include "autogdm/formats/occupancy_image.hpp"
+#include "simulator.hpp"
 #include "swarmulator_import.hpp"
 #include "test_support.hpp"
 #include "world.hpp"
@@ -155,6 +156,39 @@ TEST(SwarmulatorImport, WritesTheEnvironmentTheSimulatorReads) {
   EXPECT_NEAR(world.env_spawns[1].position.x, -0.5, 1e-12);
   EXPECT_EQ(world.spawn_candidates.size(), 3u);
   EXPECT_TRUE(fs::exists(dir / "env" / "env.json"));
+}
+
+TEST(SwarmulatorImport, SpawnsComeFromTheFreePointsOrTheFixedPoints) {
+  TempDir dir;
+  write_environment(dir / "src");
+  import_swarmulator(dir / "src", dir / "env", false);
+  World world = load_world(dir / "env", {});
+  SimOptions o;
+  o.spawns = "auto";
+  o.spawn_min_gap = 0.8;
+  // Three free points 1 m or more apart: every draw uses all three, in some order.
+  for (uint64_t seed = 1; seed <= 20; ++seed) {
+    std::vector<Spawn> s = spawns_for(world, o, seed);
+    ASSERT_EQ(s.size(), 3u);
+    for (const Spawn& a : s) {
+      bool candidate = false;
+      for (Vec2 c : world.spawn_candidates) candidate = candidate || c == a.position;
+      EXPECT_TRUE(candidate);
+      EXPECT_LE(std::abs(a.heading), M_PI);
+      for (const Spawn& b : s) {
+        if (&a != &b) {
+          EXPECT_GE(norm(a.position - b.position), o.spawn_min_gap);
+        }
+      }
+    }
+  }
+  o.spawns = "env";
+  o.agents = 2;
+  std::vector<Spawn> fixed = spawns_for(world, o, 1);
+  EXPECT_EQ(fixed[0].position, (Vec2{0.5, -0.5}));
+  EXPECT_NEAR(fixed[1].heading, 0, 1e-9);
+  o.agents = 3;
+  EXPECT_TRUE(has(error_of([&] { spawns_for(world, o, 1); }), "fewer than the 3 agents"));
 }
 
 TEST(SwarmulatorImport, FramesAloneGiveGasAndWind) {
