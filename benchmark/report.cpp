@@ -244,8 +244,7 @@ void write_report(const fs::path& out, const BenchResults& results, const Summar
 
   std::ostringstream md;
   double never = options.value("never_time", 0.0);
-  std::string never_text =
-      never > 0 ? format_number(never) + " s" : std::string("the run length");
+  std::string never_text = never > 0 ? format_number(never) + " s" : std::string("the run length");
   md << "# autogdm bench\n\n"
      << "World rules: " << options.value("rules", std::string("autogdm-1")) << ". "
      << results.environments.size() << " environments x " << results.repeats
@@ -254,8 +253,7 @@ void write_report(const fs::path& out, const BenchResults& results, const Summar
      << format_number(options.value("speed", 0.5)) << " m/s, success within "
      << format_number(options.value("success_radius", 1.5))
      << " m. Means with 95 % bootstrap intervals (" << options.value("bootstrap", 0)
-     << " resamples). Time to source is the mean over agents of their first arrival ("
-     << never_text
+     << " resamples). Time to source is the mean over agents of their first arrival (" << never_text
      << " for an agent that never got there); first arrival is the first agent's (the run "
         "length when none did); path efficiency is the shortest feasible path over the path "
         "flown by the first agent to arrive (0 when none did).\n\n"

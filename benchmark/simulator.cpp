@@ -87,11 +87,6 @@ std::vector<Spawn> draw_spawns(const World& w, const SimOptions& o, uint64_t see
               " m apart");
 }
 
-const std::vector<std::string>& rule_set_names() {
-  static const std::vector<std::string> names = {"swarmulator", "autogdm-1"};
-  return names;
-}
-
 const std::vector<std::pair<std::string, std::string>>& rule_preset(const std::string& rules) {
   // swarmulator: Duisterhof/sniffybug-swarmulator at b3fec82 (docs/benchmark.md cites each line).
   static const std::vector<std::pair<std::string, std::string>> swarmulator = {
@@ -179,7 +174,6 @@ RunResult simulate(const World& w, const SimOptions& o, Controller& controller,
   info.dt = o.dt;
   info.speed = o.speed;
   info.run_length = o.run_length;
-  info.laser_range = o.laser_range;
   info.seed = controller_seed;
   info.has_wind = !w.wind.empty();
   Vec2 arena_centre = (w.arena_min + w.arena_max) * 0.5;
@@ -187,6 +181,7 @@ RunResult simulate(const World& w, const SimOptions& o, Controller& controller,
   for (const Spawn& s : spawns) info.starts.push_back({s.position - arena_centre, s.heading});
   // Swarmulator's lasers reach past the whole arena (environment.env_diagonal).
   const double laser_range = o.laser_range > 0 ? o.laser_range : norm(w.arena_max - w.arena_min);
+  info.laser_range = laser_range;
   const double laser_offset =
       o.laser_offset >= 0 ? o.laser_offset : (w.line_walls ? 0 : w.cell / 2);
 

@@ -50,7 +50,6 @@ struct SimOptions {
 
 // The option values of a named world rule set ("swarmulator" or "autogdm-1"), by option name.
 const std::vector<std::pair<std::string, std::string>>& rule_preset(const std::string& rules);
-const std::vector<std::string>& rule_set_names();
 
 // Spawns for one (environment, repeat): in the source's free region, clear of walls, at least
 // spawn_min_source from the source, each agent spawn_min_gap .. spawn_max_gap from its nearest
