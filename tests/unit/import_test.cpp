@@ -11,6 +11,9 @@
 #include "autogdm/formats/field_file.hpp"
 #include "autogdm/formats/json_file.hpp"
 #include "autogdm/formats/occupancy_image.hpp"
+#include "autogdm/pipeline/option_set.hpp"
+#include "controllers/builtin.hpp"
+#include "sim_options.hpp"
 #include "simulator.hpp"
 #include "swarmulator_import.hpp"
 #include "test_support.hpp"
@@ -269,6 +272,42 @@ TEST(SwarmulatorImport, AnExistingFolderIsKeptUnlessForced) {
   import_swarmulator(dir / "src", dir / "env", true);
   EXPECT_FALSE(fs::exists(dir / "env" / "mine.txt"));
   EXPECT_TRUE(fs::exists(dir / "env" / "gas.h5"));
+}
+
+// AutoGDM's rand_env_1 from ../shared (public data without a license, so not in the repository):
+// the import, and the paper's controller on it under the paper's rules, against the original
+// code's 30 runs (90 % success [77, 100], 0.23 crashed agents per run).
+TEST(SwarmulatorImport, RandEnv1MatchesTheOriginalCodesRuns) {
+  fs::path anchor =
+      fs::path(AUTOGDM_SOURCE_DIR) / ".." / "shared" / "anchors" / "autogdm-rand_env_1";
+  if (!fs::exists(anchor / "walls.txt"))
+    GTEST_SKIP() << anchor << " is absent: the comparison with the paper's code needs ../shared";
+  TempDir dir;
+  ImportReport r = import_swarmulator(anchor, dir / "rand_env_1", false);
+  EXPECT_EQ(r.frames, 69);
+  EXPECT_EQ(r.spawns, 10);
+  EXPECT_TRUE(r.wind);
+  World world = load_world(dir / "rand_env_1", {});
+  EXPECT_NEAR(world.source.x, -5 + 1.1429, 1e-3);
+  EXPECT_NEAR(world.source.y, -5 + 6.2143, 1e-3);
+  OptionSet o("bench");
+  declare_sim_options(o);
+  o.set_text("run_length", "68", OptionSource::kCommandLine);
+  apply_rules(o);
+  SimOptions sim = sim_options(o);
+  const BuiltinController* b = find_builtin("sniffy-bug");
+  Params p(b->params);
+  for (const auto& [name, value] : b->presets.at("evolved")) p.set(name, value);
+  int success = 0, crashes = 0;
+  const int runs = 60;
+  for (int k = 0; k < runs; ++k) {
+    std::unique_ptr<Controller> c = b->make(p);
+    RunResult run = simulate(world, sim, *c, spawns_for(world, sim, uint64_t(k) + 1), k + 100);
+    success += run.success;
+    crashes += run.collisions;
+  }
+  EXPECT_GE(100.0 * success / runs, 77) << success << " of " << runs;
+  EXPECT_LE(double(crashes) / runs, 0.45) << crashes << " crashed agents in " << runs << " runs";
 }
 
 }  // namespace
