@@ -164,9 +164,9 @@ TEST_F(BenchDataset, BadInputStopsWithAClearMessageAndNoReport) {
   std::string report = out("bad");
   fails("--dataset " + data() + " --out " + report + " --controller sniffy-bugg",
         "'sniffy-bugg' is not a built-in controller");
-  fails(
-      "--dataset " + data() + " --out " + report + " --controller sniffy-bug:evolvd",
-      "'evolvd' is neither a parameter file (.json) nor a preset of sniffy-bug (evolved, manual)");
+  fails("--dataset " + data() + " --out " + report + " --controller sniffy-bug:evolvd",
+        "'evolvd' is neither a parameter file (.json) nor a preset of sniffy-bug (evolved, manual, "
+        "no-doping)");
   fails("--dataset " + data() + " --out " + report + " --controller pso --controller pso",
         "its label 'pso' is taken");
   fails("--dataset " + data() + " --out " + report +

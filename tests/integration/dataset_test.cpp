@@ -114,7 +114,8 @@ TEST(Dataset, PublishedArchiveUnpacksToADatasetThatVerifiesAndBenches) {
   auto bench =
       run_command("autogdm bench --dataset " + unpack +
                   "/tinyset --controller random-walker --out " + (dir / "rep").string() +
-                  " --repeats 1 --run-length 10 --spawn-min-source 1.5 --spawn-min-gap 0.6 "
+                  " --repeats 1 --run-length 10 --spawn-min-source 1.2 --spawn-min-gap 0.6 "
+                  "--spawn-clearance 0.3 "
                   "--bootstrap 10 --quiet");
   ASSERT_EQ(bench.exit_code, 0) << bench.output;
   EXPECT_EQ(read_json_file(dir / "rep" / "summary.json")["environments"].size(), 2u);

@@ -48,8 +48,9 @@ TEST_F(EvolveDataset, ASmallRunWritesParametersHistoryAndDoping) {
   Json j = read_json_file(path("small/evolved.json"));
   EXPECT_EQ(j["controller"], "sniffy-bug");
   EXPECT_EQ(j["genes"].size(), 13u);
-  EXPECT_EQ(j["parameters"].size(), 15u);  // the 13 genes and the two fixed parameters
-  EXPECT_EQ(j["parameters"]["threshold"], 1.0);
+  EXPECT_EQ(j["parameters"].size(), 17u);        // the 13 genes and the four fixed parameters
+  EXPECT_EQ(j["parameters"]["threshold"], 0.0);  // the code's: seeking on any reading
+  EXPECT_EQ(j["parameters"]["fix_slips"], 0.0);
   EXPECT_EQ(j["provenance"]["environments"].size(), 3u);
   std::string csv = read_text(path("small/evolved-history.csv"));
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 6);
