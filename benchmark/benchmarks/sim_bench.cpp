@@ -10,6 +10,7 @@
 #include "autogdm/formats/number_format.hpp"
 #include "bench_runner.hpp"
 #include "controller_spec.hpp"
+#include "sim_options.hpp"
 #include "synthetic_environment.hpp"
 
 using namespace autogdm;
@@ -69,9 +70,13 @@ int main(int argc, char** argv) {
     }
     std::vector<World> worlds;
     for (const fs::path& p : find_environments(dataset)) worlds.push_back(load_world(p, {}));
-    std::cout << "environments: " << worlds.size()
-              << ", 3 agents, 100 s runs, dt 0.1 s, one thread\n";
-    SimOptions sim;
+    // The protocol `autogdm bench` runs by default (the swarmulator rules).
+    OptionSet defaults("bench");
+    declare_sim_options(defaults);
+    apply_rules(defaults);
+    SimOptions sim = sim_options(defaults);
+    std::cout << "environments: " << worlds.size() << ", 3 agents, 100 s runs, dt 0.1 s, rules "
+              << sim.rules << ", one thread\n";
 
     ControllerSpec sniffy = parse_controller_spec("sniffy-bug:evolved");
     time_runs(worlds, sim, sniffy, 3, temp);  // warm-up
