@@ -96,9 +96,7 @@ const std::string& one_of(const OptionSet& o, const std::string& name,
 }  // namespace
 
 SimOptions sim_options(const OptionSet& o) {
-  const std::string& gas_time = o.get<std::string>("gas_time");
-  if (gas_time != "hold" && gas_time != "linear")
-    throw Error("--gas-time must be hold or linear, not '" + gas_time + "'");
+  const std::string& gas_time = one_of(o, "gas_time", {"hold", "linear"});
   SimOptions s;
   s.agents = int(o.get<long long>("agents"));
   s.run_length = o.get<double>("run_length");

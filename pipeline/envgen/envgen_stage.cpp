@@ -62,7 +62,7 @@ void declare(OptionSet& o) {
   o.declare({"door_width", "door width range in metres (>= 0.8)", DoubleRange{0.8, 1.2}});
   o.declare({"wall_fraction",
              "share of each partition wall that stands: 1 = whole walls with a door; below 1 a "
-             "stub from one end, the rest open (AutoGDM's look)",
+             "spur from one end, the rest open (AutoGDM's look)",
              DoubleRange{1, 1}});
   o.declare(
       {"corridor_width", "office corridor width range in metres (>= 0.8)", DoubleRange{1.2, 1.8}});

@@ -135,7 +135,7 @@ class Builder {
     }
     // Openings and doors after all walls stand, so no later wall can cut one down.
     for (const Wall& wall : split_walls) {
-      if (p_.wall_fraction.min < 1 && open_stub(layout.grid, wall)) {
+      if (p_.wall_fraction.min < 1 && leave_spur(layout.grid, wall)) {
         ++layout.openings;
         continue;
       }
@@ -227,10 +227,10 @@ class Builder {
     return (along_y ? r.width() : r.height()) >= 2 * min_room_ + t_;
   }
 
-  // Leaves a stub of a drawn share of the wall at one end and opens the rest, unless a wall
-  // touches the part that would open (its end would then stand free next to the stub, maybe
+  // Leaves a spur of a drawn share of the wall at one end and opens the rest, unless a wall
+  // touches the part that would open (its end would then stand free next to the spur, maybe
   // closer than a passage). Tries a few draws; false: the wall keeps its door instead.
-  bool open_stub(OccupancyGrid& grid, const Wall& wall) {
+  bool leave_spur(OccupancyGrid& grid, const Wall& wall) {
     const Rect& w = wall.cells;
     int s0 = wall.along_y ? w.y0 : w.x0, s1 = wall.along_y ? w.y1 : w.x1;
     int passage = cells_for(kMinPassage, p_.cell);

@@ -17,7 +17,7 @@ struct LayoutParams {
   IntRange rooms{1, 5};
   double min_room = 2.0;
   DoubleRange door_width{0.8, 1.2};
-  // Share of each partition wall that stands. 1: the whole wall, with a door. Below 1: a stub from
+  // Share of each partition wall that stands. 1: the whole wall, with a door. Below 1: a spur from
   // one end and the rest open (AutoGDM's rooms: walls that end in the middle of the arena).
   DoubleRange wall_fraction{1, 1};
   DoubleRange corridor_width{1.2, 1.8};
@@ -36,7 +36,7 @@ struct Layout {
   OccupancyGrid grid;  // not yet reduced to its largest region
   int rooms = 0;
   int doors = 0;
-  int openings = 0;  // partition walls left as stubs
+  int openings = 0;  // partition walls left as spurs
   int boxes = 0;
   int short_walls = 0;
 };

@@ -158,7 +158,7 @@ TEST(Envgen, LargeEnvironment) {
 
 namespace autogdm {
 
-TEST(Envgen, WallFractionLeavesStubsWithOpeningsOfAPassageAtLeast) {
+TEST(Envgen, WallFractionLeavesSpursWithOpeningsOfAPassageAtLeast) {
   // Two rooms, no obstacles: the one partition wall stands for 30 % of its length, the rest open.
   for (int seed = 1; seed <= 10; ++seed) {
     test::TempDir dir;
@@ -173,7 +173,7 @@ TEST(Envgen, WallFractionLeavesStubsWithOpeningsOfAPassageAtLeast) {
     EXPECT_EQ(result["openings"], 1) << seed;
     EXPECT_EQ(result["doors"], 0) << seed;
     OccupancyGrid g = read_occupancy_png(dir / "e" / "occupancy.png");
-    // Interior 98 x 98 cells; the stub is 30 % of 98 cells long and one cell thick.
+    // Interior 98 x 98 cells; the spur is 30 % of 98 cells long and one cell thick.
     EXPECT_EQ(g.count_free(), 98 * 98 - 29) << seed;
     EXPECT_GE(narrowest_free_run(g), 8) << seed;
   }

@@ -93,7 +93,7 @@ TEST(ImageImport, BadImagesNameTheFile) {
 
 namespace autogdm {
 
-// An AutoGDM-style plan: a dark floor, light walls (a border and one wall stub), 140 px for 10 m.
+// An AutoGDM-style plan: a dark floor, light walls (a border and one wall spur), 140 px for 10 m.
 TEST(ImageImport, DarkFloorIsDetectedAndSizeGivesTheScale) {
   test::TempDir dir;
   cv::Mat plan(140, 140, CV_8UC1, cv::Scalar(0));
@@ -112,7 +112,7 @@ TEST(ImageImport, DarkFloorIsDetectedAndSizeGivesTheScale) {
   EXPECT_EQ(plan_auto.grid.width, 100);
   EXPECT_EQ(plan_auto.grid.height, 100);
   EXPECT_GT(double(plan_auto.grid.count_free()) / 1e4, 0.85);
-  // The stub survives: cells at x = 5 m in the top 4 m are solid.
+  // The spur survives: cells at x = 5 m in the top 4 m are solid.
   EXPECT_FALSE(plan_auto.grid.is_free(50, 80));
   // Forcing the light floor makes the walls the floor: a thin region, not the room.
   p.floor = "light";

@@ -36,7 +36,7 @@ void put(std::string& b, T v) {
   b.append(reinterpret_cast<const char*>(&v), sizeof v);
 }
 
-// A 2 x 2 m arena (-1 .. 1) of single-line walls with a stub at x = 0 from y = 0 to 1, a 20 x 20
+// A 2 x 2 m arena (-1 .. 1) of single-line walls with a spur at x = 0 from y = 0 to 1, a 20 x 20
 // gas grid, two frames: cell (i, j) of frame f holds 1000 (f + 1) + 20 i + j (1e-3 ppm).
 constexpr int kCells = 20;
 int gas_value(int f, int i, int j) {
@@ -140,7 +140,7 @@ TEST(SwarmulatorImport, WritesTheEnvironmentTheSimulatorReads) {
   EXPECT_NEAR(w0[g.index(3, 4, 0) * 3 + 1], -0.25, 1e-6);
   EXPECT_NEAR(w0[g.index(6, 6, 0) * 3], 0, 1e-9);
 
-  // Single-line walls close the cell beside them; the stub at x = 0 closes column 9 above y = 0.
+  // Single-line walls close the cell beside them; the spur at x = 0 closes column 9 above y = 0.
   OccupancyGrid occ = read_occupancy_png(dir / "env" / "occupancy.png");
   EXPECT_FALSE(occ.is_free(0, 10));
   EXPECT_FALSE(occ.is_free(19, 10));
