@@ -2,6 +2,7 @@
 // runs it, each against a case computed by hand from the code's logic.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "autogdm/formats/field_file.hpp"
@@ -26,6 +27,7 @@ SimOptions rules(const std::string& name,
   o.set_text("rules", name, OptionSource::kCommandLine);
   for (const auto& [k, v] : extra) o.set_text(k, v, OptionSource::kCommandLine);
   apply_rules(o);
+  world_options(o);  // checks --walls
   return sim_options(o);
 }
 
@@ -54,6 +56,13 @@ TEST(Rules, EachSetGivesItsValuesAndExplicitOptionsWin) {
   EXPECT_FALSE(old.crashed_visible);
   EXPECT_EQ(rules("swarmulator", {{"velocity_gain", "3"}}).velocity_gain, 3);
   EXPECT_NE(test::error_of([] { rules("swarmulatr"); }).find("swarmulator"), std::string::npos);
+  for (const char* option :
+       {"dynamics", "crash_check", "crashed_agents", "gas_sampling", "clock", "spawns", "walls"}) {
+    std::string message = test::error_of([&] { rules("swarmulator", {{option, "sometimes"}}); });
+    std::string dashed = option;
+    std::replace(dashed.begin(), dashed.end(), '_', '-');
+    EXPECT_NE(message.find("--" + dashed + " must be one of"), std::string::npos) << message;
+  }
   EXPECT_NE(test::error_of([] {
               rules("swarmulator", {{"spawn_min_gap", "0.5"}});
             }).find("could start crashed"),

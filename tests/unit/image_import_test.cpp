@@ -118,6 +118,8 @@ TEST(ImageImport, DarkFloorIsDetectedAndSizeGivesTheScale) {
   p.floor = "light";
   EXPECT_LT(double(import_floor_plan(p).grid.count_free()) / 1e4, 0.2);
   // A size that does not fit the pixels' aspect is refused, naming the file.
+  p.floor = "sideways";
+  EXPECT_TRUE(has(error_of([&] { import_floor_plan(p); }), "--floor must be auto, light or dark"));
   p.floor = "auto";
   p.height_m = 14;
   std::string message = error_of([&] { import_floor_plan(p); });

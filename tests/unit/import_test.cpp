@@ -274,6 +274,32 @@ TEST(SwarmulatorImport, AnExistingFolderIsKeptUnlessForced) {
   EXPECT_TRUE(fs::exists(dir / "env" / "gas.h5"));
 }
 
+TEST(SwarmulatorImport, DamagedLineWallsOrSpawnFilesAreNamedWhenLoaded) {
+  TempDir dir;
+  write_environment(dir / "src");
+  import_swarmulator(dir / "src", dir / "env", false);
+  auto refused = [&](const char* file, const std::string& text, const char* what) {
+    std::string keep = read_file_bytes(dir / "env" / file);
+    write_text(dir / "env" / file, text);
+    std::string message = error_of([&] { load_world(dir / "env", {}); });
+    EXPECT_TRUE(has(message, file)) << message;
+    EXPECT_TRUE(has(message, what)) << message;
+    write_text(dir / "env" / file, keep);
+  };
+  refused("line_walls.csv", "x0_m,y0_m,x1_m,y1_m\n0,0,1,abc\n", "line_walls.csv:2");
+  refused("line_walls.csv", "x0_m,y0_m,x1_m,y1_m\n0,0,1\n", "expected 4 numbers");
+  refused("line_walls.csv", "x0_m,y0_m,x1_m,y1_m\n0,0,1,1\n", "neither horizontal nor vertical");
+  refused("line_walls.csv", "x0_m,y0_m,x1_m,y1_m\n", "holds no wall segments");
+  refused("spawns.json", "{\"spawns\": [{\"x\": 1}]}", "not a spawn list");
+  refused("spawns.json", "{\"spawns\": []}", "holds no spawns");
+  refused("spawns.json", "{\"spawns\": [", "spawns.json");
+  // --walls lines on an environment without line walls says what is missing.
+  fs::remove(dir / "env" / "line_walls.csv");
+  WorldOptions lines;
+  lines.walls = "lines";
+  EXPECT_TRUE(has(error_of([&] { load_world(dir / "env", lines); }), "line_walls.csv: missing"));
+}
+
 // AutoGDM's rand_env_1 from ../shared (public data without a license, so not in the repository):
 // the import, and the paper's controller on it under the paper's rules, against the original
 // code's 30 runs (90 % success [77, 100], 0.23 crashed agents per run).
