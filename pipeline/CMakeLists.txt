@@ -42,9 +42,9 @@ target_link_libraries(autogdm_case PUBLIC autogdm_pipeline_core autogdm_openfoam
 add_executable(autogdm-case case/main.cpp)
 target_link_libraries(autogdm-case PRIVATE autogdm_case)
 
-add_library(autogdm_solve solve/solve_stage.cpp)
+add_library(autogdm_solve solve/solve_stage.cpp solve/convergence.cpp)
 target_include_directories(autogdm_solve PUBLIC solve)
-target_link_libraries(autogdm_solve PUBLIC autogdm_case autogdm_openfoam)
+target_link_libraries(autogdm_solve PUBLIC autogdm_case autogdm_openfoam PRIVATE autogdm_opencv)
 add_executable(autogdm-solve solve/main.cpp)
 target_link_libraries(autogdm-solve PRIVATE autogdm_solve)
 

@@ -7,13 +7,16 @@
 #include <fstream>
 #include <regex>
 #include <sstream>
+#include <thread>
 
 #include "autogdm/formats/atomic_file.hpp"
 #include "autogdm/formats/error.hpp"
+#include "autogdm/formats/field_file.hpp"
 #include "autogdm/formats/number_format.hpp"
 #include "autogdm/formats/occupancy_image.hpp"
 #include "autogdm/pipeline/version.hpp"
 #include "case_stage.hpp"
+#include "convergence.hpp"
 #include "foam_fields.hpp"
 #include "process.hpp"
 
@@ -65,15 +68,42 @@ namespace {
 
 void declare(OptionSet& o) {
   o.declare({"dir", "environment folder holding case/", std::string(), true, true, false});
-  o.declare({"np", "processes (decomposePar + mpirun -np N + reconstructPar when > 1)", 1LL});
+  o.declare({"np",
+             "processes (decomposePar + mpirun -np N + reconstructPar when > 1); 0 = one per core",
+             0LL});
   o.declare({"solver", "simpleFoam (steady, default) or pimpleFoam (time-resolved)",
              std::string("simpleFoam")});
-  o.declare({"iterations", "simpleFoam: most iterations", 600LL});
+  o.declare({"iterations", "simpleFoam: most iterations (then recorded capped)", 1000LL});
+  o.declare({"check_every", "simpleFoam: iterations between convergence checks (U written)", 25LL});
+  o.declare(
+      {"field_window", "simpleFoam: the field change is measured over this many iterations", 50LL});
+  o.declare({"field_tolerance",
+             "simpleFoam: converged when the relative RMS change of the exported wind over "
+             "--field-window stays below this (two checks in a row) and the gated residuals "
+             "(p, Ux, Uy, k, epsilon) are below --residual",
+             0.005});
+  o.declare({"unsteady_after",
+             "simpleFoam: from this iteration on, a field change that stops shrinking (above 0.7 x "
+             "its value 100 iterations before, two checks in a row) marks the flow unsteady",
+             150LL});
+  o.declare({"unsteady",
+             "simpleFoam, unsteady flow: average (the mean field over "
+             "--average-iterations) or stop (keep the last field)",
+             std::string("average")});
+  o.declare({"average_iterations", "simpleFoam: iterations averaged for an unsteady flow", 150LL});
+  o.declare({"initial_field", "simpleFoam: uniform (the case's 0/) or potential (potentialFoam)",
+             std::string("uniform")});
+  o.declare({"relax_u", "simpleFoam (SIMPLEC): under-relaxation of U", 0.9});
+  o.declare({"relax_turbulence", "simpleFoam (SIMPLEC): under-relaxation of k and epsilon", 0.7});
+  o.declare({"p_rel_tol", "relative tolerance of the GAMG pressure solve per iteration", 0.05});
   o.declare({"convection",
              "momentum convection scheme: upwind (first order; converges in these room flows) or "
              "linearUpwind (second order; often stalls above 1e-3 at the default mesh)",
              std::string("upwind")});
-  o.declare({"residual", "simpleFoam: converged when every initial residual is below this", 1e-3});
+  o.declare({"residual",
+             "simpleFoam: gate for the initial residuals of p, Ux, Uy, k and epsilon (Uz is "
+             "reported, not a gate); case/ as written by the case stage stops on all of them",
+             1e-3});
   o.declare({"end_time", "pimpleFoam: simulated seconds", 10.0});
   o.declare({"wind_dt", "pimpleFoam: seconds between exported wind frames", 1.0});
   o.declare({"delta_t", "pimpleFoam: first time step in seconds", 0.01});
@@ -94,7 +124,28 @@ void resolve(OptionSet& o) {
   if (solver != "simpleFoam" && solver != "pimpleFoam") {
     throw Error("--solver must be simpleFoam or pimpleFoam, not '" + solver + "'");
   }
-  if (o.get<long long>("np") < 1) throw Error("--np must be at least 1");
+  if (o.get<long long>("np") < 0) throw Error("--np must be 0 (one per core) or more");
+  const std::string& unsteady = o.get<std::string>("unsteady");
+  if (unsteady != "average" && unsteady != "stop")
+    throw Error("--unsteady must be average or stop, not '" + unsteady + "'");
+  const std::string& init = o.get<std::string>("initial_field");
+  if (init != "uniform" && init != "potential")
+    throw Error("--initial-field must be uniform or potential, not '" + init + "'");
+  long long every = o.get<long long>("check_every"), window = o.get<long long>("field_window");
+  if (every < 1) throw Error("--check-every must be at least 1");
+  if (window < every || window % every != 0)
+    throw Error("--field-window must be a multiple of --check-every");
+  if (o.get<long long>("iterations") < 1) throw Error("--iterations must be at least 1");
+  if (!(o.get<double>("field_tolerance") > 0)) throw Error("--field-tolerance must be positive");
+  if (!(o.get<double>("residual") > 0)) throw Error("--residual must be positive");
+  if (o.get<long long>("average_iterations") < every)
+    throw Error("--average-iterations must be at least --check-every");
+  for (const char* r : {"relax_u", "relax_turbulence"}) {
+    double v = o.get<double>(r);
+    if (!(v > 0 && v <= 1)) throw Error(std::string("--") + r + " must be within (0, 1]");
+  }
+  double tol = o.get<double>("p_rel_tol");
+  if (!(tol >= 0 && tol < 1)) throw Error("--p-rel-tol must be within [0, 1)");
   const std::string& convection = o.get<std::string>("convection");
   if (convection != "upwind" && convection != "linearUpwind") {
     throw Error("--convection must be upwind or linearUpwind, not '" + convection + "'");
@@ -132,10 +183,10 @@ struct Runner {
 
   // Runs one OpenFOAM step; throws a StepFailure (as an Error with the kind in front) on failure.
   std::string run(const std::string& name, std::vector<std::string> args,
-                  const std::string& kind_on_fail) {
+                  const std::string& kind_on_fail, const std::function<void()>& poll = {}) {
     fs::path log_path = logs / (name + ".log");
     fs::remove(log_path);
-    ProcessResult r = run_process(args, case_dir, log_path, budget, foam_env());
+    ProcessResult r = run_process(args, case_dir, log_path, budget, foam_env(), poll);
     std::string text = read_file_bytes(log_path);
     steps.push_back(
         {{"step", name}, {"seconds", r.seconds}, {"exit_code", r.exit_code}, {"signal", r.signal}});
@@ -294,8 +345,8 @@ Json find_wall(const fs::path& dir, const std::string& name) {
   return nullptr;
 }
 
-Json export_wind(const fs::path& dir, const fs::path& case_dir, const OptionSet& o, Runner& runner,
-                 const Json& boundaries, Log& log) {
+// The export grid, its occupancy (outlet cells marked) and the provenance of wind.h5.
+FieldMetadata wind_metadata(const fs::path& dir, const OptionSet& o, const Json& boundaries) {
   OccupancyGrid plan;
   double height = 0;
   Grid3 g = export_grid(dir, o, plan, height);
@@ -313,38 +364,163 @@ Json export_wind(const fs::path& dir, const fs::path& case_dir, const OptionSet&
       {"solver",
        {{"name", "OpenFOAM"}, {"version", "v1912"}, {"application", o.get<std::string>("solver")}}},
       {"tool", {{"name", "autogdm"}, {"version", kAutogdmVersion}}}};
-  std::vector<std::string> times = time_folders(case_dir);
-  if (o.get<std::string>("solver") == "simpleFoam" || o.get<bool>("export_only"))
-    times = {latest_time(case_dir)};
-  if (times.empty()) throw Error(case_dir.string() + ": no solution time folder to export");
-  std::string last = times.back();
-  runner.run("writeCellCentres", {"postProcess", "-func", "writeCellCentres", "-time", last},
-             "failed");
-  runner.run("writeCellVolumes", {"postProcess", "-func", "writeCellVolumes", "-time", last},
-             "failed");
-  auto centres = read_foam_vectors(case_dir / last / "C");
-  auto volumes = read_foam_scalars(case_dir / last / "V", centres.size());
+  return meta;
+}
+
+struct WindFrame {
+  double time = 0;
+  std::vector<float> values;
+};
+
+// Writes wind.h5 (and wind.xdmf) from frames on the export grid.
+Json write_wind(const fs::path& dir, const FieldMetadata& meta,
+                const std::vector<WindFrame>& frames, size_t cfd_cells, Log& log) {
+  const Grid3& g = meta.grid;
   FieldWriter writer(dir / "wind.h5", meta);
   double max_speed = 0;
-  for (const std::string& t : times) {
-    auto velocity = read_foam_vectors(case_dir / t / "U", centres.size());
-    if (velocity.size() != centres.size()) {
-      throw Error((case_dir / t / "U").string() + ": " + std::to_string(velocity.size()) +
-                  " values for " + std::to_string(centres.size()) + " cells");
-    }
-    std::vector<float> frame = resample_to_grid(g, meta.occupancy, centres, volumes, velocity);
+  for (const WindFrame& f : frames) {
     for (size_t c = 0; c < g.cells(); ++c) {
-      max_speed = std::max(max_speed, std::hypot(double(frame[3 * c]), double(frame[3 * c + 1]),
-                                                 double(frame[3 * c + 2])));
+      max_speed =
+          std::max(max_speed, std::hypot(double(f.values[3 * c]), double(f.values[3 * c + 1]),
+                                         double(f.values[3 * c + 2])));
     }
-    writer.append_frame(times.size() == 1 ? 0.0 : std::stod(t), frame);
+    writer.append_frame(f.time, f.values);
   }
   writer.finish();
   log.info("wind.h5: " + std::to_string(g.nx) + " x " + std::to_string(g.ny) + " x " +
            std::to_string(g.nz) + " cells of " + format_number(g.cell) + " m from " +
-           std::to_string(centres.size()) + " CFD cells, " + std::to_string(times.size()) +
+           std::to_string(cfd_cells) + " CFD cells, " + std::to_string(frames.size()) +
            " frame(s), largest speed " + format_significant(max_speed, 3) + " m/s");
-  return {{"cfd_cells", centres.size()}, {"frames", times.size()}, {"max_speed", max_speed}};
+  return {{"cfd_cells", cfd_cells}, {"frames", frames.size()}, {"max_speed", max_speed}};
+}
+
+// Cell centres and volumes of a case's mesh, from postProcess at `time`.
+struct CellGeometry {
+  std::vector<std::array<double, 3>> centres;
+  std::vector<double> volumes;
+};
+
+CellGeometry cell_geometry(const fs::path& case_dir, const std::string& time, Runner& runner) {
+  runner.run("writeCellCentres", {"postProcess", "-func", "writeCellCentres", "-time", time},
+             "failed");
+  runner.run("writeCellVolumes", {"postProcess", "-func", "writeCellVolumes", "-time", time},
+             "failed");
+  CellGeometry geo;
+  geo.centres = read_foam_vectors(case_dir / time / "C");
+  geo.volumes = read_foam_scalars(case_dir / time / "V", geo.centres.size());
+  return geo;
+}
+
+std::vector<std::array<double, 3>> read_velocity(const fs::path& file, size_t cells) {
+  auto velocity = read_foam_vectors(file, cells);
+  if (velocity.size() != cells) {
+    throw Error(file.string() + ": " + std::to_string(velocity.size()) + " values for " +
+                std::to_string(cells) + " cells");
+  }
+  return velocity;
+}
+
+// Export of a finished case (the user's own, or a pimpleFoam run): every time folder of a
+// transient solve, the last one of a steady one.
+Json export_case(const fs::path& dir, const fs::path& case_dir, const OptionSet& o, Runner& runner,
+                 const Json& boundaries, Log& log) {
+  FieldMetadata meta = wind_metadata(dir, o, boundaries);
+  std::vector<std::string> times = time_folders(case_dir);
+  if (o.get<std::string>("solver") == "simpleFoam" || o.get<bool>("export_only"))
+    times = {latest_time(case_dir)};
+  if (times.empty()) throw Error(case_dir.string() + ": no solution time folder to export");
+  CellGeometry geo = cell_geometry(case_dir, times.back(), runner);
+  std::vector<WindFrame> frames;
+  for (const std::string& t : times) {
+    auto velocity = read_velocity(case_dir / t / "U", geo.centres.size());
+    frames.push_back(
+        {times.size() == 1 ? 0.0 : std::stod(t),
+         resample_to_grid(meta.grid, meta.occupancy, geo.centres, geo.volumes, velocity)});
+  }
+  return write_wind(dir, meta, frames, geo.centres.size(), log);
+}
+
+// Watches a running simpleFoam: reads each U it writes (decomposed or not), resamples it on the
+// export grid and feeds the convergence monitor; asks the solver to stop once the monitor is
+// satisfied.
+struct SolveWatch {
+  fs::path case_dir, log_path;
+  const FieldMetadata& meta;
+  const CellGeometry& geo;
+  int processors = 1;
+  std::vector<std::vector<long long>> addressing;  // per processor: local cell -> global cell
+  ConvergenceMonitor& monitor;
+  ResidualLog residuals;
+  int last_read = 0;
+  bool stop_requested = false;
+
+  std::vector<std::array<double, 3>> velocity_at(const std::string& time) const {
+    size_t cells = geo.centres.size();
+    if (processors <= 1) return read_velocity(case_dir / time / "U", cells);
+    std::vector<std::array<double, 3>> global(cells);
+    for (int p = 0; p < processors; ++p) {
+      const auto& map = addressing[size_t(p)];
+      auto local =
+          read_velocity(case_dir / ("processor" + std::to_string(p)) / time / "U", map.size());
+      for (size_t c = 0; c < map.size(); ++c) {
+        if (size_t(map[c]) >= cells)
+          throw Error("cellProcAddressing of processor" + std::to_string(p) + " names cell " +
+                      std::to_string(map[c]) + " of " + std::to_string(cells));
+        global[size_t(map[c])] = local[c];
+      }
+    }
+    return global;
+  }
+
+  void scan(bool finished) {
+    residuals.update(read_file_bytes(log_path), finished);
+    fs::path times_dir = processors > 1 ? case_dir / "processor0" : case_dir;
+    if (!fs::exists(times_dir)) return;
+    std::vector<int> ready;
+    for (const std::string& t : time_folders(times_dir)) {
+      char* end = nullptr;
+      long v = std::strtol(t.c_str(), &end, 10);
+      if (*end != '\0' || v <= last_read || v > residuals.last_complete()) continue;
+      ready.push_back(int(v));
+    }
+    std::sort(ready.begin(), ready.end());
+    for (int t : ready) {
+      std::vector<std::array<double, 3>> velocity;
+      try {
+        velocity = velocity_at(std::to_string(t));
+      } catch (const Error&) {
+        if (!finished) continue;  // purged before it was read, or half there: the next one
+        throw;
+      }
+      last_read = t;
+      bool stop = monitor.add(
+          t, resample_to_grid(meta.grid, meta.occupancy, geo.centres, geo.volumes, velocity),
+          residuals.at(t));
+      if (stop && !stop_requested && !finished) {
+        write_file_atomic(case_dir / "autogdm.stop", "stop requested by autogdm solve\n");
+        stop_requested = true;
+      }
+    }
+  }
+};
+
+ConvergenceSettings convergence_settings(const OptionSet& o) {
+  ConvergenceSettings c;
+  c.check_every = int(o.get<long long>("check_every"));
+  c.window = int(o.get<long long>("field_window"));
+  c.field_tolerance = o.get<double>("field_tolerance");
+  c.residual = o.get<double>("residual");
+  c.max_iterations = int(o.get<long long>("iterations"));
+  c.unsteady_after = int(o.get<long long>("unsteady_after"));
+  c.average_iterations = int(o.get<long long>("average_iterations"));
+  c.average_unsteady = o.get<std::string>("unsteady") == "average";
+  return c;
+}
+
+int processors(const OptionSet& o) {
+  long long np = o.get<long long>("np");
+  if (np > 0) return int(np);
+  return int(std::max(1u, std::thread::hardware_concurrency()));
 }
 
 Json run(const fs::path& dir, const OptionSet& o, Log& log) {
@@ -365,7 +541,7 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
     Runner runner{case_dir, logs, budget, log};
     Json boundaries = fs::exists(dir / "boundaries.json") ? read_json_file(dir / "boundaries.json")
                                                           : Json::object();
-    Json result = export_wind(dir, case_dir, o, runner, boundaries, log);
+    Json result = export_case(dir, case_dir, o, runner, boundaries, log);
     status["attempts"].push_back({{"outcome", "exported"}, {"steps", runner.steps}});
     write_status("exported");
     return result;
@@ -379,6 +555,8 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
   case_options.set("dir", dir.string(), OptionSource::kCommandLine);
   case_options.apply_record(case_record);
   long long attempts = o.get<long long>("attempts");
+  bool steady = o.get<std::string>("solver") == "simpleFoam";
+  int np = processors(o);
   std::string last_reason;
   for (int attempt = 0; attempt < attempts; ++attempt) {
     // The solve works on its own copy, cfd/, so case/ stays as the case stage wrote it (and as a
@@ -395,7 +573,13 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
     spec.write_interval = o.get<double>("wind_dt");
     spec.delta_t = o.get<double>("delta_t");
     spec.max_courant = o.get<bool>("adjust_time_step") ? o.get<double>("max_courant") : 1e9;
-    spec.processors = int(o.get<long long>("np"));
+    spec.processors = np;
+    spec.monitor_every = steady ? int(o.get<long long>("check_every")) : 0;
+    spec.relax_u = o.get<double>("relax_u");
+    spec.relax_turbulence = o.get<double>("relax_turbulence");
+    spec.p_rel_tol = o.get<double>("p_rel_tol");
+    bool potential = o.get<std::string>("initial_field") == "potential";
+    spec.potential_init = potential;
     fs::remove_all(work);
     if (attempt == 0) {
       fs::copy(case_dir, work, fs::copy_options::recursive);
@@ -412,9 +596,11 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
     Json record = {{"attempt", attempt + 1},
                    {"inlet", spec.inlet},
                    {"outlet", spec.outlet},
-                   {"inlet_speed", spec.inlet_speed}};
+                   {"inlet_speed", spec.inlet_speed},
+                   {"processors", np}};
     log.info("attempt " + std::to_string(attempt + 1) + " of " + std::to_string(attempts) +
-             ": inlet " + spec.inlet + ", outlet " + spec.outlet);
+             ": inlet " + spec.inlet + ", outlet " + spec.outlet + ", " + std::to_string(np) +
+             " process(es)");
     Runner runner{work, logs, budget, log};
     try {
       runner.run("blockMesh", {"blockMesh"}, "mesh_failed");
@@ -428,25 +614,52 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
       std::smatch cells;
       std::regex_search(check, cells, std::regex("cells:\\s+([0-9]+)"));
       record["cfd_cells"] = cells.size() > 1 ? std::stoll(cells[1].str()) : 0;
-      std::string solver_log;
-      if (spec.processors > 1) {
+      FieldMetadata meta = wind_metadata(dir, o, choice.boundaries);
+      // The mesh's cell centres and volumes, once, for the watcher and the export; moved out of
+      // 0/ so that the solver and decomposePar do not carry them.
+      CellGeometry geo = cell_geometry(work, "0", runner);
+      for (const char* f : {"C", "Cx", "Cy", "Cz", "V"}) fs::remove(work / "0" / f);
+      if (potential) runner.run("potentialFoam", {"potentialFoam"}, "failed");
+      std::vector<std::vector<long long>> addressing;
+      if (np > 1) {
         runner.run("decomposePar", {"decomposePar", "-force"}, "failed");
-        solver_log = runner.run(
-            spec.solver,
-            {"mpirun", "-np", std::to_string(spec.processors), spec.solver, "-parallel"}, "failed");
-        runner.run("reconstructPar",
-                   {"reconstructPar", spec.solver == "simpleFoam" ? "-latestTime" : "-newTimes"},
-                   "failed");
-      } else {
-        solver_log = runner.run(spec.solver, {spec.solver}, "failed");
+        for (int p = 0; p < np; ++p) {
+          addressing.push_back(read_foam_labels(work / ("processor" + std::to_string(p)) /
+                                                "constant" / "polyMesh" / "cellProcAddressing"));
+        }
       }
+      std::vector<std::string> solver_args = {spec.solver};
+      if (np > 1) {
+        solver_args = {"mpirun", "-np", std::to_string(np), spec.solver, "-parallel"};
+      }
+      std::vector<uint8_t> free_mask(meta.grid.cells());
+      for (size_t c = 0; c < free_mask.size(); ++c) free_mask[c] = meta.occupancy[c] != kCellSolid;
+      ConvergenceMonitor monitor(convergence_settings(o), std::move(free_mask));
+      SolveWatch watch{
+          work, logs / (spec.solver + ".log"), meta, geo, np, addressing, monitor, {}, 0, false};
+      std::function<void()> poll;
+      if (steady) poll = [&] { watch.scan(false); };
+      std::string solver_log = runner.run(spec.solver, solver_args, "failed", poll);
       Residuals residuals = parse_residuals(solver_log);
       record["iterations"] = residuals.iterations;
       record["final_residual"] = residuals.last_max;
-      record["converged"] = residuals.converged;
       if (residuals.last_max > 1e2) {
         throw StepFailure{"diverged", spec.solver + " diverged: residuals grew to " +
                                           format_significant(residuals.last_max, 3)};
+      }
+      std::string state = "transient";
+      if (steady) {
+        watch.scan(true);
+        monitor.finish();
+        state = monitor.state();
+        Json convergence = monitor.to_json();
+        record["convergence"] = convergence;
+        record["converged"] = state == "converged";
+        plot_convergence(dir / "convergence.png", convergence);
+      }
+      if (np > 1) {
+        runner.run("reconstructPar", {"reconstructPar", steady ? "-latestTime" : "-newTimes"},
+                   "failed");
       }
       std::string last = latest_time(work);
       std::string in = runner.run(
@@ -462,7 +675,17 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
       record["inlet_flow_m3_per_s"] = q_in;
       record["outlet_flow_m3_per_s"] = q_out;
       record["mean_inlet_normal_speed"] = area > 0 ? -q_in / area : 0;
-      Json exported = export_wind(dir, work, o, runner, choice.boundaries, log);
+      std::vector<WindFrame> frames;
+      if (steady) {
+        frames.push_back({0.0, monitor.result()});
+      } else {
+        for (const std::string& t : time_folders(work)) {
+          frames.push_back(
+              {std::stod(t), resample_to_grid(meta.grid, meta.occupancy, geo.centres, geo.volumes,
+                                              read_velocity(work / t / "U", geo.centres.size()))});
+        }
+      }
+      Json exported = write_wind(dir, meta, frames, geo.centres.size(), log);
       double max_speed = exported["max_speed"].get<double>();
       if (!std::isfinite(max_speed) || max_speed > 20 * spec.inlet_speed) {
         fs::remove(dir / "wind.h5");
@@ -471,18 +694,34 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
                                           " m/s, far above the inlet speed " +
                                           format_number(spec.inlet_speed) + " m/s"};
       }
-      record["outcome"] = "solved";
+      record["outcome"] = state;
       record["steps"] = runner.steps;
       record["export"] = exported;
       status["attempts"].push_back(record);
-      write_status("solved");
-      log.info("flow in " + format_significant(-q_in, 4) + " m^3/s, out " +
-               format_significant(q_out, 4) + " m^3/s; mean inlet speed " +
-               format_significant(record["mean_inlet_normal_speed"].get<double>(), 4) + " m/s; " +
-               std::to_string(residuals.iterations) + " iterations" +
-               (residuals.converged ? " (converged)" : " (stopped at --iterations)"));
+      write_status(state);
+      std::string verdict =
+          state == "converged" ? " (converged)"
+          : state == "unsteady"
+              ? " (unsteady: " + record["convergence"]["unsteady"]["action"].get<std::string>() +
+                    ")"
+          : state == "capped" ? " (capped: stopped at --iterations unconverged)"
+                              : "";
+      std::string message = "flow in " + format_significant(-q_in, 4) + " m^3/s, out " +
+                            format_significant(q_out, 4) + " m^3/s; mean inlet speed " +
+                            format_significant(record["mean_inlet_normal_speed"].get<double>(), 4) +
+                            " m/s; " + std::to_string(residuals.iterations) + " iterations" +
+                            verdict;
+      if (state == "capped") {
+        log.warn(message);
+      } else {
+        log.info(message);
+      }
       Json result = record;
       result.erase("steps");
+      if (result.contains("convergence")) {
+        result["convergence"].erase("history");
+        result["convergence"].erase("settings");
+      }
       return result;
     } catch (const StepFailure& failure) {
       record["outcome"] = failure.kind;

@@ -2,6 +2,7 @@
 
 #include <cctype>
 #include <charconv>
+#include <cmath>
 #include <string>
 
 #include "autogdm/formats/atomic_file.hpp"
@@ -46,6 +47,15 @@ class Cursor {
     throw Error(path_.string() + ": " + what + " at byte " + std::to_string(p_));
   }
   size_t position() const { return p_; }
+  void seek(size_t at) { p_ = at; }
+  void skip_comments() {
+    for (;;) {
+      while (p_ < t_.size() && std::isspace(static_cast<unsigned char>(t_[p_]))) ++p_;
+      if (t_.compare(p_, 2, "//") != 0) return;
+      size_t eol = t_.find('\n', p_);
+      p_ = eol == std::string::npos ? t_.size() : eol + 1;
+    }
+  }
 
  private:
   const std::string& t_;
@@ -81,6 +91,27 @@ std::vector<std::array<double, N>> read_field(const std::filesystem::path& path,
 std::vector<std::array<double, 3>> read_foam_vectors(const std::filesystem::path& path,
                                                      size_t cells) {
   return read_field<3>(path, cells);
+}
+
+std::vector<long long> read_foam_labels(const std::filesystem::path& path) {
+  std::string text = read_file_bytes(path);
+  Cursor c(text, path);
+  size_t header = text.find("FoamFile");
+  if (header != std::string::npos) {
+    size_t end = text.find('}', header);
+    if (end == std::string::npos) c.fail("unterminated FoamFile header");
+    c.seek(end + 1);
+  }
+  c.skip_comments();
+  double count = c.number();
+  if (count < 0 || count > 1e9) c.fail("implausible list length");
+  std::vector<long long> out(static_cast<size_t>(count));
+  for (auto& v : out) {
+    double x = c.number();
+    if (x < 0 || x != std::floor(x)) c.fail("expected a cell label");
+    v = static_cast<long long>(x);
+  }
+  return out;
 }
 
 std::vector<double> read_foam_scalars(const std::filesystem::path& path, size_t cells) {

@@ -11,5 +11,7 @@ namespace autogdm {
 std::vector<std::array<double, 3>> read_foam_vectors(const std::filesystem::path& path,
                                                      size_t cells = 0);
 std::vector<double> read_foam_scalars(const std::filesystem::path& path, size_t cells = 0);
+// A labelList file such as processorN/constant/polyMesh/cellProcAddressing.
+std::vector<long long> read_foam_labels(const std::filesystem::path& path);
 
 }  // namespace autogdm

@@ -155,18 +155,27 @@ void write_solver_dictionaries(const FoamCaseSpec& s) {
   c += "application     " + s.solver +
        ";\nstartFrom       latestTime;\nstartTime       0;\nstopAt          endTime;\n";
   if (steady) {
+    int interval = s.monitor_every > 0 ? s.monitor_every : s.iterations;
     c += "endTime         " + std::to_string(s.iterations) +
          ";\ndeltaT          1;\nwriteControl    timeStep;\n"
          "writeInterval   " +
-         std::to_string(s.iterations) + ";\n";
+         std::to_string(interval) + ";\n";
   } else {
     c += "endTime         " + n(s.end_time) + ";\ndeltaT          " + n(s.delta_t) +
          ";\nwriteControl    adjustableRunTime;\nwriteInterval   " + n(s.write_interval) +
          ";\nadjustTimeStep  yes;\nmaxCo           " + n(s.max_courant) + ";\nmaxDeltaT       1;\n";
   }
-  c += "purgeWrite      0;\nwriteFormat     ascii;\nwritePrecision  8;\nwriteCompression "
+  bool monitored = steady && s.monitor_every > 0;
+  // Watched: keep the last few writes (the watcher reads each as it appears).
+  c += std::string("purgeWrite      ") + (monitored ? "4" : "0") +
+       ";\nwriteFormat     ascii;\nwritePrecision  8;\nwriteCompression "
        "off;\ntimeFormat      general;\n"
        "timePrecision   8;\nrunTimeModifiable false;\n";
+  if (monitored) {
+    c += "\nfunctions\n{\n    autogdmStop\n    {\n        type    abort;\n"
+         "        libs    (\"libutilityFunctionObjects.so\");\n        file    \"<case>/" +
+         s.stop_file + "\";\n        action  noWriteNow;\n    }\n}\n";
+  }
   put(sys / "controlDict", c);
 
   std::string schemes = header("dictionary", "fvSchemes", "system");
@@ -188,19 +197,25 @@ void write_solver_dictionaries(const FoamCaseSpec& s) {
 
   std::string solution = header("dictionary", "fvSolution", "system");
   solution +=
-      "solvers\n{\n    p { solver GAMG; smoother GaussSeidel; tolerance 1e-7; relTol 0.05; }\n"
+      "solvers\n{\n    p { solver GAMG; smoother GaussSeidel; tolerance 1e-7; relTol " +
+      n(s.p_rel_tol) +
+      "; }\n"
       "    pFinal { $p; relTol 0; }\n"
       "    \"(U|k|epsilon)\" { solver smoothSolver; smoother symGaussSeidel; tolerance 1e-7; "
       "relTol 0.1; }\n"
-      "    \"(U|k|epsilon)Final\" { $U; relTol 0; }\n}\n";
+      "    \"(U|k|epsilon)Final\" { $U; relTol 0; }\n";
+  if (s.potential_init)
+    solution += "    Phi { solver GAMG; smoother DIC; tolerance 1e-6; relTol 0.01; }\n";
+  solution += "}\n";
+  if (s.potential_init) solution += "potentialFlow\n{\n    nNonOrthogonalCorrectors 2;\n}\n";
   if (steady) {
-    solution +=
-        "SIMPLE\n{\n    nNonOrthogonalCorrectors 0;\n    consistent yes;\n    residualControl\n    "
-        "{\n"
-        "        p " +
-        n(s.residual) + ";\n        U " + n(s.residual) + ";\n        \"(k|epsilon)\" " +
-        n(s.residual) + ";\n    }\n}\n";
-    solution += "relaxationFactors\n{\n    equations { U 0.9; \".*\" 0.7; }\n}\n";
+    solution += "SIMPLE\n{\n    nNonOrthogonalCorrectors 0;\n    consistent yes;\n";
+    if (!monitored) {
+      solution += "    residualControl\n    {\n        p " + n(s.residual) + ";\n        U " +
+                  n(s.residual) + ";\n        \"(k|epsilon)\" " + n(s.residual) + ";\n    }\n";
+    }
+    solution += "}\nrelaxationFactors\n{\n    equations { U " + n(s.relax_u) + "; \".*\" " +
+                n(s.relax_turbulence) + "; }\n}\n";
   } else {
     solution +=
         "PIMPLE\n{\n    nOuterCorrectors 1;\n    nCorrectors 2;\n    nNonOrthogonalCorrectors "

@@ -27,6 +27,14 @@ struct FoamCaseSpec {
   std::string convection = "upwind";  // momentum convection: upwind or linearUpwind
   int iterations = 400;               // simpleFoam
   double residual = 1e-3;             // simpleFoam: stop when all initial residuals are below
+  // simpleFoam watched from outside (autogdm solve): write U every `monitor_every` iterations,
+  // no residualControl, and stop at once (without writing) when the file `stop_file` appears in
+  // the case folder. 0 = a plain case stopping on its residuals (as the case stage writes it).
+  int monitor_every = 0;
+  std::string stop_file = "autogdm.stop";
+  double relax_u = 0.9, relax_turbulence = 0.7;  // SIMPLEC under-relaxation
+  double p_rel_tol = 0.05;                       // GAMG relative tolerance of p
+  bool potential_init = false;                   // fvSolution gets potentialFoam's dictionaries
   double end_time = 10, delta_t = 0.01, write_interval = 1, max_courant = 5;  // pimpleFoam
   int processors = 1;
 };

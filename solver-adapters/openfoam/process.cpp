@@ -16,7 +16,8 @@ namespace autogdm {
 
 ProcessResult run_process(const std::vector<std::string>& args, const std::filesystem::path& cwd,
                           const std::filesystem::path& log, double timeout_s,
-                          const std::map<std::string, std::string>& env) {
+                          const std::map<std::string, std::string>& env,
+                          const std::function<void()>& poll) {
   std::filesystem::create_directories(log.parent_path());
   int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
   if (fd < 0) throw Error(log.string() + ": cannot open log: " + std::strerror(errno));
@@ -47,7 +48,7 @@ ProcessResult run_process(const std::vector<std::string>& args, const std::files
   ::close(fd);
   ::setpgid(pid, pid);
   ProcessResult result;
-  for (;;) {
+  for (int tick = 1;; ++tick) {
     int status = 0;
     pid_t done = ::waitpid(pid, &status, WNOHANG);
     if (done == pid) {
@@ -63,6 +64,15 @@ ProcessResult run_process(const std::vector<std::string>& args, const std::files
       result.timed_out = true;
       result.signal = SIGKILL;
       break;
+    }
+    if (poll && tick % 5 == 0) {
+      try {
+        poll();
+      } catch (...) {
+        ::kill(-pid, SIGKILL);
+        ::waitpid(pid, &status, 0);
+        throw;
+      }
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }

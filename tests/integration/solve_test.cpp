@@ -110,7 +110,7 @@ TEST(Solve, SteadyFlowBalancesAndMatchesTheInlet) {
       {{"inlet", "wall_3"}, {"outlet", "wall_1"}, {"inlet_speed", "0.8"}});
   run(solve_stage(), dir.path(), {{"residual", "3e-4"}});
   Json status = read_json_file(dir / "status.json");
-  EXPECT_EQ(status["outcome"], "solved");
+  EXPECT_EQ(status["outcome"], "converged");
   const Json& a = status["attempts"].back();
   double q_in = a["inlet_flow_m3_per_s"], q_out = a["outlet_flow_m3_per_s"];
   EXPECT_LT(q_in, 0) << "the inlet must blow into the domain";

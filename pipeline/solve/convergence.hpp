@@ -1,0 +1,108 @@
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "autogdm/formats/json_file.hpp"
+
+namespace autogdm {
+
+// When a steady solve may stop, judged on what the rest of the pipeline uses: the exported wind.
+//
+// Every `check_every` iterations the solver writes U; it is resampled on the export grid and
+// compared with the field `window` iterations before: the field change is the relative RMS
+//   change = sqrt( sum_free |u_n - u_{n-window}|^2 / sum_free |u_n|^2 ).
+// Converged: the change is below `field_tolerance` at two checks in a row and the initial
+// residuals of the gated fields (p, Ux, Uy, k, epsilon; Uz is reported, not a gate: the vertical
+// velocity of these 2.5-D rooms is tiny and its normalised residual says little) are below
+// `residual`.
+// Unsteady: from `unsteady_after` iterations on, a change that does not shrink (now above
+// `decay` x its value 100 iterations before) at two checks in a row, while above the tolerance.
+// The field is then averaged over the next `average_iterations` iterations (one snapshot per
+// check) and that mean is the result.
+// Capped: the solver reached its last iteration with neither; the last field is the result.
+struct ConvergenceSettings {
+  int check_every = 25;
+  int window = 50;
+  double field_tolerance = 0.005;
+  double residual = 1e-3;
+  int max_iterations = 1000;
+  int unsteady_after = 150;
+  double decay = 0.7;
+  int average_iterations = 150;
+  bool average_unsteady = true;  // false: stop at the verdict, keep the last field
+};
+
+// The gated fields, in report order; Uz is reported alongside.
+const std::vector<std::string>& gated_residual_fields();
+
+class ConvergenceMonitor {
+ public:
+  ConvergenceMonitor(const ConvergenceSettings& settings, std::vector<uint8_t> free_mask);
+
+  // One written field (export grid, 3 floats per cell) at `iteration` with that iteration's
+  // initial residuals. Returns true when the solve may stop (converged or averaged).
+  bool add(int iteration, std::vector<float> frame, const std::map<std::string, double>& residuals);
+  // The solver ended by itself (at its last iteration): settles the verdict.
+  void finish();
+
+  // running, converged, averaging, unsteady or capped.
+  const std::string& state() const { return state_; }
+  bool done() const { return state_ == "converged" || state_ == "unsteady" || state_ == "capped"; }
+  int iterations() const { return last_iteration_; }
+  // The field to export: the last one, or the mean over the averaging window.
+  const std::vector<float>& result() const;
+  // Settings, verdict, the last check and the history of every check, for status.json.
+  Json to_json() const;
+
+ private:
+  struct Check {
+    int iteration = 0;
+    double field_change = -1;  // -1 until `window` iterations of history exist
+    std::map<std::string, double> residuals;
+  };
+  double change_against(const std::vector<float>& now, const std::vector<float>& before) const;
+  bool residuals_below(const std::map<std::string, double>& residuals) const;
+  double change_at(int iteration) const;  // -1 when that check has none
+  void settle_average();
+
+  ConvergenceSettings s_;
+  std::vector<uint8_t> free_;
+  std::map<int, std::vector<float>> recent_;  // frames still needed for the window
+  std::vector<Check> history_;
+  std::vector<std::vector<float>> averaged_;  // the snapshots of the averaging window
+  std::vector<int> averaged_iterations_;
+  std::vector<float> last_, mean_;
+  int last_iteration_ = 0, average_start_ = -1, below_ = 0, not_decaying_ = 0;
+  double average_change_ = -1;
+  std::string state_ = "running";
+};
+
+// Initial residuals per iteration from a simpleFoam log ("Time = N" blocks, the first
+// "Solving for X, Initial residual = R" of each field in the block). Incremental: feed the whole
+// growing log each time; only new, complete blocks are parsed (`finished`: the solver has
+// exited, its last block is complete too).
+class ResidualLog {
+ public:
+  void update(const std::string& log_text, bool finished = false);
+  // Residuals of iteration n; empty when that block is not complete yet.
+  std::map<std::string, double> at(int iteration) const;
+  // True once the block after `iteration` has reached its pressure solve: every rank has then
+  // finished writing `iteration`'s fields.
+  bool past(int iteration) const { return complete_ > iteration; }
+  int last_complete() const { return complete_; }
+
+ private:
+  size_t parsed_ = 0;
+  int complete_ = 0;
+  std::map<int, std::map<std::string, double>> residuals_;
+};
+
+// A PNG of every check: the gated residuals, Uz and the field change on a log scale against
+// the iteration, with the tolerances drawn in.
+void plot_convergence(const std::filesystem::path& path, const Json& convergence);
+
+}  // namespace autogdm
