@@ -36,7 +36,7 @@ install(TARGETS autogdm-disperse RUNTIME DESTINATION bin)
 add_executable(bench-disperse disperse/benchmarks/disperse_bench.cpp)
 target_link_libraries(bench-disperse PRIVATE autogdm_disperse)
 
-add_library(autogdm_case case/case_stage.cpp)
+add_library(autogdm_case case/case_stage.cpp case/openings.cpp)
 target_include_directories(autogdm_case PUBLIC case)
 target_link_libraries(autogdm_case PUBLIC autogdm_pipeline_core autogdm_openfoam)
 add_executable(autogdm-case case/main.cpp)

@@ -38,6 +38,8 @@ add_dependencies(field_tools_test autogdm autogdm-inspect autogdm-render)
 autogdm_test(disperse_test unit/disperse_test.cpp)
 target_link_libraries(disperse_test PRIVATE autogdm_disperse autogdm_hdf5)
 # Real OpenFOAM runs (tiny cases); they need the openfoam package (scripts/setup.sh).
+autogdm_test(convergence_test unit/convergence_test.cpp)
+target_link_libraries(convergence_test PRIVATE autogdm_solve)
 autogdm_test(solve_test integration/solve_test.cpp)
 target_link_libraries(solve_test PRIVATE autogdm_solve)
 autogdm_test(bench_sim_test unit/bench_sim_test.cpp unit/bench_rules_test.cpp)

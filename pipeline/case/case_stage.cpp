@@ -3,11 +3,14 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <limits>
+#include <map>
 
 #include "autogdm/formats/error.hpp"
 #include "autogdm/formats/number_format.hpp"
 #include "autogdm/formats/occupancy_image.hpp"
 #include "autogdm/pipeline/random.hpp"
+#include "openings.hpp"
 
 namespace autogdm {
 namespace fs = std::filesystem;
@@ -23,6 +26,23 @@ void declare(OptionSet& o) {
   o.declare({"outlet", "surface to use as outlet; empty = drawn", std::string()});
   o.declare({"inlet_speed", "inlet speed in m/s, or MIN:MAX drawn per environment",
              DoubleRange{1.0, 1.0}});
+  o.declare({"inlet_flow",
+             "inlet volumetric flow in m^3/s instead of --inlet-speed (speed = flow / inlet area); "
+             "0 = use --inlet-speed",
+             0.0});
+  o.declare({"air_changes",
+             "air changes per hour instead of --inlet-speed (flow = ACH x volume / 3600); 0 = use "
+             "--inlet-speed",
+             0.0});
+  o.declare({"max_speed_ratio",
+             "refuse pairs whose narrowest passage would carry more than this x the inlet speed "
+             "(inlet area / passage area); another pair is drawn",
+             5.0});
+  o.declare({"min_opening_width", "inlet/outlet candidates are at least this long in m", 1.0});
+  o.declare({"boundary_pool",
+             "inlet/outlet candidates: all (every vertical surface) or envelope (the building's "
+             "outer walls only)",
+             std::string("all")});
   o.declare({"turbulence_intensity", "inlet turbulence intensity I (k = 1.5 (U I)^2)", 0.05});
   o.declare(
       {"length_scale", "inlet turbulence length scale L in m (epsilon = Cmu^0.75 k^1.5 / L)", 0.1});
@@ -34,6 +54,19 @@ void resolve(OptionSet& o) {
   if (o.get<long long>("candidates") < 2)
     throw Error("--candidates must be at least 2 (an inlet and an outlet)");
   if (o.get<DoubleRange>("inlet_speed").min <= 0) throw Error("--inlet-speed must be positive");
+  if (o.get<double>("inlet_flow") < 0 || o.get<double>("air_changes") < 0)
+    throw Error("--inlet-flow and --air-changes must not be negative");
+  if (o.get<double>("inlet_flow") > 0 && o.get<double>("air_changes") > 0)
+    throw Error("give either --inlet-flow or --air-changes, not both");
+  if ((o.get<double>("inlet_flow") > 0 || o.get<double>("air_changes") > 0) &&
+      o.source("inlet_speed") != OptionSource::kDefault)
+    throw Error("--inlet-speed and --inlet-flow/--air-changes both set the inlet speed; give one");
+  if (!(o.get<double>("max_speed_ratio") >= 1)) throw Error("--max-speed-ratio must be at least 1");
+  if (!(o.get<double>("min_opening_width") >= 0))
+    throw Error("--min-opening-width must not be negative");
+  const std::string& pool = o.get<std::string>("boundary_pool");
+  if (pool != "all" && pool != "envelope")
+    throw Error("--boundary-pool must be all or envelope, not '" + pool + "'");
   if (o.get<double>("background_cell") <= 0) throw Error("--background-cell must be positive");
   if (o.get<long long>("surface_level") < 0 || o.get<long long>("surface_level") > 4) {
     throw Error("--surface-level must be within 0..4");
@@ -89,54 +122,117 @@ CaseChoice choose_case(const fs::path& dir, const OptionSet& o, int attempt) {
     double area;
   };
   std::vector<Candidate> walls;
-  for (const Json& w : result["walls"])
+  OccupancyGrid grid = read_occupancy_png(dir / "occupancy.png");
+  double min_width = o.get<double>("min_opening_width");
+  bool envelope = o.get<std::string>("boundary_pool") == "envelope";
+  std::map<std::string, Json> wall_by_name;
+  for (const Json& w : result["walls"]) wall_by_name[w["name"].get<std::string>()] = w;
+  int too_narrow = 0, interior = 0;
+  for (const Json& w : result["walls"]) {
+    double length = w.value("length_m", w["area_m2"].get<double>() / height);
+    if (length < min_width - 1e-9) {
+      ++too_narrow;
+      continue;
+    }
+    if (envelope && !on_envelope(grid, cell, w)) {
+      ++interior;
+      continue;
+    }
     walls.push_back({w["name"].get<std::string>(), w["area_m2"].get<double>()});
+  }
   // Largest first; equal areas in name order, so the ranking is deterministic.
   std::stable_sort(walls.begin(), walls.end(),
                    [](const Candidate& a, const Candidate& b) { return a.area > b.area; });
   size_t n = std::min<size_t>(walls.size(), size_t(o.get<long long>("candidates")));
   if (n < 2)
-    throw Error((dir / "flow_volume.stl").string() +
-                ": fewer than two vertical surfaces to choose from");
+    throw Error((dir / "flow_volume.stl").string() + ": fewer than two vertical surfaces of at " +
+                "least --min-opening-width " + format_number(min_width) + " m" +
+                (envelope ? " on the building's envelope" : "") + " to choose from (" +
+                std::to_string(too_narrow) + " narrower" +
+                (envelope ? ", " + std::to_string(interior) + " interior" : "") + ")");
   std::vector<Candidate> candidates(walls.begin(), walls.begin() + long(n));
 
   uint64_t seed = uint64_t(o.get<long long>("seed"));
   Rng rng(mix_seed(seed, 0xb0da + uint64_t(attempt)));
-  auto known = [&](const std::string& name) {
-    for (const Json& w : result["walls"]) {
-      if (w["name"] == name) return true;
-    }
-    return false;
-  };
+  auto known = [&](const std::string& name) { return wall_by_name.count(name) > 0; };
   std::string inlet = o.get<std::string>("inlet"), outlet = o.get<std::string>("outlet");
   for (const std::string& name : {inlet, outlet}) {
     if (!name.empty() && !known(name)) {
       throw Error("--inlet/--outlet '" + name +
                   "' is not a vertical surface of flow_volume.stl (wall_0 .. wall_" +
-                  std::to_string(walls.size() - 1) + ")");
+                  std::to_string(result["walls"].size() - 1) + ")");
     }
   }
-  if (attempt > 0 || inlet.empty() || outlet.empty()) {
-    // Draw among the candidates, never the same surface twice; a given name stays fixed.
-    std::vector<std::string> pool;
-    for (const Candidate& c : candidates) pool.push_back(c.name);
-    if (inlet.empty() || attempt > 0) {
-      std::vector<std::string> options;
-      for (const std::string& p : pool) {
-        if (p != outlet || outlet.empty()) options.push_back(p);
-      }
-      inlet = options[size_t(rng.uniform_int(0, int64_t(options.size()) - 1))];
-    }
-    if (outlet.empty() || attempt > 0 || outlet == inlet) {
-      std::vector<std::string> options;
-      for (const std::string& p : pool) {
-        if (p != inlet) options.push_back(p);
-      }
-      outlet = options[size_t(rng.uniform_int(0, int64_t(options.size()) - 1))];
+  // Every ordered pair the options allow, in an order drawn from the seed (and attempt); the
+  // first whose narrowest passage keeps the expected speed within --max-speed-ratio x the inlet
+  // speed is taken. A given name stays fixed (on a retry too).
+  std::vector<std::pair<std::string, std::string>> pairs;
+  std::vector<std::string> pool;
+  for (const Candidate& c : candidates) pool.push_back(c.name);
+  std::vector<std::string> inlets = inlet.empty() ? pool : std::vector<std::string>{inlet};
+  std::vector<std::string> outlets = outlet.empty() ? pool : std::vector<std::string>{outlet};
+  for (const std::string& a : inlets)
+    for (const std::string& b : outlets)
+      if (a != b) pairs.push_back({a, b});
+  if (pairs.empty())
+    throw Error("no inlet/outlet pair: --inlet/--outlet leave no other candidate surface");
+  for (size_t i = pairs.size(); i > 1; --i)
+    std::swap(pairs[i - 1], pairs[size_t(rng.uniform_int(0, int64_t(i) - 1))]);
+  double limit = o.get<double>("max_speed_ratio");
+  auto area_of = [&](const std::string& name) {
+    return wall_by_name[name]["area_m2"].get<double>();
+  };
+  std::map<std::pair<std::string, std::string>, int> cut_cache;
+  auto passage = [&](const std::string& a, const std::string& b) {
+    auto key = a < b ? std::make_pair(a, b) : std::make_pair(b, a);
+    auto it = cut_cache.find(key);
+    if (it != cut_cache.end()) return it->second;
+    int cut = narrowest_passage_cells(grid, cells_along(grid, cell, wall_by_name[a]),
+                                      cells_along(grid, cell, wall_by_name[b]));
+    cut_cache[key] = cut;
+    return cut;
+  };
+  // The expected largest opening speed over the inlet speed: inlet area / narrowest passage.
+  auto ratio_of = [&](const std::string& a, const std::string& b) {
+    int cut = passage(a, b);
+    return cut > 0 ? area_of(a) / (cut * cell * height) : std::numeric_limits<double>::infinity();
+  };
+  size_t chosen = pairs.size(), best = 0, tried = 0;
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    ++tried;
+    double r = ratio_of(pairs[i].first, pairs[i].second);
+    if (r < ratio_of(pairs[best].first, pairs[best].second)) best = i;
+    if (r <= limit * (1 + 1e-9)) {
+      chosen = i;
+      break;
     }
   }
+  bool within = chosen < pairs.size();
+  if (!within) chosen = best;  // none within the limit: the calmest pair, recorded as such
+  inlet = pairs[chosen].first;
+  outlet = pairs[chosen].second;
+  int cut = passage(inlet, outlet);
+  if (cut == 0)
+    throw Error((dir / "occupancy.png").string() + ": surfaces " + inlet + " and " + outlet +
+                " are not connected through free cells");
+  double inlet_area = area_of(inlet);
   DoubleRange speeds = o.get<DoubleRange>("inlet_speed");
   double speed = speeds.min == speeds.max ? speeds.min : rng.uniform(speeds.min, speeds.max);
+  double flow = o.get<double>("inlet_flow");
+  if (o.get<double>("air_changes") > 0)
+    flow = o.get<double>("air_changes") * result["volume_m3"].get<double>() / 3600.0;
+  if (flow > 0) speed = flow / inlet_area;
+  double passage_m2 = cut * cell * height;
+  Json opening = {{"narrowest_passage_m2", passage_m2},
+                  {"narrowest_passage_cells", cut},
+                  {"expected_max_speed", speed * inlet_area / passage_m2},
+                  {"speed_ratio", inlet_area / passage_m2},
+                  {"max_speed_ratio", limit},
+                  {"within_limit", within},
+                  {"pairs_tried", tried},
+                  {"pairs", pairs.size()},
+                  {"min_opening_width_m", min_width},
+                  {"pool", o.get<std::string>("boundary_pool")}};
 
   FoamCaseSpec spec;
   spec.case_dir = dir / "case";
@@ -147,7 +243,6 @@ CaseChoice choose_case(const fs::path& dir, const OptionSet& o, int attempt) {
   spec.outlet = outlet;
   spec.inlet_speed = speed;
   set_inlet_turbulence(spec, o.get<double>("turbulence_intensity"), o.get<double>("length_scale"));
-  OccupancyGrid grid = read_occupancy_png(dir / "occupancy.png");
   double b = o.get<double>("background_cell");
   // The background box starts one background cell outside the volume, on the cell lattice, so
   // refined cells line up with the walls.
@@ -161,15 +256,13 @@ CaseChoice choose_case(const fs::path& dir, const OptionSet& o, int attempt) {
 
   Json list = Json::array();
   for (const Candidate& c : candidates) list.push_back({{"name", c.name}, {"area_m2", c.area}});
-  double inlet_area = 0;
-  for (const Json& w : result["walls"]) {
-    if (w["name"] == inlet) inlet_area = w["area_m2"].get<double>();
-  }
   Json boundaries = {{"candidates", list},
                      {"inlet", inlet},
                      {"outlet", outlet},
                      {"inlet_speed", speed},
                      {"inlet_area_m2", inlet_area},
+                     {"inlet_flow_m3_per_s", speed * inlet_area},
+                     {"opening", opening},
                      {"k_inlet", spec.k_inlet},
                      {"epsilon_inlet", spec.epsilon_inlet},
                      {"seed", seed},
