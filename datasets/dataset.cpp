@@ -223,6 +223,7 @@ DatasetPlan read_plan(const fs::path& dir) {
     p.command = j.at("command");
     p.retries = j.at("retries");
     p.solver_cores = j.value("solver_cores", 1);
+    p.require_converged = j.value("require_converged", false);
   } catch (const Json::exception& e) {
     throw Error(path.string() + ": damaged plan: " + e.what());
   }
@@ -249,7 +250,8 @@ DatasetPlan prepare_dataset(const DatasetPlan& plan) {
             {"config", plan.config},
             {"command", plan.command},
             {"retries", plan.retries},
-            {"solver_cores", plan.solver_cores}};
+            {"solver_cores", plan.solver_cores},
+            {"require_converged", plan.require_converged}};
   write_json_file(path, j);
   return plan;
 }
@@ -269,6 +271,18 @@ std::vector<fs::path> environment_files(const fs::path& env_dir) {
   }
   std::sort(files.begin(), files.end());
   return files;
+}
+
+// The solve's verdict: converged, unsteady, capped, or transient (pimpleFoam); "unknown" for
+// an environment solved before verdicts were recorded.
+std::string solve_state(const fs::path& env_dir) {
+  fs::path env = env_dir / "env.json";
+  if (!fs::exists(env)) return "unknown";
+  Json solve = read_json_file(env)["stages"].value("solve", Json::object());
+  const Json& result = solve.value("result", Json::object());
+  if (result.contains("outcome") && result["outcome"].is_string())
+    return result["outcome"].get<std::string>();
+  return "unknown";
 }
 
 Json build_environment(const DatasetPlan& plan, int index,
@@ -329,8 +343,16 @@ Json build_environment(const DatasetPlan& plan, int index,
         });
     close_stage();
     if (rc == 0 && fs::exists(env_dir / "gas.h5")) {
-      reason.clear();
-      break;
+      std::string state = solve_state(env_dir);
+      if (!plan.require_converged || state == "converged") {
+        reason.clear();
+        break;
+      }
+      // --require-converged: another boundary pair, as after a CFD failure.
+      reason = "stage solve not converged (" + state + "; --require-converged), see " +
+               (env_dir / "status.json").string();
+      log << "# autogdm dataset: " << reason << "\n";
+      continue;
     }
     reason =
         last_error.empty() ? "autogdm run exited with status " + std::to_string(rc) : last_error;
@@ -351,6 +373,7 @@ Json build_environment(const DatasetPlan& plan, int index,
     status["statistics"]["free_fraction"] = r["envgen"]["result"].value("free_fraction", 0.0);
     status["statistics"]["inlet_speed"] = r["case"]["result"].value("inlet_speed", 0.0);
     status["statistics"]["cfd_cells"] = r["solve"]["result"].value("cfd_cells", 0);
+    status["solve_state"] = solve_state(env_dir);
     Json files = Json::object();
     for (const fs::path& f : environment_files(env_dir))
       files[f.generic_string()] = sha256_file_hex(env_dir / f);
@@ -362,10 +385,18 @@ Json build_environment(const DatasetPlan& plan, int index,
   return status;
 }
 
+std::string solve_summary(const std::map<std::string, int>& states) {
+  if (states.empty()) return "none";
+  std::string out;
+  for (const auto& [state, n] : states) out += (out.empty() ? "" : ", ") + std::to_string(n) + " " + state;
+  return out;
+}
+
 Json collect_dataset(const fs::path& dir) {
   DatasetPlan plan = read_plan(dir);
   Json envs = Json::array();
   int done = 0, failed = 0;
+  std::map<std::string, int> solve_states;
   std::vector<double> free_fraction, inlet, plume;
   std::map<std::string, std::vector<double>> stage_time;
   for (int k = 0; k < plan.count; ++k) {
@@ -375,6 +406,7 @@ Json collect_dataset(const fs::path& dir) {
                            : Json{{"name", name}, {"index", k}, {"status", "pending"}};
     if (e["status"] == "done") {
       ++done;
+      ++solve_states[e.value("solve_state", std::string("unknown"))];
       free_fraction.push_back(e["statistics"]["free_fraction"]);
       inlet.push_back(e["statistics"]["inlet_speed"]);
       plume.push_back(e["statistics"]["plume_area_fraction"]);
@@ -403,6 +435,7 @@ Json collect_dataset(const fs::path& dir) {
                    {"command", plan.command},
                    {"done", done},
                    {"failed", failed},
+                   {"solve_states", solve_states},
                    {"environments", envs}};
   write_json_file(dir / kManifestFile, manifest);
 
@@ -436,7 +469,11 @@ Json collect_dataset(const fs::path& dir) {
        << "## Contents\n\n"
        << done << " environments complete, " << failed << " failed (reasons in "
        << "`manifest.json`), " << plan.count - done - failed
-       << " pending. Each folder holds `occupancy.png`, "
+       << " pending. Flow verdicts of the complete ones: " << solve_summary(solve_states)
+       << " (docs/solve.md: converged = the exported wind changed by less than the tolerance "
+          "and the residuals are below theirs; unsteady = a flow that does not settle, averaged; "
+          "capped = stopped at the iteration limit unconverged). Each folder holds "
+          "`occupancy.png`, "
           "`flow_volume.stl`, `walls.stl`, the OpenFOAM `case/`, `boundaries.json`, `wind.h5` and "
           "`gas.h5` "
           "(docs/format.md of autogdm; h5py reads them after `import hdf5plugin`, ParaView through "

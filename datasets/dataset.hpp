@@ -23,6 +23,7 @@ struct DatasetPlan {
   Json config = Json::object();  // the user's YAML config as JSON (sections per stage)
   std::string command;           // as typed, for the card
   int retries = 2;               // fresh boundary choices after a CFD failure
+  bool require_converged = false;  // an unsteady or capped solve counts as a CFD failure
   int solver_cores = 1;          // solve --np of each environment
 };
 

@@ -51,6 +51,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   build->add_option("--retries", plan.retries, "fresh boundary choices after a CFD failure")
       ->capture_default_str();
+  build->add_flag("--require-converged", plan.require_converged,
+                  "an unsteady or capped flow counts as a CFD failure: retried with another "
+                  "boundary pair, failed after --retries");
   build->add_option("--executor", executor, "local or slurm")
       ->check(CLI::IsMember({"local", "slurm"}))
       ->capture_default_str();

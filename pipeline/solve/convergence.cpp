@@ -71,15 +71,19 @@ bool ConvergenceMonitor::add(int iteration, std::vector<float> frame,
   Check check;
   check.iteration = iteration;
   check.residuals = residuals;
-  // The field `window` iterations back, or the nearest older one when a write was missed.
-  const std::vector<float>* before = nullptr;
+  // The largest change against every field kept from the last `window` iterations (the one
+  // `window` back, or the nearest older one when a write was missed, and those in between): a
+  // flow flapping with the window's period does not look still.
+  bool full = false;
+  double largest = 0;
   for (auto it = recent_.rbegin(); it != recent_.rend(); ++it) {
+    largest = std::max(largest, change_against(frame, it->second));
     if (it->first <= iteration - s_.window) {
-      before = &it->second;
+      full = true;
       break;
     }
   }
-  if (before) check.field_change = change_against(frame, *before);
+  if (full) check.field_change = largest;
   history_.push_back(check);
   last_iteration_ = iteration;
   recent_[iteration] = frame;
@@ -97,8 +101,7 @@ bool ConvergenceMonitor::add(int iteration, std::vector<float> frame,
     return false;
   }
   bool small = check.field_change >= 0 && check.field_change < s_.field_tolerance;
-  below_ = small ? below_ + 1 : 0;
-  if (below_ >= 2 && residuals_below(residuals)) {
+  if (small && residuals_below(residuals)) {
     state_ = "converged";
     return true;
   }

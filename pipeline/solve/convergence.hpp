@@ -13,10 +13,12 @@ namespace autogdm {
 // When a steady solve may stop, judged on what the rest of the pipeline uses: the exported wind.
 //
 // Every `check_every` iterations the solver writes U; it is resampled on the export grid and
-// compared with the field `window` iterations before: the field change is the relative RMS
-//   change = sqrt( sum_free |u_n - u_{n-window}|^2 / sum_free |u_n|^2 ).
-// Converged: the change is below `field_tolerance` at two checks in a row and the initial
-// residuals of the gated fields (p, Ux, Uy, k, epsilon; Uz is reported, not a gate: the vertical
+// compared with every field written over the last `window` iterations: the field change is the
+// largest relative RMS
+//   change = max_m sqrt( sum_free |u_n - u_m|^2 / sum_free |u_n|^2 ),  n - window <= m < n,
+// so the field has stayed within it of its current value for `window` iterations (and a flow
+// flapping with the window's period does not look still).
+// Converged: the change is below `field_tolerance` and the initial residuals of the gated fields (p, Ux, Uy, k, epsilon; Uz is reported, not a gate: the vertical
 // velocity of these 2.5-D rooms is tiny and its normalised residual says little) are below
 // `residual`.
 // Unsteady: from `unsteady_after` iterations on, a change that does not shrink (now above
@@ -76,7 +78,7 @@ class ConvergenceMonitor {
   std::vector<std::vector<float>> averaged_;  // the snapshots of the averaging window
   std::vector<int> averaged_iterations_;
   std::vector<float> last_, mean_;
-  int last_iteration_ = 0, average_start_ = -1, below_ = 0, not_decaying_ = 0;
+  int last_iteration_ = 0, average_start_ = -1, not_decaying_ = 0;
   double average_change_ = -1;
   std::string state_ = "running";
 };

@@ -95,7 +95,7 @@ void declare(OptionSet& o) {
              std::string("uniform")});
   o.declare({"relax_u", "simpleFoam (SIMPLEC): under-relaxation of U", 0.9});
   o.declare({"relax_turbulence", "simpleFoam (SIMPLEC): under-relaxation of k and epsilon", 0.7});
-  o.declare({"p_rel_tol", "relative tolerance of the GAMG pressure solve per iteration", 0.05});
+  o.declare({"p_rel_tol", "relative tolerance of the GAMG pressure solve per iteration", 0.2});
   o.declare({"convection",
              "momentum convection scheme: upwind (first order; converges in these room flows) or "
              "linearUpwind (second order; often stalls above 1e-3 at the default mesh)",

@@ -33,7 +33,7 @@ struct FoamCaseSpec {
   int monitor_every = 0;
   std::string stop_file = "autogdm.stop";
   double relax_u = 0.9, relax_turbulence = 0.7;  // SIMPLEC under-relaxation
-  double p_rel_tol = 0.05;                       // GAMG relative tolerance of p
+  double p_rel_tol = 0.2;                        // GAMG relative tolerance of p
   bool potential_init = false;                   // fvSolution gets potentialFoam's dictionaries
   double end_time = 10, delta_t = 0.01, write_interval = 1, max_courant = 5;  // pimpleFoam
   int processors = 1;

@@ -65,6 +65,12 @@ TEST(Dataset, KilledMidwayResumesWithoutRecomputingAndVerifies) {
   EXPECT_FALSE(m["versions"]["openfoam"].get<std::string>().empty());
   EXPECT_TRUE(std::filesystem::exists(d + "/contact_sheet.png"));
   EXPECT_NE(read_text(d + "/README.md").find("autogdm dataset build --out"), std::string::npos);
+  // Flow verdicts are counted, in the manifest and on the card.
+  int states = 0;
+  for (const auto& [state, n] : m["solve_states"].items()) states += n.get<int>();
+  EXPECT_EQ(states, 3) << m["solve_states"].dump();
+  EXPECT_NE(read_text(d + "/README.md").find("Flow verdicts of the complete ones: "),
+            std::string::npos);
   auto verify = run_command("autogdm dataset verify " + d);
   EXPECT_EQ(verify.exit_code, 0) << verify.output;
 
@@ -146,6 +152,27 @@ TEST(Dataset, AFailingEnvironmentIsRecordedWithItsReasonAfterRetries) {
   EXPECT_EQ(other.exit_code, 1);
   EXPECT_NE(other.output.find("built with another seed, preset or config"), std::string::npos)
       << other.output;
+}
+
+TEST(Dataset, RequireConvergedRetriesAndFailsFlowsThatAreNot) {
+  // A field tolerance no flow meets within 50 iterations: every attempt ends capped.
+  TempDir dir;
+  {
+    std::ofstream config(dir / "strict.yaml");
+    config << read_text(tiny())
+           << "solve:\n  field_tolerance: 1e-12\n  iterations: 50\n  unsteady_after: 1000\n";
+  }
+  std::string d = (dir / "set").string();
+  auto r = run_command("autogdm dataset build --out " + d +
+                       " --count 1 --seed 2 --retries 1 --quiet --require-converged --config " +
+                       (dir / "strict.yaml").string());
+  EXPECT_EQ(r.exit_code, 3) << r.output;
+  Json m = read_json_file(d + "/manifest.json");
+  const Json& e = m["environments"][0];
+  EXPECT_EQ(e["status"], "failed");
+  EXPECT_EQ(e["attempts"], 2);
+  EXPECT_NE(e["failure"].get<std::string>().find("not converged (capped"), std::string::npos)
+      << e.dump();
 }
 
 TEST(Dataset, AConfigTypoStopsTheBuildBeforeAnyEnvironment) {

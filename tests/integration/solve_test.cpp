@@ -117,6 +117,16 @@ TEST(Solve, SteadyFlowBalancesAndMatchesTheInlet) {
   EXPECT_NEAR(q_out, -q_in, 0.01 * std::abs(q_in));
   EXPECT_NEAR(a["mean_inlet_normal_speed"].get<double>(), 0.8, 0.02 * 0.8);
   EXPECT_TRUE(has(test::read_text(dir / "logs" / "checkMesh.log"), "Mesh OK."));
+  // Converged on the exported wind: the last change below the tolerance, gated residuals below
+  // theirs, and the solver stopped there rather than at the iteration limit.
+  const Json& c = a["convergence"];
+  EXPECT_EQ(c["state"], "converged");
+  EXPECT_LT(c["field_change"].get<double>(), 0.005);
+  for (const char* f : {"p", "Ux", "Uy", "k", "epsilon"}) EXPECT_LT(c["residuals"][f].get<double>(), 3e-4) << f;
+  EXPECT_LT(c["iterations"].get<int>(), 1000);
+  EXPECT_GE(c["history"].size(), 3u);
+  EXPECT_TRUE(has(test::read_text(dir / "logs" / "simpleFoam.log"), "USER REQUESTED ABORT"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "convergence.png"));
   FieldFile wind(dir / "wind.h5");
   std::vector<float> frame = wind.read_frame(0);
   double fastest = 0;
@@ -153,6 +163,36 @@ TEST(Solve, SteadyFlowBalancesAndMatchesTheInlet) {
   std::filesystem::remove(dir / "wind.h5");
   run(solve_stage(), dir.path(), {{"export_only", "true"}, {"residual", "3e-4"}});
   EXPECT_EQ(FieldFile(dir / "wind.h5").read_frame(0), frame);
+}
+
+TEST(Solve, AFieldThatKeepsChangingIsNeverCalledConverged) {
+  test::TempDir dir;
+  tiny_environment(dir.path());
+  run(case_stage(), dir.path(),
+      {{"inlet", "wall_3"}, {"outlet", "wall_1"}, {"inlet_speed", "0.8"}});
+  // The field change cannot get below 1e-12 in 75 iterations; with no unsteady verdict allowed
+  // this early the solve must end capped, with the flow exported and the verdict recorded.
+  run(solve_stage(), dir.path(),
+      {{"field_tolerance", "1e-12"}, {"iterations", "75"}, {"unsteady_after", "1000"}, {"np", "1"}});
+  Json status = read_json_file(dir / "status.json");
+  EXPECT_EQ(status["outcome"], "capped");
+  const Json& c = status["attempts"].back()["convergence"];
+  EXPECT_EQ(c["state"], "capped");
+  EXPECT_EQ(c["iterations"], 75);
+  EXPECT_GT(c["field_change"].get<double>(), 1e-12);
+  EXPECT_TRUE(std::filesystem::exists(dir / "wind.h5"));
+  Json record = read_json_file(dir / "env.json")["stages"]["solve"]["result"];
+  EXPECT_EQ(record["outcome"], "capped");
+  EXPECT_FALSE(record["converged"].get<bool>());
+  // Options that cannot work are refused up front.
+  EXPECT_TRUE(has(error_of([&] {
+                    run(solve_stage(), dir.path(), {{"field_window", "30"}});
+                  }),
+                  "--field-window must be a multiple of --check-every"));
+  EXPECT_TRUE(has(error_of([&] {
+                    run(solve_stage(), dir.path(), {{"unsteady", "ignore"}});
+                  }),
+                  "--unsteady must be average or stop"));
 }
 
 TEST(Solve, DivergenceAndTimeoutsEndAsFailuresWithoutWind) {

@@ -74,6 +74,17 @@ TEST(Convergence, ForcedHighFieldChangeIsNeverConverged) {
   EXPECT_EQ(m.to_json()["unsteady"]["action"], "averaged");
 }
 
+TEST(Convergence, AFlowFlappingWithTheWindowsPeriodIsNotStill) {
+  // u(n) = u(n - 50) exactly, but half a period apart the fields differ by 40 %.
+  ConvergenceMonitor m(settings(), std::vector<uint8_t>(kCells, 1));
+  for (int it = 25; it <= 1000; it += 25) {
+    double phase = (it / 25) % 2 ? 1.0 : -1.0;
+    if (m.add(it, field(1.0, 0.2 * phase), residuals(1e-6))) break;
+  }
+  EXPECT_NE(m.state(), "converged");
+  EXPECT_GT(m.to_json()["history"][2]["field_change"].get<double>(), 0.1);
+}
+
 TEST(Convergence, SmallChangeButHighResidualsIsCapped) {
   ConvergenceSettings s = settings();
   s.max_iterations = 200;
@@ -118,8 +129,7 @@ TEST(Convergence, SolidCellsDoNotCountAndSettingsAreChecked) {
   for (size_t c = 0; c < kCells / 2; ++c) b[3 * c] += 100.0f;  // only solid cells change
   m.add(25, a, residuals(1e-5));
   m.add(50, a, residuals(1e-5));
-  EXPECT_FALSE(m.add(75, b, residuals(1e-5)));
-  EXPECT_TRUE(m.add(100, b, residuals(1e-5)));
+  EXPECT_TRUE(m.add(75, b, residuals(1e-5)));
   EXPECT_EQ(m.state(), "converged");
   EXPECT_TRUE(has(error_of([&] { m.add(125, std::vector<float>(3), residuals(1e-5)); }),
                   "a field of 1 cells"));
