@@ -105,7 +105,7 @@ bool ConvergenceMonitor::add(int iteration, std::vector<float> frame,
     state_ = "converged";
     return true;
   }
-  double past = change_at(iteration - 100);
+  double past = change_at(iteration - s_.window);
   bool stuck = iteration >= s_.unsteady_after && check.field_change >= s_.field_tolerance &&
                past > 0 && check.field_change > s_.decay * past;
   not_decaying_ = stuck ? not_decaying_ + 1 : 0;
@@ -114,10 +114,9 @@ bool ConvergenceMonitor::add(int iteration, std::vector<float> frame,
       state_ = "unsteady";
       return true;
     }
+    // The window starts after this field: snapshots in (detection, detection + average].
     state_ = "averaging";
     average_start_ = iteration;
-    averaged_.push_back(last_);
-    averaged_iterations_.push_back(iteration);
   }
   return false;
 }
@@ -148,7 +147,7 @@ void ConvergenceMonitor::settle_average() {
 
 void ConvergenceMonitor::finish() {
   if (state_ == "averaging") {
-    if (averaged_.size() >= 3) {
+    if (averaged_.size() >= 2) {
       settle_average();
       return;
     }

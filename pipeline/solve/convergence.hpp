@@ -18,23 +18,23 @@ namespace autogdm {
 //   change = max_m sqrt( sum_free |u_n - u_m|^2 / sum_free |u_n|^2 ),  n - window <= m < n,
 // so the field has stayed within it of its current value for `window` iterations (and a flow
 // flapping with the window's period does not look still).
-// Converged: the change is below `field_tolerance` and the initial residuals of the gated fields (p, Ux, Uy, k, epsilon; Uz is reported, not a gate: the vertical
-// velocity of these 2.5-D rooms is tiny and its normalised residual says little) are below
-// `residual`.
-// Unsteady: from `unsteady_after` iterations on, a change that does not shrink (now above
-// `decay` x its value 100 iterations before) at two checks in a row, while above the tolerance.
-// The field is then averaged over the next `average_iterations` iterations (one snapshot per
-// check) and that mean is the result.
-// Capped: the solver reached its last iteration with neither; the last field is the result.
+// Converged: the change is below `field_tolerance` and the initial residuals of the gated fields
+// (p, Ux, Uy, k, epsilon; Uz is reported, not a gate: the vertical velocity of these 2.5-D rooms is
+// tiny and its normalised residual says little) are below `residual`. Unsteady: from
+// `unsteady_after` iterations on, a change that does not shrink (now above `decay` x its value
+// `window` iterations before) at two checks in a row, while above the tolerance. The field is then
+// averaged over the next `average_iterations` iterations (one snapshot per check) and that mean is
+// the result. Capped: the solver reached its last iteration with neither; the last field is the
+// result.
 struct ConvergenceSettings {
   int check_every = 25;
   int window = 50;
   double field_tolerance = 0.005;
   double residual = 1e-3;
   int max_iterations = 1000;
-  int unsteady_after = 150;
-  double decay = 0.7;
-  int average_iterations = 150;
+  int unsteady_after = 100;
+  double decay = 0.85;
+  int average_iterations = 100;
   bool average_unsteady = true;  // false: stop at the verdict, keep the last field
 };
 

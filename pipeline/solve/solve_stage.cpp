@@ -82,15 +82,17 @@ void declare(OptionSet& o) {
              "--field-window stays below this (two checks in a row) and the gated residuals "
              "(p, Ux, Uy, k, epsilon) are below --residual",
              0.005});
-  o.declare({"unsteady_after",
-             "simpleFoam: from this iteration on, a field change that stops shrinking (above 0.7 x "
-             "its value 100 iterations before, two checks in a row) marks the flow unsteady",
-             150LL});
+  o.declare(
+      {"unsteady_after",
+       "simpleFoam: from this iteration on, a field change that stops shrinking (above 0.85 x "
+       "its value --field-window iterations before, two checks in a row) marks the flow "
+       "unsteady",
+       100LL});
   o.declare({"unsteady",
              "simpleFoam, unsteady flow: average (the mean field over "
              "--average-iterations) or stop (keep the last field)",
              std::string("average")});
-  o.declare({"average_iterations", "simpleFoam: iterations averaged for an unsteady flow", 150LL});
+  o.declare({"average_iterations", "simpleFoam: iterations averaged for an unsteady flow", 100LL});
   o.declare({"initial_field", "simpleFoam: uniform (the case's 0/) or potential (potentialFoam)",
              std::string("uniform")});
   o.declare({"relax_u", "simpleFoam (SIMPLEC): under-relaxation of U", 0.9});
@@ -401,9 +403,8 @@ struct CellGeometry {
 };
 
 CellGeometry cell_geometry(const fs::path& case_dir, const std::string& time, Runner& runner) {
-  runner.run("writeCellCentres", {"postProcess", "-func", "writeCellCentres", "-time", time},
-             "failed");
-  runner.run("writeCellVolumes", {"postProcess", "-func", "writeCellVolumes", "-time", time},
+  runner.run("cellGeometry",
+             {"postProcess", "-funcs", "(writeCellCentres writeCellVolumes)", "-time", time},
              "failed");
   CellGeometry geo;
   geo.centres = read_foam_vectors(case_dir / time / "C");
@@ -662,15 +663,13 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
                    "failed");
       }
       std::string last = latest_time(work);
-      std::string in = runner.run(
-          "flowRateInlet",
-          {"postProcess", "-func", "flowRatePatch(name=" + spec.inlet + ")", "-time", last},
+      std::string flows = runner.run(
+          "flowRates",
+          {"postProcess", "-funcs",
+           "(flowRatePatch(name=" + spec.inlet + ") flowRatePatch(name=" + spec.outlet + "))",
+           "-time", last},
           "failed");
-      std::string out = runner.run(
-          "flowRateOutlet",
-          {"postProcess", "-func", "flowRatePatch(name=" + spec.outlet + ")", "-time", last},
-          "failed");
-      double q_in = patch_flow(in, spec.inlet), q_out = patch_flow(out, spec.outlet);
+      double q_in = patch_flow(flows, spec.inlet), q_out = patch_flow(flows, spec.outlet);
       double area = choice.boundaries["inlet_area_m2"].get<double>();
       record["inlet_flow_m3_per_s"] = q_in;
       record["outlet_flow_m3_per_s"] = q_out;

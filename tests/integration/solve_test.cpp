@@ -122,7 +122,8 @@ TEST(Solve, SteadyFlowBalancesAndMatchesTheInlet) {
   const Json& c = a["convergence"];
   EXPECT_EQ(c["state"], "converged");
   EXPECT_LT(c["field_change"].get<double>(), 0.005);
-  for (const char* f : {"p", "Ux", "Uy", "k", "epsilon"}) EXPECT_LT(c["residuals"][f].get<double>(), 3e-4) << f;
+  for (const char* f : {"p", "Ux", "Uy", "k", "epsilon"})
+    EXPECT_LT(c["residuals"][f].get<double>(), 3e-4) << f;
   EXPECT_LT(c["iterations"].get<int>(), 1000);
   EXPECT_GE(c["history"].size(), 3u);
   EXPECT_TRUE(has(test::read_text(dir / "logs" / "simpleFoam.log"), "USER REQUESTED ABORT"));
@@ -173,7 +174,10 @@ TEST(Solve, AFieldThatKeepsChangingIsNeverCalledConverged) {
   // The field change cannot get below 1e-12 in 75 iterations; with no unsteady verdict allowed
   // this early the solve must end capped, with the flow exported and the verdict recorded.
   run(solve_stage(), dir.path(),
-      {{"field_tolerance", "1e-12"}, {"iterations", "75"}, {"unsteady_after", "1000"}, {"np", "1"}});
+      {{"field_tolerance", "1e-12"},
+       {"iterations", "75"},
+       {"unsteady_after", "1000"},
+       {"np", "1"}});
   Json status = read_json_file(dir / "status.json");
   EXPECT_EQ(status["outcome"], "capped");
   const Json& c = status["attempts"].back()["convergence"];

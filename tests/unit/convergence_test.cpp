@@ -110,7 +110,7 @@ TEST(Convergence, OscillationIsAveragedToItsMean) {
   EXPECT_EQ(m.state(), "unsteady");
   Json u = m.to_json()["unsteady"];
   EXPECT_GE(u["detected_at"].get<int>(), s.unsteady_after);
-  EXPECT_GE(u["snapshots"].get<int>(), 6);
+  EXPECT_EQ(u["snapshots"].get<int>(), s.average_iterations / s.check_every);
   // The mean of whole periods is the base field, far closer than any snapshot.
   std::vector<float> base = field(1.0, 0.0), mean = m.result();
   double err = 0, norm = 0;
