@@ -47,7 +47,12 @@ void declare(OptionSet& o) {
   o.declare(
       {"length_scale", "inlet turbulence length scale L in m (epsilon = Cmu^0.75 k^1.5 / L)", 0.1});
   o.declare({"background_cell", "blockMesh cell size in m", 0.2});
-  o.declare({"surface_level", "snappyHexMesh refinement level at the surfaces", 1LL});
+  o.declare({"surface_level", "snappyHexMesh refinement level at the vertical surfaces", 1LL});
+  o.declare({"floor_level",
+             "snappyHexMesh refinement level at the floor and ceiling (0: the background cell; "
+             "the flow of these rooms is nearly horizontal)",
+             0LL});
+  o.declare({"cells_between_levels", "snappyHexMesh nCellsBetweenLevels", 1LL});
 }
 
 void resolve(OptionSet& o) {
@@ -71,6 +76,12 @@ void resolve(OptionSet& o) {
   if (o.get<long long>("surface_level") < 0 || o.get<long long>("surface_level") > 4) {
     throw Error("--surface-level must be within 0..4");
   }
+  if (o.get<long long>("floor_level") < 0 ||
+      o.get<long long>("floor_level") > o.get<long long>("surface_level")) {
+    throw Error("--floor-level must be within 0..--surface-level");
+  }
+  if (o.get<long long>("cells_between_levels") < 1 || o.get<long long>("cells_between_levels") > 8)
+    throw Error("--cells-between-levels must be within 1..8");
   if (!o.get<std::string>("inlet").empty() &&
       o.get<std::string>("inlet") == o.get<std::string>("outlet")) {
     throw Error("--inlet and --outlet name the same surface '" + o.get<std::string>("inlet") + "'");
@@ -252,6 +263,8 @@ CaseChoice choose_case(const fs::path& dir, const OptionSet& o, int attempt) {
                   std::ceil(height / b - 1e-9) * b + b};
   spec.background_cell = b;
   spec.surface_level = int(o.get<long long>("surface_level"));
+  spec.floor_level = int(o.get<long long>("floor_level"));
+  spec.cells_between_levels = int(o.get<long long>("cells_between_levels"));
   spec.location_in_mesh = location_in_mesh(grid, cell, height);
 
   Json list = Json::array();

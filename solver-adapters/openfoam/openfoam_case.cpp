@@ -90,14 +90,17 @@ std::string snappy(const FoamCaseSpec& s) {
   for (const std::string& p : s.patches) t += "            " + p + " { name " + p + "; }\n";
   t += "        }\n    }\n}\n\n";
   t += "castellatedMeshControls\n{\n    maxLocalCells 2000000;\n    maxGlobalCells 4000000;\n"
-       "    minRefinementCells 0;\n    maxLoadUnbalance 0.10;\n    nCellsBetweenLevels 2;\n";
+       "    minRefinementCells 0;\n    maxLoadUnbalance 0.10;\n    nCellsBetweenLevels " +
+       std::to_string(s.cells_between_levels) + ";\n";
   t += "    features\n    (\n        { file \"" + base + ".eMesh\"; level " +
        std::to_string(s.surface_level) + "; }\n    );\n";
   t += "    refinementSurfaces\n    {\n        flow\n        {\n            level " + level +
        ";\n            patchInfo { type wall; }\n            regions\n            {\n";
   for (const std::string& p : s.patches) {
     bool open = p == s.inlet || p == s.outlet;
-    t += "                " + p + " { level " + level + "; patchInfo { type " +
+    bool horizontal = p == "floor" || p == "ceiling";
+    t += "                " + p + " { level " + (horizontal ? vec2(s.floor_level) : level) +
+         "; patchInfo { type " +
          (open ? "patch" : "wall") + "; } }\n";
   }
   t += "            }\n        }\n    }\n    resolveFeatureAngle 80;\n    refinementRegions {}\n";

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <map>
 
 #include "autogdm/formats/error.hpp"
 #include "autogdm/formats/field_file.hpp"
@@ -67,6 +68,70 @@ TEST(BoundarySelection, LargestCandidatesDistinctAndSeeded) {
                   "name the same surface"));
 }
 
+TEST(BoundarySelection, PlausibleVentilation) {
+  test::TempDir dir;
+  tiny_environment(dir.path());
+  run(case_stage(), dir.path(), {{"seed", "8"}});
+  Json b = read_json_file(dir / "boundaries.json");
+  const Json& opening = b["opening"];
+  EXPECT_TRUE(opening["within_limit"].get<bool>()) << opening.dump();
+  EXPECT_LE(opening["speed_ratio"].get<double>(), 5.0);
+  EXPECT_NEAR(opening["expected_max_speed"].get<double>(),
+              b["inlet_speed"].get<double>() * opening["speed_ratio"].get<double>(), 1e-9);
+  // No candidate is shorter than the minimum width.
+  Json stl = read_json_file(dir / "env.json")["stages"]["stl"]["result"];
+  std::map<std::string, Json> walls;
+  for (const Json& w : stl["walls"]) walls[w["name"]] = w;
+  for (const Json& c : b["candidates"]) EXPECT_GE(walls[c["name"]]["length_m"].get<double>(), 1.0);
+  // A flow instead of a speed: speed = flow / inlet area.
+  run(case_stage(), dir.path(), {{"inlet", "wall_1"}, {"outlet", "wall_3"}, {"inlet_flow", "0.6"}});
+  b = read_json_file(dir / "boundaries.json");
+  EXPECT_NEAR(b["inlet_speed"].get<double>(), 0.6 / b["inlet_area_m2"].get<double>(), 1e-12);
+  EXPECT_NEAR(b["inlet_flow_m3_per_s"].get<double>(), 0.6, 1e-12);
+  // The envelope keeps to the room's outer walls: the box's faces are not candidates.
+  run(case_stage(), dir.path(), {{"boundary_pool", "envelope"}, {"seed", "8"}});
+  b = read_json_file(dir / "boundaries.json");
+  double lo_x = 1e9, hi_x = -1e9, lo_y = 1e9, hi_y = -1e9;
+  for (const auto& [name, w] : walls) {
+    for (const char* end : {"from", "to"}) {
+      lo_x = std::min(lo_x, w[end][0].get<double>()),
+      hi_x = std::max(hi_x, w[end][0].get<double>());
+      lo_y = std::min(lo_y, w[end][1].get<double>()),
+      hi_y = std::max(hi_y, w[end][1].get<double>());
+    }
+  }
+  ASSERT_GE(b["candidates"].size(), 2u);
+  EXPECT_LT(b["candidates"].size(), walls.size());
+  for (const Json& c : b["candidates"]) {
+    const Json& w = walls[c["name"]];
+    double x0 = w["from"][0], y0 = w["from"][1], x1 = w["to"][0], y1 = w["to"][1];
+    bool outer =
+        (x0 == x1 && (x0 == lo_x || x0 == hi_x)) || (y0 == y1 && (y0 == lo_y || y0 == hi_y));
+    EXPECT_TRUE(outer) << c.dump() << " is not on the room's boundary";
+  }
+  // Options that contradict each other or leave nothing to choose are named.
+  EXPECT_TRUE(has(error_of([&] {
+                    run(case_stage(), dir.path(), {{"boundary_pool", "inside"}});
+                  }),
+                  "--boundary-pool must be all or envelope, not 'inside'"));
+  EXPECT_TRUE(has(error_of([&] {
+                    run(case_stage(), dir.path(), {{"inlet_flow", "1"}, {"air_changes", "2"}});
+                  }),
+                  "not both"));
+  EXPECT_TRUE(has(error_of([&] {
+                    run(case_stage(), dir.path(), {{"inlet_flow", "1"}, {"inlet_speed", "2"}});
+                  }),
+                  "give one"));
+  EXPECT_TRUE(has(error_of([&] {
+                    run(case_stage(), dir.path(), {{"min_opening_width", "50"}});
+                  }),
+                  "fewer than two vertical surfaces of at least --min-opening-width 50 m"));
+  EXPECT_TRUE(has(error_of([&] {
+                    run(case_stage(), dir.path(), {{"max_speed_ratio", "0.5"}});
+                  }),
+                  "--max-speed-ratio must be at least 1"));
+}
+
 TEST(FoamFields, ReadsUniformAndNonuniformAndRefusesDamage) {
   test::TempDir dir;
   std::ofstream(dir / "U") << "FoamFile { class volVectorField; object U; }\ninternalField "
@@ -84,6 +149,17 @@ TEST(FoamFields, ReadsUniformAndNonuniformAndRefusesDamage) {
   std::ofstream(dir / "none") << "FoamFile {}\nboundaryField {}\n";
   EXPECT_TRUE(has(error_of([&] { read_foam_vectors(dir / "none"); }), "none: no internalField"));
   EXPECT_TRUE(has(error_of([&] { read_foam_vectors(dir / "missing"); }), "missing"));
+  // A decomposed case's cell map, with OpenFOAM's banner comment after the header.
+  std::ofstream(dir / "cellProcAddressing")
+      << "FoamFile\n{\n    class labelList;\n    object cellProcAddressing;\n}\n"
+         "// * * * * * //\n\n\n4\n(\n7\n0\n3\n12\n)\n";
+  EXPECT_EQ(read_foam_labels(dir / "cellProcAddressing"), (std::vector<long long>{7, 0, 3, 12}));
+  std::ofstream(dir / "cutLabels") << "FoamFile\n{\n}\n4\n(\n7\n0\n";
+  EXPECT_TRUE(has(error_of([&] { read_foam_labels(dir / "cutLabels"); }),
+                  "cutLabels: expected a number"));
+  std::ofstream(dir / "badLabel") << "FoamFile\n{\n}\n2\n(\n7\n-1.5\n)\n";
+  EXPECT_TRUE(has(error_of([&] { read_foam_labels(dir / "badLabel"); }),
+                  "badLabel: expected a cell label"));
 }
 
 TEST(Resample, VolumeWeightedNearestFilledSolidZero) {
