@@ -49,10 +49,10 @@ void declare(OptionSet& o) {
   o.declare({"background_cell", "blockMesh cell size in m", 0.2});
   o.declare({"surface_level", "snappyHexMesh refinement level at the vertical surfaces", 1LL});
   o.declare({"floor_level",
-             "snappyHexMesh refinement level at the floor and ceiling (0: the background cell; "
-             "the flow of these rooms is nearly horizontal)",
-             0LL});
-  o.declare({"cells_between_levels", "snappyHexMesh nCellsBetweenLevels", 1LL});
+             "snappyHexMesh refinement level at the floor and ceiling; -1 = --surface-level "
+             "(0 is 35 % cheaper but less steady and less mesh-independent: docs/solve.md)",
+             -1LL});
+  o.declare({"cells_between_levels", "snappyHexMesh nCellsBetweenLevels", 2LL});
 }
 
 void resolve(OptionSet& o) {
@@ -76,9 +76,9 @@ void resolve(OptionSet& o) {
   if (o.get<long long>("surface_level") < 0 || o.get<long long>("surface_level") > 4) {
     throw Error("--surface-level must be within 0..4");
   }
-  if (o.get<long long>("floor_level") < 0 ||
+  if (o.get<long long>("floor_level") < -1 ||
       o.get<long long>("floor_level") > o.get<long long>("surface_level")) {
-    throw Error("--floor-level must be within 0..--surface-level");
+    throw Error("--floor-level must be -1 (as --surface-level) or within 0..--surface-level");
   }
   if (o.get<long long>("cells_between_levels") < 1 || o.get<long long>("cells_between_levels") > 8)
     throw Error("--cells-between-levels must be within 1..8");
@@ -263,7 +263,8 @@ CaseChoice choose_case(const fs::path& dir, const OptionSet& o, int attempt) {
                   std::ceil(height / b - 1e-9) * b + b};
   spec.background_cell = b;
   spec.surface_level = int(o.get<long long>("surface_level"));
-  spec.floor_level = int(o.get<long long>("floor_level"));
+  spec.floor_level = o.get<long long>("floor_level") < 0 ? spec.surface_level
+                                                          : int(o.get<long long>("floor_level"));
   spec.cells_between_levels = int(o.get<long long>("cells_between_levels"));
   spec.location_in_mesh = location_in_mesh(grid, cell, height);
 

@@ -20,8 +20,8 @@ struct FoamCaseSpec {
   std::array<double, 3> box_min{}, box_max{};
   double background_cell = 0.2;
   int surface_level = 1;
-  int floor_level = 0;           // snappyHexMesh level of the floor and ceiling
-  int cells_between_levels = 1;  // snappyHexMesh nCellsBetweenLevels
+  int floor_level = 1;           // snappyHexMesh level of the floor and ceiling
+  int cells_between_levels = 2;  // snappyHexMesh nCellsBetweenLevels
   std::array<double, 3> location_in_mesh{};
   double nu = 1e-5;
   // Solver
