@@ -388,7 +388,8 @@ Json build_environment(const DatasetPlan& plan, int index,
 std::string solve_summary(const std::map<std::string, int>& states) {
   if (states.empty()) return "none";
   std::string out;
-  for (const auto& [state, n] : states) out += (out.empty() ? "" : ", ") + std::to_string(n) + " " + state;
+  for (const auto& [state, n] : states)
+    out += (out.empty() ? "" : ", ") + std::to_string(n) + " " + state;
   return out;
 }
 

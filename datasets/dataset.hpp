@@ -19,12 +19,12 @@ struct DatasetPlan {
   std::filesystem::path dir;
   int count = 0;
   uint64_t seed = 1;
-  std::string preset;            // empty: the config's or envgen's default
-  Json config = Json::object();  // the user's YAML config as JSON (sections per stage)
-  std::string command;           // as typed, for the card
-  int retries = 2;               // fresh boundary choices after a CFD failure
+  std::string preset;              // empty: the config's or envgen's default
+  Json config = Json::object();    // the user's YAML config as JSON (sections per stage)
+  std::string command;             // as typed, for the card
+  int retries = 2;                 // fresh boundary choices after a CFD failure
   bool require_converged = false;  // an unsteady or capped solve counts as a CFD failure
-  int solver_cores = 1;          // solve --np of each environment
+  int solver_cores = 1;            // solve --np of each environment
 };
 
 std::string environment_name(int index, int count);
