@@ -264,7 +264,7 @@ CaseChoice choose_case(const fs::path& dir, const OptionSet& o, int attempt) {
   spec.background_cell = b;
   spec.surface_level = int(o.get<long long>("surface_level"));
   spec.floor_level = o.get<long long>("floor_level") < 0 ? spec.surface_level
-                                                          : int(o.get<long long>("floor_level"));
+                                                         : int(o.get<long long>("floor_level"));
   spec.cells_between_levels = int(o.get<long long>("cells_between_levels"));
   spec.location_in_mesh = location_in_mesh(grid, cell, height);
 
