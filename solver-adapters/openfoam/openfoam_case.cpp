@@ -100,8 +100,7 @@ std::string snappy(const FoamCaseSpec& s) {
     bool open = p == s.inlet || p == s.outlet;
     bool horizontal = p == "floor" || p == "ceiling";
     t += "                " + p + " { level " + (horizontal ? vec2(s.floor_level) : level) +
-         "; patchInfo { type " +
-         (open ? "patch" : "wall") + "; } }\n";
+         "; patchInfo { type " + (open ? "patch" : "wall") + "; } }\n";
   }
   t += "            }\n        }\n    }\n    resolveFeatureAngle 80;\n    refinementRegions {}\n";
   t += "    locationInMesh " + vec(s.location_in_mesh) +

@@ -155,8 +155,8 @@ TEST(FoamFields, ReadsUniformAndNonuniformAndRefusesDamage) {
          "// * * * * * //\n\n\n4\n(\n7\n0\n3\n12\n)\n";
   EXPECT_EQ(read_foam_labels(dir / "cellProcAddressing"), (std::vector<long long>{7, 0, 3, 12}));
   std::ofstream(dir / "cutLabels") << "FoamFile\n{\n}\n4\n(\n7\n0\n";
-  EXPECT_TRUE(has(error_of([&] { read_foam_labels(dir / "cutLabels"); }),
-                  "cutLabels: expected a number"));
+  EXPECT_TRUE(
+      has(error_of([&] { read_foam_labels(dir / "cutLabels"); }), "cutLabels: expected a number"));
   std::ofstream(dir / "badLabel") << "FoamFile\n{\n}\n2\n(\n7\n-1.5\n)\n";
   EXPECT_TRUE(has(error_of([&] { read_foam_labels(dir / "badLabel"); }),
                   "badLabel: expected a cell label"));
