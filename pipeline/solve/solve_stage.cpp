@@ -142,9 +142,10 @@ void resolve(OptionSet& o) {
   if (!(o.get<double>("residual") > 0)) throw Error("--residual must be positive");
   if (o.get<long long>("average_iterations") < every)
     throw Error("--average-iterations must be at least --check-every");
-  for (const char* r : {"relax_u", "relax_turbulence"}) {
-    double v = o.get<double>(r);
-    if (!(v > 0 && v <= 1)) throw Error(std::string("--") + r + " must be within (0, 1]");
+  for (const auto& [name, flag] : {std::pair<const char*, const char*>{"relax_u", "--relax-u"},
+                                   {"relax_turbulence", "--relax-turbulence"}}) {
+    double v = o.get<double>(name);
+    if (!(v > 0 && v <= 1)) throw Error(std::string(flag) + " must be within (0, 1]");
   }
   double tol = o.get<double>("p_rel_tol");
   if (!(tol >= 0 && tol < 1)) throw Error("--p-rel-tol must be within [0, 1)");

@@ -130,6 +130,14 @@ TEST(BoundarySelection, PlausibleVentilation) {
                     run(case_stage(), dir.path(), {{"max_speed_ratio", "0.5"}});
                   }),
                   "--max-speed-ratio must be at least 1"));
+  EXPECT_TRUE(has(error_of([&] {
+                    run(case_stage(), dir.path(), {{"floor_level", "3"}});
+                  }),
+                  "--floor-level must be -1"));
+  EXPECT_TRUE(has(error_of([&] {
+                    run(case_stage(), dir.path(), {{"cells_between_levels", "0"}});
+                  }),
+                  "--cells-between-levels must be within 1..8"));
 }
 
 TEST(FoamFields, ReadsUniformAndNonuniformAndRefusesDamage) {
@@ -273,6 +281,22 @@ TEST(Solve, AFieldThatKeepsChangingIsNeverCalledConverged) {
                     run(solve_stage(), dir.path(), {{"unsteady", "ignore"}});
                   }),
                   "--unsteady must be average or stop"));
+  EXPECT_TRUE(has(error_of([&] {
+                    run(solve_stage(), dir.path(), {{"initial_field", "potentail"}});
+                  }),
+                  "--initial-field must be uniform or potential, not 'potentail'"));
+  EXPECT_TRUE(has(error_of([&] {
+                    run(solve_stage(), dir.path(), {{"relax_u", "1.5"}});
+                  }),
+                  "--relax-u must be within (0, 1]"));
+  EXPECT_TRUE(has(error_of([&] {
+                    run(solve_stage(), dir.path(), {{"p_rel_tol", "-1"}});
+                  }),
+                  "--p-rel-tol must be within [0, 1)"));
+  EXPECT_TRUE(has(error_of([&] {
+                    run(solve_stage(), dir.path(), {{"np", "-2"}});
+                  }),
+                  "--np must be 0 (one per core) or more"));
 }
 
 TEST(Solve, DivergenceAndTimeoutsEndAsFailuresWithoutWind) {
