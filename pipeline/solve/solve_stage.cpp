@@ -78,9 +78,9 @@ void declare(OptionSet& o) {
   o.declare(
       {"field_window", "simpleFoam: the field change is measured over this many iterations", 50LL});
   o.declare({"field_tolerance",
-             "simpleFoam: converged when the relative RMS change of the exported wind over "
-             "--field-window stays below this (two checks in a row) and the gated residuals "
-             "(p, Ux, Uy, k, epsilon) are below --residual",
+             "simpleFoam: converged when the exported wind is within this relative RMS change of "
+             "every field of the last --field-window iterations and the gated residuals (p, Ux, "
+             "Uy, k, epsilon) are below --residual",
              0.005});
   o.declare(
       {"unsteady_after",
@@ -270,7 +270,6 @@ double patch_flow(const std::string& text, const std::string& patch) {
 struct Residuals {
   int iterations = 0;
   double last_max = 0;
-  bool converged = false;
 };
 
 Residuals parse_residuals(const std::string& text) {
@@ -287,7 +286,6 @@ Residuals parse_residuals(const std::string& text) {
        it != std::sregex_iterator(); ++it) {
     r.last_max = std::max(r.last_max, std::stod((*it)[1].str()));
   }
-  r.converged = text.find("solution converged") != std::string::npos;
   return r;
 }
 
