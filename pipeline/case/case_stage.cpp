@@ -209,14 +209,12 @@ CaseChoice choose_case(const fs::path& dir, const OptionSet& o, int attempt) {
     return cut > 0 ? area_of(a) / (cut * cell * height) : std::numeric_limits<double>::infinity();
   };
   size_t chosen = pairs.size(), best = 0, tried = 0;
-  for (size_t i = 0; i < pairs.size(); ++i) {
+  double best_ratio = std::numeric_limits<double>::infinity();
+  while (tried < pairs.size() && chosen == pairs.size()) {
+    double r = ratio_of(pairs[tried].first, pairs[tried].second);
+    if (r < best_ratio) best_ratio = r, best = tried;
+    if (r <= limit * (1 + 1e-9)) chosen = tried;
     ++tried;
-    double r = ratio_of(pairs[i].first, pairs[i].second);
-    if (r < ratio_of(pairs[best].first, pairs[best].second)) best = i;
-    if (r <= limit * (1 + 1e-9)) {
-      chosen = i;
-      break;
-    }
   }
   bool within = chosen < pairs.size();
   if (!within) chosen = best;  // none within the limit: the calmest pair, recorded as such

@@ -420,6 +420,19 @@ std::vector<std::array<double, 3>> read_velocity(const fs::path& file, size_t ce
   return velocity;
 }
 
+// The export-grid frames of the given time folders, stamped with their times (`at_zero`: 0).
+std::vector<WindFrame> frames_at(const fs::path& case_dir, const std::vector<std::string>& times,
+                                 const FieldMetadata& meta, const CellGeometry& geo, bool at_zero) {
+  std::vector<WindFrame> frames;
+  for (const std::string& t : times) {
+    auto velocity = read_velocity(case_dir / t / "U", geo.centres.size());
+    frames.push_back(
+        {at_zero ? 0.0 : std::stod(t),
+         resample_to_grid(meta.grid, meta.occupancy, geo.centres, geo.volumes, velocity)});
+  }
+  return frames;
+}
+
 // Export of a finished case (the user's own, or a pimpleFoam run): every time folder of a
 // transient solve, the last one of a steady one.
 Json export_case(const fs::path& dir, const fs::path& case_dir, const OptionSet& o, Runner& runner,
@@ -430,14 +443,8 @@ Json export_case(const fs::path& dir, const fs::path& case_dir, const OptionSet&
     times = {latest_time(case_dir)};
   if (times.empty()) throw Error(case_dir.string() + ": no solution time folder to export");
   CellGeometry geo = cell_geometry(case_dir, times.back(), runner);
-  std::vector<WindFrame> frames;
-  for (const std::string& t : times) {
-    auto velocity = read_velocity(case_dir / t / "U", geo.centres.size());
-    frames.push_back(
-        {times.size() == 1 ? 0.0 : std::stod(t),
-         resample_to_grid(meta.grid, meta.occupancy, geo.centres, geo.volumes, velocity)});
-  }
-  return write_wind(dir, meta, frames, geo.centres.size(), log);
+  return write_wind(dir, meta, frames_at(case_dir, times, meta, geo, times.size() == 1),
+                    geo.centres.size(), log);
 }
 
 // Watches a running simpleFoam: reads each U it writes (decomposed or not), resamples it on the
@@ -451,6 +458,7 @@ struct SolveWatch {
   std::vector<std::vector<long long>> addressing;  // per processor: local cell -> global cell
   ConvergenceMonitor& monitor;
   ResidualLog residuals;
+  std::string log_text;  // the solver's log so far, read by appending
   int last_read = 0;
   bool stop_requested = false;
 
@@ -473,7 +481,12 @@ struct SolveWatch {
   }
 
   void scan(bool finished) {
-    residuals.update(read_file_bytes(log_path), finished);
+    std::ifstream in(log_path, std::ios::binary);
+    if (in) {
+      in.seekg(std::streamoff(log_text.size()));
+      log_text.append(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    }
+    residuals.update(log_text, finished);
     fs::path times_dir = processors > 1 ? case_dir / "processor0" : case_dir;
     if (!fs::exists(times_dir)) return;
     std::vector<int> ready;
@@ -636,7 +649,8 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
       for (size_t c = 0; c < free_mask.size(); ++c) free_mask[c] = meta.occupancy[c] != kCellSolid;
       ConvergenceMonitor monitor(convergence_settings(o), std::move(free_mask));
       SolveWatch watch{
-          work, logs / (spec.solver + ".log"), meta, geo, np, addressing, monitor, {}, 0, false};
+          work, logs / (spec.solver + ".log"), meta, geo, np, addressing, monitor, {}, {}, 0,
+          false};
       std::function<void()> poll;
       if (steady) poll = [&] { watch.scan(false); };
       std::string solver_log = runner.run(spec.solver, solver_args, "failed", poll);
@@ -673,16 +687,9 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
       record["inlet_flow_m3_per_s"] = q_in;
       record["outlet_flow_m3_per_s"] = q_out;
       record["mean_inlet_normal_speed"] = area > 0 ? -q_in / area : 0;
-      std::vector<WindFrame> frames;
-      if (steady) {
-        frames.push_back({0.0, monitor.result()});
-      } else {
-        for (const std::string& t : time_folders(work)) {
-          frames.push_back(
-              {std::stod(t), resample_to_grid(meta.grid, meta.occupancy, geo.centres, geo.volumes,
-                                              read_velocity(work / t / "U", geo.centres.size()))});
-        }
-      }
+      std::vector<WindFrame> frames = steady
+                                          ? std::vector<WindFrame>{{0.0, monitor.result()}}
+                                          : frames_at(work, time_folders(work), meta, geo, false);
       Json exported = write_wind(dir, meta, frames, geo.centres.size(), log);
       double max_speed = exported["max_speed"].get<double>();
       if (!std::isfinite(max_speed) || max_speed > 20 * spec.inlet_speed) {
