@@ -64,8 +64,20 @@ EOC
   exit 1
   ;;
 stop)
+  # Each daemon writes its state as it shuts down, so wait until it is gone (SIGKILL after 30 s):
+  # removing DIR while slurmctld still saves its state fails with "Directory not empty".
   for pidfile in "$dir/slurmd.pid" "$dir/slurmctld.pid" "$dir/munge/munged.pid"; do
-    if [ -f "$pidfile" ]; then kill "$(cat "$pidfile")" 2>/dev/null || true; fi
+    [ -f "$pidfile" ] || continue
+    pid=$(cat "$pidfile")
+    kill "$pid" 2>/dev/null || continue
+    for _ in $(seq 1 300); do
+      kill -0 "$pid" 2>/dev/null || break
+      sleep 0.1
+    done
+    if kill -0 "$pid" 2>/dev/null; then
+      echo "slurm_local: pid $pid ($pidfile) did not stop in 30 s; killing it" >&2
+      kill -9 "$pid" 2>/dev/null || true
+    fi
   done
   ;;
 esac

@@ -9,7 +9,14 @@ if [ "$(id -u)" -ne 0 ] || ! command -v slurmctld > /dev/null || ! command -v mu
   exit 77
 fi
 work=$(mktemp -d /tmp/autogdm-slurm-XXXXXX)
-trap '"$source_dir/scripts/slurm_local.sh" stop "$work/slurm" || true; rm -rf "$work"' EXIT
+cleanup() {
+  local rc=$?
+  "$source_dir/scripts/slurm_local.sh" stop "$work/slurm" || true
+  # A leftover temporary folder is worth a warning, not a failed test.
+  rm -rf "$work" 2> /dev/null || { sleep 2; rm -rf "$work"; } || echo "warning: could not remove $work" >&2
+  exit "$rc"
+}
+trap cleanup EXIT
 eval "$("$source_dir/scripts/slurm_local.sh" start "$work/slurm")"
 "$bin/autogdm" dataset build --out "$work/set" --count 2 --seed 4 \
   --config "$source_dir/datasets/presets/tiny.yaml" --executor slurm --jobs 2 --slurm-cpus 1 \
