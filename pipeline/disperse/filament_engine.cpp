@@ -160,8 +160,7 @@ bool FilamentEngine::move(Filament& f, const double d[3]) const {
   int pieces = std::max(1, int(std::ceil(longest / (0.9 * grid_.cell))));
   double piece[3] = {d[0] / pieces, d[1] / pieces, d[2] / pieces};
   for (int n = 0; n < pieces; ++n) {
-    int i, j, k;
-    uint8_t state = state_at(f.x + piece[0], f.y + piece[1], f.z + piece[2], i, j, k);
+    uint8_t state = path_state(f, piece);
     if (state != kCellSolid) {
       f.x += piece[0];
       f.y += piece[1];
@@ -173,6 +172,7 @@ bool FilamentEngine::move(Filament& f, const double d[3]) const {
       for (int a = 0; a < 3; ++a) {
         double trial[3] = {pos[0], pos[1], pos[2]};
         trial[a] += piece[a];
+        int i, j, k;
         uint8_t s = state_at(trial[0], trial[1], trial[2], i, j, k);
         if (s != kCellSolid) {
           pos[a] = trial[a];
@@ -186,6 +186,35 @@ bool FilamentEngine::move(Filament& f, const double d[3]) const {
     if (state == kCellOutlet) return true;
   }
   return false;
+}
+
+uint8_t FilamentEngine::path_state(const Filament& f, const double piece[3]) const {
+  int from[3], to[3];
+  state_at(f.x, f.y, f.z, from[0], from[1], from[2]);
+  uint8_t end = state_at(f.x + piece[0], f.y + piece[1], f.z + piece[2], to[0], to[1], to[2]);
+  int changed = (from[0] != to[0]) + (from[1] != to[1]) + (from[2] != to[2]);
+  if (changed < 2 || end == kCellSolid) return end;
+  // The piece crosses two or three cell faces (at most one per axis: a piece is under a cell per
+  // axis). Visit the cells between in the order the segment crosses the faces, so it never slips
+  // through a corner or an edge whose side cells are solid; the first solid or outlet one decides.
+  double pos[3] = {f.x, f.y, f.z};
+  double t[3];
+  int order[3], count = 0;
+  for (int a = 0; a < 3; ++a) {
+    if (from[a] == to[a]) continue;
+    double face = grid_.origin[a] + double(std::max(from[a], to[a])) * grid_.cell;
+    t[a] = (face - pos[a]) / piece[a];
+    order[count++] = a;
+  }
+  for (int n = 1; n < count; ++n)  // by crossing time; ties keep the axis order
+    for (int m = n; m > 0 && t[order[m]] < t[order[m - 1]]; --m) std::swap(order[m], order[m - 1]);
+  int cell[3] = {from[0], from[1], from[2]};
+  for (int n = 0; n + 1 < count; ++n) {
+    cell[order[n]] = to[order[n]];
+    if (solid_or_outside(cell[0], cell[1], cell[2])) return kCellSolid;
+    if (occupancy_[grid_.index(cell[0], cell[1], cell[2])] == kCellOutlet) return kCellOutlet;
+  }
+  return end;
 }
 
 bool FilamentEngine::solid_or_outside(int i, int j, int k) const {

@@ -77,6 +77,9 @@ class FilamentEngine {
  private:
   bool solid_or_outside(int i, int j, int k) const;
   uint8_t state_at(double x, double y, double z, int& i, int& j, int& k) const;
+  // What a straight piece of a move meets: the state of its end cell, or kCellSolid / kCellOutlet
+  // when a cell it passes through on the way (crossing two or three faces) is one.
+  uint8_t path_state(const Filament& f, const double piece[3]) const;
   bool visible(int i0, int j0, int k0, int i1, int j1, int k1) const;
   bool box_has_solid(int i0, int i1, int j0, int j1, int k0, int k1) const;
   void sample_wind(const std::vector<float>& wind, double x, double y, double z,

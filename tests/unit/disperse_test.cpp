@@ -301,6 +301,91 @@ TEST(Dispersion, FastWindIsSubSteppedAndStaysOutOfWalls) {
     EXPECT_LT(f.x, 2.5) << "a filament tunnelled through the wall";
 }
 
+// Filaments released on one side of a wall whose cells touch only at corners or edges (a
+// staircase): the free cells of the two sides are not face-connected, so no filament may end on
+// the far side. Returns how many did, out of how many were released.
+std::pair<size_t, uint64_t> staircase_crossings(const Box& b, std::array<double, 3> source) {
+  FieldMetadata meta = wind_meta(b);
+  const Grid3& g = meta.grid;
+  // The free cells reachable from the source's cell through faces: "this side".
+  std::vector<uint8_t> side(g.cells(), 0);
+  auto cell_of = [&](double v) { return int(std::floor(v / g.cell)); };
+  int s[3] = {cell_of(source[0]), cell_of(source[1]), cell_of(source[2])};
+  std::vector<std::array<int, 3>> todo{{s[0], s[1], s[2]}};
+  side[g.index(s[0], s[1], s[2])] = 1;
+  size_t reached = 1, free_cells = 0;
+  for (uint8_t o : meta.occupancy) free_cells += o != kCellSolid;
+  while (!todo.empty()) {
+    auto c = todo.back();
+    todo.pop_back();
+    for (int a = 0; a < 3; ++a)
+      for (int d : {-1, 1}) {
+        auto n = c;
+        n[size_t(a)] += d;
+        if (n[0] < 0 || n[1] < 0 || n[2] < 0 || n[0] >= g.nx || n[1] >= g.ny || n[2] >= g.nz)
+          continue;
+        size_t index = g.index(n[0], n[1], n[2]);
+        if (side[index] || meta.occupancy[index] == kCellSolid) continue;
+        side[index] = 1;
+        ++reached;
+        todo.push_back(n);
+      }
+  }
+  EXPECT_LT(reached + 100, free_cells) << "the wall does not separate two sides";
+  FilamentParams p;
+  p.diffusivity_m2_per_s = 0.01;
+  p.seed = 3;
+  FilamentEngine engine(meta, p, {{{"point", source, {}}, 200}});
+  engine.plan_substeps(0.6);
+  std::vector<float> wind = wind_frame(b, meta);
+  for (int n = 0; n < 300; ++n) engine.step(wind);
+  size_t crossed = 0;
+  for (const Filament& f : engine.filaments()) {
+    size_t index = g.index(cell_of(f.x), cell_of(f.y), cell_of(f.z));
+    crossed += !side[index];
+  }
+  return {crossed, engine.counts().released};
+}
+
+TEST(Dispersion, NoFilamentSlipsThroughAStaircaseWall) {
+  // One-cell staircases at 45 degrees in x-y, x-z and y-z, the wind blowing into them.
+  struct Plane {
+    const char* name;
+    int a, b;  // the staircase's two axes; the third is extruded
+  };
+  for (Plane plane : {Plane{"x-y", 0, 1}, Plane{"x-z", 0, 2}, Plane{"y-z", 1, 2}}) {
+    Box b{24, 24, 24};
+    b.state = [plane](int i, int j, int k) {
+      int c[3] = {i, j, k};
+      return uint8_t(c[plane.a] == c[plane.b] ? kCellSolid : kCellFree);
+    };
+    b.wind = [plane](int, int, int) {
+      std::array<float, 3> w{0, 0, 0};
+      w[size_t(plane.a)] = 0.4f;  // from the side where the second axis is larger
+      w[size_t(plane.b)] = -0.4f;
+      return w;
+    };
+    std::array<double, 3> source{1.25, 1.25, 1.25};
+    source[size_t(plane.a)] = 0.45;
+    source[size_t(plane.b)] = 1.85;
+    auto [crossed, released] = staircase_crossings(b, source);
+    EXPECT_EQ(crossed, 0u) << plane.name << ": " << crossed << " of " << released;
+    EXPECT_GT(released, 5000u);
+  }
+  // Walls of thickness one at 45 and 30 degrees across the x-y plane, extruded in z.
+  for (double degrees : {45.0, 30.0}) {
+    double slope = std::tan(degrees * kPi / 180);
+    Box b{40, 40, 6};
+    b.state = [slope](int i, int j, int) {
+      return uint8_t(j == int(std::floor(i * slope + 0.5)) + 6 ? kCellSolid : kCellFree);
+    };
+    float nx = float(std::sin(degrees * kPi / 180)), ny = float(-std::cos(degrees * kPi / 180));
+    b.wind = [nx, ny](int, int, int) { return std::array<float, 3>{0.5f * nx, 0.5f * ny, 0}; };
+    auto [crossed, released] = staircase_crossings(b, {0.55, 1.55, 0.35});
+    EXPECT_EQ(crossed, 0u) << degrees << " degrees: " << crossed << " of " << released;
+  }
+}
+
 TEST(Dispersion, BadInputsAreRefused) {
   test::TempDir dir;
   EXPECT_TRUE(has(error_of([&] { disperse(dir.path(), {}); }), "wind.h5: file does not exist"));
