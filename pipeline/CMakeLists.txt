@@ -27,8 +27,12 @@ target_link_libraries(autogdm-render PRIVATE autogdm_render autogdm_pipeline_cor
 
 install(TARGETS autogdm-inspect autogdm-render RUNTIME DESTINATION bin)
 
-add_library(autogdm_disperse disperse/disperse_stage.cpp disperse/filament_engine.cpp disperse/source_placement.cpp)
+add_library(autogdm_disperse disperse/disperse_stage.cpp disperse/filament_engine.cpp disperse/gaussian.cpp
+            disperse/source_placement.cpp)
 target_include_directories(autogdm_disperse PUBLIC disperse)
+# The stamping kernel is built for several vector widths (target_clones); without contraction to
+# fused multiply-adds every clone rounds the same, so gas.h5 does not depend on the CPU's vector unit.
+set_source_files_properties(disperse/filament_engine.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 target_link_libraries(autogdm_disperse PUBLIC autogdm_pipeline_core)
 add_executable(autogdm-disperse disperse/main.cpp)
 target_link_libraries(autogdm-disperse PRIVATE autogdm_disperse)

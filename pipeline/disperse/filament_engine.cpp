@@ -6,6 +6,7 @@
 #include "autogdm/formats/error.hpp"
 #include "autogdm/pipeline/parallel.hpp"
 #include "autogdm/pipeline/random.hpp"
+#include "gaussian.hpp"
 
 namespace autogdm {
 namespace {
@@ -19,34 +20,45 @@ class Stream {
   Stream(uint64_t seed, uint64_t id, uint64_t step) : state_(mix_seed(mix_seed(seed, id), step)) {}
   double uniform() { return double(splitmix64(state_) >> 11) * 0x1.0p-53; }
   double normal() {
-    if (has_spare_) {
-      has_spare_ = false;
-      return spare_;
-    }
-    // Marsaglia's polar method: one log and one square root per pair, no trigonometry.
-    double u, v, s;
-    do {
-      u = 2 * uniform() - 1;
-      v = 2 * uniform() - 1;
-      s = u * u + v * v;
-    } while (s >= 1 || s == 0);
-    double f = std::sqrt(-2 * std::log(s) / s);
-    spare_ = v * f;
-    has_spare_ = true;
-    return u * f;
+    return ziggurat_normal([this] { return splitmix64(state_); });
   }
 
  private:
   uint64_t state_;
-  double spare_ = 0;
-  bool has_spare_ = false;
 };
 
 constexpr uint64_t kReleaseStream = 0xfeed0000'00000000ULL;
 
+// floor(v) for the grid's cell indices without a libm call (x86-64's baseline has no rounding
+// instruction); NaN and values far off the grid land far outside it.
+inline int cell_floor(double v) {
+  v = v > -1e9 ? (v < 1e9 ? v : 1e9) : -1e9;
+  int t = int(v);
+  return t - int(v < double(t));
+}
+
 // num / den rounded half away from zero (as std::lround), den > 0, in integers.
 int round_ratio(int num, int den) {
   return num >= 0 ? (2 * num + den) / (2 * den) : -((-2 * num + den) / (2 * den));
+}
+
+// The stamping kernel: out(i, j, k) += peak ey[j] ez[k] x(j)[i] over a box of width x rows x
+// depth cells, out at the box's first cell with the grid's row and plane strides; x(j) is x +
+// j * x_stride (0: one row of x weights for every y). Compiled for several vector widths, the
+// widest the CPU has picked at load time; no fused multiply-add (-ffp-contract=off for this file),
+// so every clone gives the same bits.
+__attribute__((target_clones("avx512f", "avx2", "default"))) void add_separable(
+    float* out, size_t row_stride, size_t plane_stride, int width, int rows, int depth, float peak,
+    const float* x, size_t x_stride, const float* ey, const float* ez) {
+  for (int j = 0; j < rows; ++j) {
+    float wy = peak * ey[j];
+    const float* wx = x + size_t(j) * x_stride;
+    for (int k = 0; k < depth; ++k) {
+      float w = wy * ez[k];
+      float* row = out + size_t(j) * row_stride + size_t(k) * plane_stride;
+      for (int i = 0; i < width; ++i) row[i] += w * wx[i];
+    }
+  }
 }
 
 }  // namespace
@@ -114,50 +126,54 @@ void FilamentEngine::plan_substeps(double max_wind_speed) {
 void FilamentEngine::sample_wind(const std::vector<float>& wind, double x, double y, double z,
                                  double out[3]) const {
   const Grid3& g = grid_;
-  double u[3] = {(x - g.origin[0]) / g.cell - 0.5, (y - g.origin[1]) / g.cell - 0.5,
-                 (z - g.origin[2]) / g.cell - 0.5};
+  double u[3] = {(x - g.origin[0]) * inv_cell_ - 0.5, (y - g.origin[1]) * inv_cell_ - 0.5,
+                 (z - g.origin[2]) * inv_cell_ - 0.5};
   int n[3] = {g.nx, g.ny, g.nz};
   if (!p_.trilinear_wind) {
-    int i = std::clamp(int(std::floor(u[0] + 0.5)), 0, g.nx - 1);
-    int j = std::clamp(int(std::floor(u[1] + 0.5)), 0, g.ny - 1);
-    int k = std::clamp(int(std::floor(u[2] + 0.5)), 0, g.nz - 1);
+    int i = std::clamp(cell_floor(u[0] + 0.5), 0, g.nx - 1);
+    int j = std::clamp(cell_floor(u[1] + 0.5), 0, g.ny - 1);
+    int k = std::clamp(cell_floor(u[2] + 0.5), 0, g.nz - 1);
     const float* w = &wind[3 * g.index(i, j, k)];
     out[0] = w[0];
     out[1] = w[1];
     out[2] = w[2];
     return;
   }
-  int lo[3], hi[3];
+  // The eight cell centres around the point, without branches: at the grid's edge both corners
+  // of an axis are the last cell and the upper weight is zero.
+  size_t lo[3], step[3];
   double w[3];
+  size_t stride[3] = {1, size_t(g.nx), size_t(g.nx) * size_t(g.ny)};
   for (int a = 0; a < 3; ++a) {
     double v = std::clamp(u[a], 0.0, double(n[a] - 1));
-    lo[a] = int(v);
-    hi[a] = std::min(lo[a] + 1, n[a] - 1);
-    w[a] = v - lo[a];
+    int cell = int(v);
+    lo[a] = size_t(cell) * stride[a];
+    step[a] = cell + 1 < n[a] ? stride[a] : 0;
+    w[a] = v - cell;
   }
-  out[0] = out[1] = out[2] = 0;
+  const float* base = &wind[3 * (lo[0] + lo[1] + lo[2])];
+  double sum[3] = {0, 0, 0};
   for (int dk = 0; dk < 2; ++dk) {
     double wk = dk ? w[2] : 1 - w[2];
-    if (wk == 0) continue;
     for (int dj = 0; dj < 2; ++dj) {
       double wjk = wk * (dj ? w[1] : 1 - w[1]);
-      if (wjk == 0) continue;
-      for (int di = 0; di < 2; ++di) {
-        double weight = wjk * (di ? w[0] : 1 - w[0]);
-        if (weight == 0) continue;
-        const float* v =
-            &wind[3 * g.index(di ? hi[0] : lo[0], dj ? hi[1] : lo[1], dk ? hi[2] : lo[2])];
-        out[0] += weight * v[0];
-        out[1] += weight * v[1];
-        out[2] += weight * v[2];
-      }
+      const float* row = base + 3 * (dk * step[2] + dj * step[1]);
+      double w0 = wjk * (1 - w[0]), w1 = wjk * w[0];
+      const float* v1 = row + 3 * step[0];
+      sum[0] += w0 * row[0] + w1 * v1[0];
+      sum[1] += w0 * row[1] + w1 * v1[1];
+      sum[2] += w0 * row[2] + w1 * v1[2];
     }
   }
+  out[0] = sum[0];
+  out[1] = sum[1];
+  out[2] = sum[2];
 }
 
 bool FilamentEngine::move(Filament& f, const double d[3]) const {
   double longest = std::max({std::abs(d[0]), std::abs(d[1]), std::abs(d[2])});
-  int pieces = std::max(1, int(std::ceil(longest / (0.9 * grid_.cell))));
+  double count = longest * inv_cell_ / 0.9;  // pieces of at most 0.9 cell
+  int pieces = count <= 1 ? 1 : -cell_floor(-count);
   double piece[3] = {d[0] / pieces, d[1] / pieces, d[2] / pieces};
   for (int n = 0; n < pieces; ++n) {
     uint8_t state = path_state(f, piece);
@@ -223,9 +239,9 @@ bool FilamentEngine::solid_or_outside(int i, int j, int k) const {
 }
 
 uint8_t FilamentEngine::state_at(double x, double y, double z, int& i, int& j, int& k) const {
-  i = int(std::floor((x - grid_.origin[0]) * inv_cell_));
-  j = int(std::floor((y - grid_.origin[1]) * inv_cell_));
-  k = int(std::floor((z - grid_.origin[2]) * inv_cell_));
+  i = cell_floor((x - grid_.origin[0]) * inv_cell_);
+  j = cell_floor((y - grid_.origin[1]) * inv_cell_);
+  k = cell_floor((z - grid_.origin[2]) * inv_cell_);
   if (i < 0 || j < 0 || k < 0 || i >= grid_.nx || j >= grid_.ny || k >= grid_.nz) return kCellSolid;
   return occupancy_[grid_.index(i, j, k)];
 }
@@ -361,6 +377,43 @@ bool FilamentEngine::visible(int i0, int j0, int k0, int i1, int j1, int k1) con
   return true;
 }
 
+// Line of sight in plan from the centre of column (ci, cj) (the walls are the same at every
+// height), grown outward ring by ring up to `reach`: a cell is seen when it is free and the cell
+// one step back towards the centre on the digital line is seen. A diagonal step also needs one of
+// its two side cells free, so sight never slips between walls that touch at a corner. The step
+// back stays between the centre and the cell, so what a cell sees does not depend on how far the
+// map reaches: one map serves every filament of the column.
+void FilamentEngine::build_sight(int ci, int cj, int reach, Sight& sight) const {
+  const Grid3& g = grid_;
+  int side = 2 * reach + 1;
+  sight.reach = reach;
+  sight.seen.assign(size_t(side) * size_t(side), 0);
+  auto solid = [&](int i, int j) { return bool(solid_columns_[size_t(j) * g.nx + i]); };
+  auto cell = [&](int i, int j) -> uint8_t& {
+    return sight.seen[size_t(j - cj + reach) * side + size_t(i - ci + reach)];
+  };
+  auto inside = [&](int i, int j) { return i >= 0 && i < g.nx && j >= 0 && j < g.ny; };
+  if (!solid(ci, cj)) cell(ci, cj) = 1;
+  auto visit = [&](int i, int j, int m) {
+    if (!inside(i, j) || solid(i, j)) return;
+    int pi = ci + round_ratio((i - ci) * (m - 1), m);
+    int pj = cj + round_ratio((j - cj) * (m - 1), m);
+    if (!cell(pi, pj)) return;
+    if (pi != i && pj != j && solid(pi, j) && solid(i, pj)) return;
+    cell(i, j) = 1;
+  };
+  for (int m = 1; m <= reach; ++m) {
+    for (int i = ci - m; i <= ci + m; ++i) {
+      visit(i, cj - m, m);
+      visit(i, cj + m, m);
+    }
+    for (int j = cj - m + 1; j <= cj + m - 1; ++j) {
+      visit(ci - m, j, m);
+      visit(ci + m, j, m);
+    }
+  }
+}
+
 std::vector<float> FilamentEngine::render() const {
   const Grid3& g = grid_;
   std::vector<float> frame(g.cells(), 0.0f);
@@ -393,91 +446,117 @@ std::vector<float> FilamentEngine::render() const {
         continue;
       }
       double inv = 1.0 / (2 * sigma * sigma);
+      double h = g.cell, q = std::exp(-2 * h * h * inv);
+      // exp(-d^2 inv) at cell centres a cell apart, by the ratio of neighbours: w(d + h) = w(d) r,
+      // r(d + h) = r(d) q; three exponentials an axis instead of one a cell (relative error about
+      // 1e-15 a cell, far under a float's).
       auto weights = [&](std::vector<float>& w, int lo, int hi, double centre, double origin) {
         w.resize(size_t(hi - lo + 1));
-        for (int c = lo; c <= hi; ++c) {
-          double d = origin + (c + 0.5) * g.cell - centre;
-          w[size_t(c - lo)] = float(std::exp(-d * d * inv));
+        double d = origin + (lo + 0.5) * h - centre;
+        double value = std::exp(-d * d * inv), ratio = std::exp(-(2 * d * h + h * h) * inv);
+        for (size_t c = 0; c < w.size(); ++c) {
+          w[c] = float(value);
+          value *= ratio;
+          ratio *= q;
         }
       };
       weights(st.ex, st.i0, st.i1, f.x, g.origin[0]);
       weights(st.ey, st.j0, st.j1, f.y, g.origin[1]);
       weights(st.ez, st.k0, st.k1, f.z, g.origin[2]);
-      st.peak = float(p_.ppm0 * std::pow(p_.sigma0_cm / 100.0 / sigma, 3));
+      double shrink = p_.sigma0_cm / 100.0 / sigma;
+      st.peak = float(p_.ppm0 * shrink * shrink * shrink);
       st.masked = box_has_solid(st.i0, st.i1, st.j0, st.j1, st.k0, st.k1);
       if (!st.masked || !extruded_) continue;
-      // Line of sight in plan (the walls are the same at every height), grown outward from the
-      // filament ring by ring: a cell is seen when it is free and the cell one step back towards
-      // the filament on the digital line is seen. A diagonal step also needs one of its two side
-      // cells free, so sight never slips between walls that touch at a corner.
-      int i0 = st.i0, i1 = st.i1, j0 = st.j0, j1 = st.j1;
-      int bw = i1 - i0 + 1;
-      st.seen.assign(size_t(bw) * size_t(j1 - j0 + 1), 0);
-      auto solid = [&](int i, int j) { return bool(solid_columns_[size_t(j) * g.nx + i]); };
-      auto cell = [&](int i, int j) -> uint8_t& { return st.seen[size_t(j - j0) * bw + (i - i0)]; };
-      auto inside = [&](int i, int j) { return i >= i0 && i <= i1 && j >= j0 && j <= j1; };
-      int ci = std::clamp(int(std::floor((f.x - g.origin[0]) / g.cell)), i0, i1);
-      int cj = std::clamp(int(std::floor((f.y - g.origin[1]) / g.cell)), j0, j1);
-      if (!solid(ci, cj)) cell(ci, cj) = 1;
-      int rings = std::max({ci - i0, i1 - ci, cj - j0, j1 - cj});
-      auto visit = [&](int i, int j, int m) {
-        if (!inside(i, j) || solid(i, j)) return;
-        int pi = ci + round_ratio((i - ci) * (m - 1), m);
-        int pj = cj + int(round_ratio((j - cj) * (m - 1), m));
-        if (!cell(pi, pj)) return;
-        if (pi != i && pj != j && solid(pi, j) && solid(i, pj)) return;
-        cell(i, j) = 1;
-      };
-      for (int m = 1; m <= rings; ++m) {
-        for (int i = ci - m; i <= ci + m; ++i) {
-          visit(i, cj - m, m);
-          visit(i, cj + m, m);
-        }
-        for (int j = cj - m + 1; j <= cj + m - 1; ++j) {
-          visit(ci - m, j, m);
-          visit(ci + m, j, m);
-        }
-      }
+      // Near a wall: the cells it sees in plan come from the sight map of its column (below).
+      st.ci = std::clamp(int(std::floor((f.x - g.origin[0]) / g.cell)), st.i0, st.i1);
+      st.cj = std::clamp(int(std::floor((f.y - g.origin[1]) / g.cell)), st.j0, st.j1);
+      st.reach = std::max({st.ci - st.i0, st.i1 - st.ci, st.cj - st.j0, st.j1 - st.cj});
     }
   });
 
-  // Pass 2: rows of y are dealt to threads in bands; within a band filaments add in their order,
-  // so every cell's sum is the same whatever the thread count.
+  // Sight maps: what a column sees in plan depends on the walls only, so each is built once, for
+  // the widest reach asked of it so far (plus a margin, as filaments grow), and kept.
+  if (extruded_) {
+    sight_of_column_.resize(size_t(g.nx) * g.ny, -1);
+    std::vector<std::pair<size_t, int>> wanted;  // (column, reach), first come first listed
+    for (const Stamp& st : stamps) {
+      if (!st.masked || st.j1 < st.j0) continue;
+      size_t column = size_t(st.cj) * g.nx + st.ci;
+      int32_t& id = sight_of_column_[column];
+      if (id >= 0 && sights_[size_t(id)].reach >= st.reach) continue;
+      if (id < 0) {
+        id = int32_t(sights_.size());
+        sights_.push_back({});
+      }
+      if (sights_[size_t(id)].wanted < st.reach) {
+        if (sights_[size_t(id)].wanted <= sights_[size_t(id)].reach) wanted.push_back({column, 0});
+        sights_[size_t(id)].wanted = st.reach;
+      }
+    }
+    pool_->run([&](int t) {
+      for (size_t w = size_t(t); w < wanted.size(); w += size_t(threads)) {
+        size_t column = wanted[w].first;
+        Sight& sight = sights_[size_t(sight_of_column_[column])];
+        build_sight(int(column % size_t(g.nx)), int(column / size_t(g.nx)), sight.wanted + 4,
+                    sight);
+      }
+    });
+  }
+
+  // Pass 2: rows of y are dealt to threads in bands; each thread lists, once, the filaments that
+  // meet each of its bands, then adds them band by band in filament order, so every cell's sum
+  // is the same whatever the thread count.
   constexpr int kBand = 4;
   int bands = (g.ny + kBand - 1) / kBand;
+  band_members_.resize(size_t(bands));
   pool_->run([&](int t) {
-    std::vector<float> seen_row;
+    for (int band = t; band < bands; band += threads) band_members_[size_t(band)].clear();
+    for (size_t index = 0; index < n; ++index) {
+      const Stamp& st = stamps[index];
+      if (st.j1 < st.j0) continue;
+      int first = st.j0 / kBand, last = st.j1 / kBand;
+      int band = first + ((t - first) % threads + threads) % threads;
+      for (; band <= last; band += threads) band_members_[size_t(band)].push_back(uint32_t(index));
+    }
+    std::vector<float> masked_x;
     for (int band = t; band < bands; band += threads) {
       int row0 = band * kBand, row1 = std::min(g.ny, row0 + kBand) - 1;
-      for (size_t index = 0; index < n; ++index) {
+      for (uint32_t index : band_members_[size_t(band)]) {
         const Stamp& st = stamps[index];
-        if (st.j1 < row0 || st.j0 > row1) continue;
-        const Filament& f = filaments_[index];
         int width = st.i1 - st.i0 + 1;
-        int fi = std::clamp(int(std::floor((f.x - g.origin[0]) / g.cell)), 0, g.nx - 1);
-        int fj = std::clamp(int(std::floor((f.y - g.origin[1]) / g.cell)), 0, g.ny - 1);
-        int fk = std::clamp(int(std::floor((f.z - g.origin[2]) / g.cell)), 0, g.nz - 1);
-        seen_row.resize(size_t(width));
-        for (int j = std::max(st.j0, row0); j <= std::min(st.j1, row1); ++j) {
-          float wy = st.peak * st.ey[size_t(j - st.j0)];
-          if (st.masked && extruded_) {
-            const uint8_t* s = &st.seen[size_t(j - st.j0) * width];
-            for (int i = 0; i < width; ++i) seen_row[size_t(i)] = s[i] ? 1.0f : 0.0f;
+        int j0 = std::max(st.j0, row0), j1 = std::min(st.j1, row1);
+        float* origin = &frame[g.index(st.i0, j0, st.k0)];
+        const float* ey = &st.ey[size_t(j0 - st.j0)];
+        if (!st.masked) {
+          add_separable(origin, g.nx, size_t(g.nx) * g.ny, width, j1 - j0 + 1, st.k1 - st.k0 + 1,
+                        st.peak, st.ex.data(), 0, ey, st.ez.data());
+        } else if (extruded_) {
+          // The plan mask folded into the x weights, a row of them per y.
+          const Sight& sight = sights_[size_t(sight_of_column_[size_t(st.cj) * g.nx + st.ci])];
+          int side = 2 * sight.reach + 1;
+          masked_x.resize(size_t(width) * size_t(j1 - j0 + 1));
+          for (int j = j0; j <= j1; ++j) {
+            const uint8_t* seen =
+                &sight.seen[size_t(j - st.cj + sight.reach) * side + (st.i0 - st.ci + sight.reach)];
+            float* out = &masked_x[size_t(j - j0) * width];
+            for (int i = 0; i < width; ++i) out[i] = seen[i] ? st.ex[size_t(i)] : 0.0f;
           }
-          for (int k = st.k0; k <= st.k1; ++k) {
-            float w = wy * st.ez[size_t(k - st.k0)];
-            float* row = &frame[g.index(st.i0, j, k)];
-            const float* wx = st.ex.data();
-            if (!st.masked) {
-              for (int i = 0; i < width; ++i) row[i] += w * wx[i];
-            } else if (extruded_) {
-              const float* m = seen_row.data();
-              for (int i = 0; i < width; ++i) row[i] += w * wx[i] * m[i];
-            } else {
+          add_separable(origin, g.nx, size_t(g.nx) * g.ny, width, j1 - j0 + 1, st.k1 - st.k0 + 1,
+                        st.peak, masked_x.data(), size_t(width), ey, st.ez.data());
+        } else {
+          const Filament& f = filaments_[index];
+          int fi = std::clamp(int(std::floor((f.x - g.origin[0]) / g.cell)), 0, g.nx - 1);
+          int fj = std::clamp(int(std::floor((f.y - g.origin[1]) / g.cell)), 0, g.ny - 1);
+          int fk = std::clamp(int(std::floor((f.z - g.origin[2]) / g.cell)), 0, g.nz - 1);
+          for (int j = j0; j <= j1; ++j) {
+            float wy = st.peak * st.ey[size_t(j - st.j0)];
+            for (int k = st.k0; k <= st.k1; ++k) {
+              float w = wy * st.ez[size_t(k - st.k0)];
+              float* row = &frame[g.index(st.i0, j, k)];
               const uint8_t* occ = &occupancy_[g.index(st.i0, j, k)];
               for (int i = 0; i < width; ++i) {
                 if (occ[i] == kCellSolid || !visible(fi, fj, fk, st.i0 + i, j, k)) continue;
-                row[i] += w * wx[i];
+                row[i] += w * st.ex[size_t(i)];
               }
             }
           }

@@ -104,15 +104,24 @@ class FilamentEngine {
   double inv_cell_ = 10;
   double moles_per_filament_ = 0;
   std::unique_ptr<ThreadPool> pool_;
-  // render()'s per-filament work: box, separable weights and, near walls, the cells it sees.
+  // render()'s per-filament work: box, separable weights and, near walls, its column and reach.
   struct Stamp {
     int i0 = 0, i1 = -1, j0 = 0, j1 = -1, k0 = 0, k1 = -1;
     float peak = 0;
     bool masked = false;
+    int ci = 0, cj = 0, reach = 0;  // only when masked
     std::vector<float> ex, ey, ez;
-    std::vector<uint8_t> seen;  // (j - j0, i - i0), only when masked
   };
   mutable std::vector<Stamp> stamps_;
+  // What a column sees in plan, (2 reach + 1)^2 cells centred on it; built on demand, kept.
+  struct Sight {
+    int reach = -1, wanted = -1;
+    std::vector<uint8_t> seen;
+  };
+  void build_sight(int ci, int cj, int reach, Sight& sight) const;
+  mutable std::vector<int32_t> sight_of_column_;  // index into sights_, -1: none yet
+  mutable std::vector<Sight> sights_;
+  mutable std::vector<std::vector<uint32_t>> band_members_;  // filaments meeting each band of rows
 };
 
 }  // namespace autogdm
