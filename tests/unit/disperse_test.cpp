@@ -10,7 +10,9 @@
 #include "autogdm/formats/field_file.hpp"
 #include "disperse_stage.hpp"
 #include "envgen_stage.hpp"
+#include "autogdm/pipeline/random.hpp"
 #include "filament_engine.hpp"
+#include "gaussian.hpp"
 #include "test_support.hpp"
 
 namespace autogdm {
@@ -299,6 +301,37 @@ TEST(Dispersion, FastWindIsSubSteppedAndStaysOutOfWalls) {
   for (int s = 0; s < 30; ++s) engine.step(wind);
   for (const Filament& f : engine.filaments())
     EXPECT_LT(f.x, 2.5) << "a filament tunnelled through the wall";
+}
+
+// The ziggurat's draws against the standard normal: moments, the tail beyond the ziggurat's
+// base (drawn by its own method) and every bin of width 0.2 within 4 sigma, each within 5 standard
+// errors of its expected count.
+TEST(Dispersion, ZigguratDrawsAreStandardNormal) {
+  uint64_t state = 12345;
+  auto bits = [&] { return splitmix64(state); };
+  const int n = 4'000'000, bins = 40;
+  double sum = 0, sum2 = 0, sum4 = 0;
+  int64_t tail = 0;
+  std::vector<int64_t> counts(bins, 0);
+  for (int d = 0; d < n; ++d) {
+    double x = ziggurat_normal(bits);
+    sum += x;
+    sum2 += x * x;
+    sum4 += x * x * x * x;
+    tail += std::abs(x) > kZigguratR;
+    int bin = int(std::floor((x + 4) / 0.2));
+    if (bin >= 0 && bin < bins) ++counts[size_t(bin)];
+  }
+  EXPECT_NEAR(sum / n, 0, 5 / std::sqrt(n));
+  EXPECT_NEAR(sum2 / n, 1, 5 * std::sqrt(2.0 / n));
+  EXPECT_NEAR(sum4 / n, 3, 5 * std::sqrt(96.0 / n));
+  auto cdf = [](double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); };
+  double tail_expected = n * std::erfc(kZigguratR / std::sqrt(2.0));
+  EXPECT_NEAR(double(tail), tail_expected, 5 * std::sqrt(tail_expected));
+  for (int b = 0; b < bins; ++b) {
+    double expected = n * (cdf(-4 + 0.2 * (b + 1)) - cdf(-4 + 0.2 * b));
+    EXPECT_NEAR(double(counts[size_t(b)]), expected, 5 * std::sqrt(expected) + 1) << "bin " << b;
+  }
 }
 
 // Filaments released on one side of a wall whose cells touch only at corners or edges (a
