@@ -1,5 +1,6 @@
 add_library(autogdm_formats
   src/atomic_file.cpp
+  src/chunk_encoder.cpp
   src/field_file.cpp
   src/field_sampler.cpp
   src/image_probe.cpp

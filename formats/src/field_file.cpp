@@ -5,13 +5,17 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <condition_variable>
 #include <cstdlib>
 #include <cstring>
+#include <exception>
 #include <mutex>
+#include <thread>
 
 #include "autogdm/formats/atomic_file.hpp"
 #include "autogdm/formats/error.hpp"
 #include "autogdm/formats/number_format.hpp"
+#include "chunk_encoder.hpp"
 #include "zstd_filter.hpp"
 
 namespace autogdm {
@@ -206,6 +210,9 @@ void register_zstd_filter() {
 // ---------------------------------------------------------------------------------------------
 struct FieldWriter::Handles {
   Hid file, field, time;
+  ChunkEncoder encoder;
+  hsize_t slab = 1;  // z planes per chunk
+  int level = 3;
 };
 
 FieldWriter::FieldWriter(fs::path path, FieldMetadata metadata, int zstd_level)
@@ -279,7 +286,9 @@ FieldWriter::FieldWriter(fs::path path, FieldMetadata metadata, int zstd_level)
   }
 
   std::vector<hsize_t> dims = {0, hsize_t(g.nz), hsize_t(g.ny), hsize_t(g.nx)};
-  std::vector<hsize_t> chunk = {1, slab_depth(g, meta_.components()), hsize_t(g.ny), hsize_t(g.nx)};
+  h_->slab = slab_depth(g, meta_.components());
+  h_->level = zstd_level;
+  std::vector<hsize_t> chunk = {1, h_->slab, hsize_t(g.ny), hsize_t(g.nx)};
   if (meta_.kind == FieldKind::kWind) {
     dims.push_back(3);
     chunk.push_back(3);
@@ -323,8 +332,9 @@ void FieldWriter::append_frame(double time_s, std::span<const float> values) {
   if (!std::isfinite(time_s) || (!times_.empty() && time_s <= times_.back())) {
     throw Error(where + ": time " + format_number(time_s) + " s is not after the previous frame's");
   }
-  for (size_t i = 0; i < values.size(); ++i) {
-    if (!std::isfinite(values[i])) {
+  auto refuse_non_finite = [&] {
+    for (size_t i = 0; i < values.size(); ++i) {
+      if (std::isfinite(values[i])) continue;
       size_t cell = i / size_t(meta_.components());
       const Grid3& g = meta_.grid;
       throw Error(where + " (t = " + format_number(time_s) + " s): refusing to write " +
@@ -332,7 +342,7 @@ void FieldWriter::append_frame(double time_s, std::span<const float> values) {
                   std::to_string(cell % g.nx) + ", y " + std::to_string(cell / g.nx % g.ny) +
                   ", z " + std::to_string(cell / g.nx / g.ny) + ")");
     }
-  }
+  };
   const Grid3& g = meta_.grid;
   std::vector<hsize_t> dims = {frames_ + 1, hsize_t(g.nz), hsize_t(g.ny), hsize_t(g.nx)};
   std::vector<hsize_t> start = {frames_, 0, 0, 0};
@@ -340,17 +350,25 @@ void FieldWriter::append_frame(double time_s, std::span<const float> values) {
     dims.push_back(3);
     start.push_back(0);
   }
-  std::vector<hsize_t> count = dims;
-  count[0] = 1;
-  check_status(H5Dset_extent(h_->field.get(), dims.data()), where);
-  Hid file_space = check(H5Dget_space(h_->field.get()), H5Sclose, where);
-  check_status(H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, start.data(), nullptr,
-                                   count.data(), nullptr),
-               where);
-  Hid memory = space(count);
-  check_status(H5Dwrite(h_->field.get(), H5T_NATIVE_FLOAT, memory.get(), file_space.get(),
-                        H5P_DEFAULT, values.data()),
-               where);
+  // Each z-slab chunk is encoded here and stored as it is (all filters applied: mask 0). A frame
+  // with a NaN or inf is refused before anything of it is written: one slab is checked as it is
+  // encoded, several are checked first.
+  size_t plane = size_t(g.nx) * size_t(g.ny) * size_t(meta_.components());
+  bool one_slab = h_->slab >= hsize_t(g.nz);
+  if (!one_slab) refuse_non_finite();
+  for (hsize_t z0 = 0; z0 < hsize_t(g.nz); z0 += h_->slab) {
+    size_t planes = size_t(std::min<hsize_t>(h_->slab, hsize_t(g.nz) - z0));
+    if (!h_->encoder.encode(values.data() + z0 * plane, planes * plane, h_->slab * plane,
+                            h_->level)) {
+      refuse_non_finite();
+    }
+    if (z0 == 0) check_status(H5Dset_extent(h_->field.get(), dims.data()), where);
+    std::vector<hsize_t> offset = start;
+    offset[1] = z0;
+    check_status(H5Dwrite_chunk(h_->field.get(), H5P_DEFAULT, 0, offset.data(), h_->encoder.size(),
+                                h_->encoder.data()),
+                 where);
+  }
 
   hsize_t n = frames_ + 1, at = frames_, one = 1;
   check_status(H5Dset_extent(h_->time.get(), &n), where);
@@ -604,6 +622,106 @@ void write_xdmf_sidecar(const fs::path& h5_path, const FieldMetadata& meta,
   fs::path sidecar = h5_path;
   sidecar.replace_extension(".xdmf");
   write_file_atomic(sidecar, x);
+}
+
+// ---------------------------------------------------------------------------------------------
+struct QueuedFieldWriter::State {
+  State(fs::path path, FieldMetadata metadata, int level)
+      : writer(std::move(path), std::move(metadata), level) {}
+  FieldWriter writer;
+  std::mutex mutex;
+  std::condition_variable changed;
+  bool has_queued = false, writing = false, stop = false;
+  double queued_time = 0;
+  std::vector<float> queued;
+  std::vector<std::vector<float>> spares;
+  std::exception_ptr error;
+  size_t written = 0;
+  std::thread worker;
+
+  void loop() {
+    std::unique_lock lock(mutex);
+    for (;;) {
+      changed.wait(lock, [&] { return has_queued || stop; });
+      if (!has_queued) return;
+      std::vector<float> frame = std::move(queued);
+      double time = queued_time;
+      has_queued = false;
+      writing = true;
+      changed.notify_all();
+      lock.unlock();
+      std::exception_ptr failure;
+      try {
+        if (!error) writer.append_frame(time, frame);
+      } catch (...) {
+        failure = std::current_exception();
+      }
+      lock.lock();
+      writing = false;
+      if (failure && !error) error = failure;
+      if (!failure) ++written;
+      if (spares.size() < 2) spares.push_back(std::move(frame));
+      changed.notify_all();
+    }
+  }
+
+  // Waits until nothing is queued or being written; rethrows a frame's error.
+  void drain(std::unique_lock<std::mutex>& lock) {
+    changed.wait(lock, [&] { return !has_queued && !writing; });
+    if (error) std::rethrow_exception(error);
+  }
+};
+
+QueuedFieldWriter::QueuedFieldWriter(fs::path path, FieldMetadata metadata, int zstd_level,
+                                     bool background)
+    : state_(std::make_unique<State>(std::move(path), std::move(metadata), zstd_level)) {
+  if (background) state_->worker = std::thread([s = state_.get()] { s->loop(); });
+}
+
+QueuedFieldWriter::~QueuedFieldWriter() {
+  if (!state_->worker.joinable()) return;
+  {
+    std::lock_guard lock(state_->mutex);
+    state_->stop = true;
+    state_->has_queued = false;  // an unfinished file is dropped anyway
+  }
+  state_->changed.notify_all();
+  state_->worker.join();
+}
+
+void QueuedFieldWriter::append_frame(double time_s, std::vector<float>&& values) {
+  if (!state_->worker.joinable()) {
+    state_->writer.append_frame(time_s, values);
+    ++state_->written;
+    if (state_->spares.size() < 2) state_->spares.push_back(std::move(values));
+    return;
+  }
+  std::unique_lock lock(state_->mutex);
+  state_->changed.wait(lock, [&] { return !state_->has_queued; });
+  if (state_->error) std::rethrow_exception(state_->error);
+  state_->queued = std::move(values);
+  state_->queued_time = time_s;
+  state_->has_queued = true;
+  state_->changed.notify_all();
+}
+
+std::vector<float> QueuedFieldWriter::spare_buffer() {
+  std::lock_guard lock(state_->mutex);
+  if (state_->spares.empty()) return {};
+  std::vector<float> buffer = std::move(state_->spares.back());
+  state_->spares.pop_back();
+  return buffer;
+}
+
+void QueuedFieldWriter::finish() {
+  std::unique_lock lock(state_->mutex);
+  state_->drain(lock);
+  state_->writer.finish();
+}
+
+size_t QueuedFieldWriter::frames() const {
+  std::lock_guard lock(state_->mutex);
+  return state_->written;
 }
 
 }  // namespace autogdm

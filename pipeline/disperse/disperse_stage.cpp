@@ -209,7 +209,10 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
     return wind_frames[k == 0 ? 0 : k - 1];
   };
 
-  FieldWriter writer(dir / "gas.h5", meta, int(o.get<long long>("zstd_level")));
+  // With more than one thread, frames are compressed and written on a thread of their own while
+  // the filaments move on; one thread does it all itself.
+  QueuedFieldWriter writer(dir / "gas.h5", meta, int(o.get<long long>("zstd_level")),
+                           p.threads > 1);
   auto start = std::chrono::steady_clock::now();
   double render_s = 0;
   writer.append_frame(0, engine.render());
@@ -217,10 +220,11 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
     engine.step(wind_frame_at(engine.time_s()));
     if (s % per_save == 0) {
       auto render_start = std::chrono::steady_clock::now();
-      std::vector<float> frame = engine.render();
+      std::vector<float> frame = writer.spare_buffer();
+      engine.render(frame);
       render_s +=
           std::chrono::duration<double>(std::chrono::steady_clock::now() - render_start).count();
-      writer.append_frame(double(s) * p.dt_s, frame);
+      writer.append_frame(double(s) * p.dt_s, std::move(frame));
       double elapsed =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       if ((s / per_save) % 10 == 0 || s == steps) {

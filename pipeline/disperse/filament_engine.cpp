@@ -304,9 +304,8 @@ void FilamentEngine::step(const std::vector<float>& wind) {
   double dt = p_.dt_s / substeps_;
   double walk = std::sqrt(2 * p_.diffusivity_m2_per_s * dt);
   std::vector<uint8_t> removed(filaments_.size(), 0);
-  int threads = std::max(1, p_.threads);
   size_t n = filaments_.size();
-  pool_->run([&](int t) {
+  in_parts(n >= kParallelMoves, [&](int t, int threads) {
     size_t begin = n * size_t(t) / size_t(threads), end = n * size_t(t + 1) / size_t(threads);
     for (size_t f = begin; f < end; ++f) {
       Filament& fil = filaments_[f];
@@ -340,6 +339,15 @@ void FilamentEngine::step(const std::vector<float>& wind) {
   filaments_.resize(kept);
   counts_.alive = kept;
   ++steps_;
+}
+
+void FilamentEngine::in_parts(bool parallel, const std::function<void(int, int)>& work) const {
+  int threads = std::max(1, p_.threads);
+  if (!parallel || threads == 1) {
+    work(0, 1);
+    return;
+  }
+  pool_->run([&](int t) { work(t, threads); });
 }
 
 bool FilamentEngine::box_has_solid(int i0, int i1, int j0, int j1, int k0, int k1) const {
@@ -415,9 +423,14 @@ void FilamentEngine::build_sight(int ci, int cj, int reach, Sight& sight) const 
 }
 
 std::vector<float> FilamentEngine::render() const {
+  std::vector<float> frame;
+  render(frame);
+  return frame;
+}
+
+void FilamentEngine::render(std::vector<float>& frame) const {
   const Grid3& g = grid_;
-  std::vector<float> frame(g.cells(), 0.0f);
-  int threads = std::max(1, p_.threads);
+  frame.resize(g.cells());  // zeroed band by band in pass 2, by the thread that fills the band
   double now = time_s();
 
   // Pass 1, per filament: its box, separable Gaussian weights and, near walls, what it sees.
@@ -425,7 +438,8 @@ std::vector<float> FilamentEngine::render() const {
   std::vector<Stamp>& stamps = stamps_;
   stamps.resize(filaments_.size());
   size_t n = filaments_.size();
-  pool_->run([&](int t) {
+  bool parallel = n >= kParallelStamps;
+  in_parts(parallel, [&](int t, int threads) {
     size_t begin = n * size_t(t) / size_t(threads), end = n * size_t(t + 1) / size_t(threads);
     for (size_t index = begin; index < end; ++index) {
       const Filament& f = filaments_[index];
@@ -493,7 +507,7 @@ std::vector<float> FilamentEngine::render() const {
         sights_[size_t(id)].wanted = st.reach;
       }
     }
-    pool_->run([&](int t) {
+    in_parts(wanted.size() > 1, [&](int t, int threads) {
       for (size_t w = size_t(t); w < wanted.size(); w += size_t(threads)) {
         size_t column = wanted[w].first;
         Sight& sight = sights_[size_t(sight_of_column_[column])];
@@ -509,7 +523,7 @@ std::vector<float> FilamentEngine::render() const {
   constexpr int kBand = 4;
   int bands = (g.ny + kBand - 1) / kBand;
   band_members_.resize(size_t(bands));
-  pool_->run([&](int t) {
+  in_parts(parallel, [&](int t, int threads) {
     for (int band = t; band < bands; band += threads) band_members_[size_t(band)].clear();
     for (size_t index = 0; index < n; ++index) {
       const Stamp& st = stamps[index];
@@ -521,6 +535,10 @@ std::vector<float> FilamentEngine::render() const {
     std::vector<float> masked_x;
     for (int band = t; band < bands; band += threads) {
       int row0 = band * kBand, row1 = std::min(g.ny, row0 + kBand) - 1;
+      for (int k = 0; k < g.nz; ++k) {
+        float* rows = &frame[g.index(0, row0, k)];
+        std::fill(rows, rows + size_t(row1 - row0 + 1) * g.nx, 0.0f);
+      }
       for (uint32_t index : band_members_[size_t(band)]) {
         const Stamp& st = stamps[index];
         int width = st.i1 - st.i0 + 1;
@@ -564,7 +582,6 @@ std::vector<float> FilamentEngine::render() const {
       }
     }
   });
-  return frame;
 }
 
 }  // namespace autogdm

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -64,6 +65,8 @@ class FilamentEngine {
   void step(const std::vector<float>& wind);
   // Concentration in ppm on the grid, zero in solid cells and behind walls.
   std::vector<float> render() const;
+  // The same into `frame`, resized to the grid (reusing its memory).
+  void render(std::vector<float>& frame) const;
 
   double time_s() const { return double(steps_) * p_.dt_s; }
   int substeps() const { return substeps_; }
@@ -81,6 +84,13 @@ class FilamentEngine {
   // when a cell it passes through on the way (crossing two or three faces) is one.
   uint8_t path_state(const Filament& f, const double piece[3]) const;
   bool visible(int i0, int j0, int k0, int i1, int j1, int k1) const;
+  // Runs work(t, parts) for t < parts: on every pool thread when `parallel`, else once, inline.
+  // Every job gives each part a share fixed by (t, parts) and sums in a fixed order, so results
+  // do not depend on it; small jobs stay on one thread, where waking the others costs more.
+  void in_parts(bool parallel, const std::function<void(int, int)>& work) const;
+  static constexpr size_t kParallelMoves =
+      2048;  // filaments, measured: below it 1 thread is faster
+  static constexpr size_t kParallelStamps = 256;
   bool box_has_solid(int i0, int i1, int j0, int j1, int k0, int k1) const;
   void sample_wind(const std::vector<float>& wind, double x, double y, double z,
                    double out[3]) const;

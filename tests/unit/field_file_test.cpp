@@ -250,6 +250,85 @@ TEST(FieldFile, FlippedByteInAChunkIsAChecksumErrorNamingTheFrame) {
   EXPECT_TRUE(has(message, "dataset /concentration frame 3: checksum error")) << message;
 }
 
+// FieldWriter encodes chunks itself (shuffle, zstd, Fletcher-32) and stores them with
+// H5Dwrite_chunk; the stored bytes must be exactly those HDF5's own filter pipeline writes for the
+// same data and filters, or other readers could not rely on them.
+TEST(FieldFile, StoredChunksAreWhatHdf5sOwnFiltersWrite) {
+  test::TempDir dir;
+  write_pattern(dir / "gas.h5");
+  register_zstd_filter();
+  auto raw_chunk = [](hid_t data, hsize_t frame) {
+    hsize_t offset[4] = {frame, 0, 0, 0}, size = 0;
+    EXPECT_GE(H5Dget_chunk_storage_size(data, offset, &size), 0);
+    std::vector<uint8_t> bytes(size);
+    uint32_t mask = 1;
+    EXPECT_GE(H5Dread_chunk(data, H5P_DEFAULT, offset, &mask, bytes.data()), 0);
+    EXPECT_EQ(mask, 0u);
+    return bytes;
+  };
+  hid_t ours = H5Fopen((dir / "gas.h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  hid_t our_data = H5Dopen2(ours, "concentration", H5P_DEFAULT);
+  hid_t dcpl = H5Dget_create_plist(our_data);
+  hid_t theirs = H5Fcreate((dir / "hdf5.h5").c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  hsize_t dims[4] = {kNt, kNz, kNy, kNx};
+  hid_t space = H5Screate_simple(4, dims, nullptr);
+  hid_t their_data = H5Dcreate2(theirs, "c", H5T_IEEE_F32LE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+  for (int t = 0; t < kNt; ++t) {
+    hsize_t start[4] = {hsize_t(t), 0, 0, 0}, count[4] = {1, kNz, kNy, kNx};
+    hid_t file_space = H5Dget_space(their_data);
+    H5Sselect_hyperslab(file_space, H5S_SELECT_SET, start, nullptr, count, nullptr);
+    hid_t memory = H5Screate_simple(4, count, nullptr);
+    std::vector<float> frame = pattern_frame(t);
+    ASSERT_GE(H5Dwrite(their_data, H5T_NATIVE_FLOAT, memory, file_space, H5P_DEFAULT, frame.data()),
+              0);
+    H5Sclose(memory);
+    H5Sclose(file_space);
+  }
+  H5Fflush(theirs, H5F_SCOPE_GLOBAL);
+  for (int t = 0; t < kNt; ++t) {
+    std::vector<uint8_t> a = raw_chunk(our_data, hsize_t(t)), b = raw_chunk(their_data, hsize_t(t));
+    EXPECT_GT(a.size(), 4u);
+    EXPECT_EQ(a, b) << "frame " << t;
+  }
+  H5Dclose(their_data);
+  H5Sclose(space);
+  H5Fclose(theirs);
+  H5Pclose(dcpl);
+  H5Dclose(our_data);
+  H5Fclose(ours);
+}
+
+// Frames over 16 MiB are stored as z-slabs, the last one short (stored whole, padded); a NaN in a
+// later slab refuses the frame before any of it is written.
+TEST(FieldFile, FramesSplitIntoSlabsRoundTripAndANanLeavesNoPartFrame) {
+  test::TempDir dir;
+  FieldMetadata m;
+  m.kind = FieldKind::kGas;
+  m.grid = {0.05, {0, 0, 0}, 256, 256, 80};  // 21 MB a frame: slabs of 64 planes, then 16
+  m.occupancy.assign(m.grid.cells(), kCellFree);
+  m.gas = "ethanol";
+  m.sources = {{"point", {1, 1, 1}, {0, 0, 0}}};
+  auto frame_at = [&](int t) {
+    std::vector<float> v(m.grid.cells(), 0.0f);
+    for (size_t c = 0; c < v.size(); c += 97) v[c] = float((c / 97 + size_t(t)) % 500) * 0.5f;
+    return v;
+  };
+  {
+    FieldWriter writer(dir / "gas.h5", m);
+    writer.append_frame(0, frame_at(0));
+    std::vector<float> bad = frame_at(1);
+    bad[m.grid.index(5, 6, 75)] = std::nanf("");
+    std::string message = error_of([&] { writer.append_frame(1, bad); });
+    EXPECT_TRUE(has(message, "NaN at cell (x 5, y 6, z 75)")) << message;
+    writer.append_frame(1, frame_at(1));
+    writer.finish();
+  }
+  FieldFile file(dir / "gas.h5");
+  ASSERT_EQ(file.frame_count(), 2u);
+  EXPECT_EQ(file.read_frame(0), frame_at(0));
+  EXPECT_EQ(file.read_frame(1), frame_at(1));
+}
+
 TEST(FieldSampler, TrilinearIsExactOnLinearFieldsAndTimeModes) {
   test::TempDir dir;
   FieldMetadata m = gas_meta();

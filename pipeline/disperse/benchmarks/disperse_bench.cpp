@@ -1,16 +1,31 @@
-// Filament engine figures on the GADEN comparison scenario: a 10 x 10 x 2.5 m domain at 0.1 m with
-// one internal wall and an outlet, uniform 0.5 m/s wind, dt 0.1 s, 60 s, frames every 1 s, at
-// 100 and 1000 filaments/s. Prints medians over repeats for 1 and 2 threads: filament-steps per
-// second, render time per frame, and the whole run with dense frames written to gas.h5.
+// Filament engine figures on the GADEN comparison scenario: a 10 x 10 x 2.5 m domain (0.1 m cells
+// unless --cell) with one internal wall (x 5.0-5.1 m, y < 6 m) and an outlet (x > 9.9 m, 4 <= y <
+// 6 m), uniform 0.5 m/s along x, a point source at (1.5, 5, 1) m, dt 0.1 s, 60 s, a dense frame
+// every 1 s written to gas.h5 as the disperse stage does (61 frames, t = 0 included). Prints, for
+// each rate and thread count, the median and minimum over the repeats of the whole run, and the
+// medians of motion, rendering and the time the run waited for the writer. As in the stage, frames
+// are compressed on a writer thread of their own when more than one thread is asked for; one
+// thread writes them itself (so "1 thread" is one thread in all) unless --writer-thread. Runs are
+// interleaved (repeat r of every case before repeat r + 1), so a slow spell of a shared machine
+// hits every case alike.
 //
-//   build/bin/bench-disperse [--repeats 3]
+//   build/bin/bench-disperse [--repeats 5] [--cell 0.1] [--rates 100,1000] [--threads 1,2]
+//                            [--writer-thread] [--gaden-times FILE]
+//
+// FILE: CSV lines `rate,threads,seconds` (a header line is skipped), e.g. GADEN's times measured on
+// the same machine; the table then shows our median over theirs.
 #include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
 
 #include "autogdm/formats/field_file.hpp"
 #include "filament_engine.hpp"
@@ -25,17 +40,18 @@ double since(Clock::time_point t) {
 }
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
+  size_t m = v.size() / 2;
+  return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
 }
 
 struct Figures {
-  double total_s, step_s, render_s, write_s;
-  uint64_t filament_steps;
-  size_t frames;
+  double total_s = 0, step_s = 0, render_s = 0, write_s = 0;
+  uint64_t filament_steps = 0;
+  size_t frames = 0;
 };
 
 Figures run_once(const FieldMetadata& wind_meta, const std::vector<float>& wind, double rate,
-                 int threads, const std::filesystem::path& out) {
+                 int threads, bool writer_thread, const std::filesystem::path& out) {
   FilamentParams p;
   p.threads = threads;
   p.seed = 7;
@@ -45,48 +61,111 @@ Figures run_once(const FieldMetadata& wind_meta, const std::vector<float>& wind,
   gas.kind = FieldKind::kGas;
   gas.gas = "ethanol";
   gas.sources = {{"point", {1.5, 5.0, 1.0}, {}}};
-  Figures f{0, 0, 0, 0, 0, 0};
+  Figures f;
   auto start = Clock::now();
   {
-    FieldWriter writer(out, gas);
+    QueuedFieldWriter writer(out, gas, 3, writer_thread);
+    auto frame_out = [&](int s) {
+      auto t0 = Clock::now();
+      std::vector<float> frame = writer.spare_buffer();
+      engine.render(frame);
+      f.render_s += since(t0);
+      t0 = Clock::now();
+      writer.append_frame(s * 0.1, std::move(frame));
+      f.write_s += since(t0);
+      ++f.frames;
+    };
+    frame_out(0);
     for (int s = 1; s <= 600; ++s) {
       auto t0 = Clock::now();
       engine.step(wind);
       f.step_s += since(t0);
-      if (s % 10 == 0) {
-        t0 = Clock::now();
-        std::vector<float> frame = engine.render();
-        f.render_s += since(t0);
-        t0 = Clock::now();
-        writer.append_frame(s * 0.1, frame);
-        f.write_s += since(t0);
-        ++f.frames;
-      }
+      if (s % 10 == 0) frame_out(s);
     }
+    auto t0 = Clock::now();
     writer.finish();
+    f.write_s += since(t0);
   }
   f.total_s = since(start);
   f.filament_steps = engine.counts().filament_steps;
   return f;
 }
 
+std::vector<double> number_list(const char* text) {
+  std::vector<double> out;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) out.push_back(std::stod(item));
+  return out;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  int repeats = 3;
-  for (int i = 1; i + 1 < argc; ++i) {
-    if (!std::strcmp(argv[i], "--repeats")) repeats = std::atoi(argv[i + 1]);
+  int repeats = 5;
+  double cell = 0.1;
+  std::vector<double> rates{100, 1000}, thread_counts{1, 2};
+  std::map<std::pair<int, int>, double> gaden;
+  std::string gaden_file;
+  bool writer_thread = false;
+  for (int i = 1; i < argc; ++i) {
+    bool has_value = i + 1 < argc;
+    if (!std::strcmp(argv[i], "--repeats") && has_value) {
+      repeats = std::max(1, std::atoi(argv[++i]));
+    } else if (!std::strcmp(argv[i], "--cell") && has_value) {
+      cell = std::atof(argv[++i]);
+    } else if (!std::strcmp(argv[i], "--rates") && has_value) {
+      rates = number_list(argv[++i]);
+    } else if (!std::strcmp(argv[i], "--threads") && has_value) {
+      thread_counts = number_list(argv[++i]);
+    } else if (!std::strcmp(argv[i], "--writer-thread")) {
+      writer_thread = true;
+    } else if (!std::strcmp(argv[i], "--gaden-times") && has_value) {
+      gaden_file = argv[++i];
+    } else {
+      std::fprintf(stderr,
+                   "usage: bench-disperse [--repeats N] [--cell M] [--rates R,R] [--threads T,T] "
+                   "[--writer-thread] [--gaden-times FILE]\n(unknown or incomplete option '%s')\n",
+                   argv[i]);
+      return 2;
+    }
   }
+  if (!(cell >= 0.02 && cell <= 0.5)) {
+    std::fprintf(stderr, "bench-disperse: --cell %g is outside 0.02-0.5 m\n", cell);
+    return 2;
+  }
+  if (!gaden_file.empty()) {
+    std::ifstream in(gaden_file);
+    if (!in) {
+      std::fprintf(stderr, "bench-disperse: cannot read --gaden-times %s\n", gaden_file.c_str());
+      return 2;
+    }
+    std::string line;
+    int number = 0;
+    while (std::getline(in, line)) {
+      ++number;
+      double rate, threads, seconds;
+      if (std::sscanf(line.c_str(), "%lf,%lf,%lf", &rate, &threads, &seconds) == 3) {
+        gaden[{int(rate), int(threads)}] = seconds;
+      } else if (number > 1 && !line.empty()) {
+        std::fprintf(stderr, "bench-disperse: %s line %d is not 'rate,threads,seconds': %s\n",
+                     gaden_file.c_str(), number, line.c_str());
+        return 2;
+      }
+    }
+  }
+
   FieldMetadata meta;
   meta.kind = FieldKind::kWind;
-  meta.grid = {0.1, {0, 0, 0}, 100, 100, 25};
+  int nx = int(std::lround(10 / cell)), nz = int(std::lround(2.5 / cell));
+  meta.grid = {cell, {0, 0, 0}, nx, nx, nz};
   meta.occupancy.assign(meta.grid.cells(), kCellFree);
-  for (int k = 0; k < 25; ++k)
-    for (int j = 0; j < 100; ++j)
-      for (int i = 0; i < 100; ++i) {
-        if (i == 50 && j < 60)
-          meta.occupancy[meta.grid.index(i, j, k)] = kCellSolid;  // internal wall
-        if (i == 99 && j >= 40 && j < 60) meta.occupancy[meta.grid.index(i, j, k)] = kCellOutlet;
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < nx; ++j)
+      for (int i = 0; i < nx; ++i) {
+        double x = (i + 0.5) * cell, y = (j + 0.5) * cell;
+        if (x > 5.0 && x < 5.1 && y < 6.0) meta.occupancy[meta.grid.index(i, j, k)] = kCellSolid;
+        if (x > 9.9 && y >= 4.0 && y < 6.0) meta.occupancy[meta.grid.index(i, j, k)] = kCellOutlet;
       }
   std::vector<float> wind(meta.frame_values(), 0.0f);
   for (size_t c = 0; c < meta.grid.cells(); ++c) {
@@ -95,38 +174,44 @@ int main(int argc, char** argv) {
   std::filesystem::path out = std::filesystem::temp_directory_path() /
                               ("bench-disperse-" + std::to_string(getpid()) + ".h5");
   std::printf(
-      "scenario: 10 x 10 x 2.5 m at 0.1 m (250k cells), internal wall, outlet, uniform 0.5 m/s, dt "
-      "0.1 s, "
-      "60 s, frames every 1 s; medians of %d runs\n",
-      repeats);
-  std::printf(
-      "GADEN 3.0 anchor on this machine kind (issue 5): 0.34 s / 2.2 s without saving, 0.47 s / "
-      "3.5 s "
-      "saving filament lists, no concentration grids\n");
-  for (double rate : {100.0, 1000.0}) {
-    for (int threads : {1, 2}) {
-      std::vector<double> total, steps, render, write, rate_steps;
-      uint64_t filament_steps = 0;
-      size_t frames = 0;
-      for (int r = 0; r < repeats; ++r) {
-        Figures f = run_once(meta, wind, rate, threads, out);
-        total.push_back(f.total_s);
-        steps.push_back(f.step_s);
-        render.push_back(f.render_s / double(f.frames));
-        write.push_back(f.write_s / double(f.frames));
-        filament_steps = f.filament_steps;
-        frames = f.frames;
-      }
-      std::printf(
-          "%5.0f filaments/s, %d thread%s: whole run with dense frames into gas.h5 %.3f s; motion "
-          "%.3f s "
-          "(%.1f M filament-steps/s, %.3f us each); render %.2f ms/frame; write %.2f ms/frame; %zu "
-          "frames\n",
-          rate, threads, threads > 1 ? "s" : " ", median(total), median(steps),
-          double(filament_steps) / median(steps) / 1e6,
-          median(steps) / double(filament_steps) * 1e6, median(render) * 1e3, median(write) * 1e3,
-          frames);
+      "scenario: 10 x 10 x 2.5 m at %g m (%d x %d x %d cells), internal wall, outlet, uniform "
+      "0.5 m/s, dt 0.1 s, 60 s, 61 dense frames into gas.h5; %d interleaved repeats\n",
+      cell, nx, nx, nz, repeats);
+
+  struct Case {
+    double rate;
+    int threads;
+    std::vector<double> total, steps, render, write;
+    uint64_t filament_steps = 0;
+  };
+  std::vector<Case> cases;
+  for (double rate : rates)
+    for (double threads : thread_counts) cases.push_back({rate, int(threads), {}, {}, {}, {}});
+  for (int r = 0; r < repeats; ++r) {
+    for (Case& c : cases) {
+      Figures f = run_once(meta, wind, c.rate, c.threads, c.threads > 1 || writer_thread, out);
+      c.total.push_back(f.total_s);
+      c.steps.push_back(f.step_s);
+      c.render.push_back(f.render_s / double(f.frames));
+      c.write.push_back(f.write_s / double(f.frames));
+      c.filament_steps = f.filament_steps;
     }
+    std::fprintf(stderr, "bench-disperse: repeat %d of %d done\n", r + 1, repeats);
+  }
+  std::printf(
+      "| rate [1/s] | threads | whole run, median [s] | min [s] | motion [s] | us per "
+      "filament-step | render [ms/frame] | waiting for the writer [ms/frame] |%s\n",
+      gaden.empty() ? "" : " GADEN [s] | ours / GADEN |");
+  std::printf("|---|---|---|---|---|---|---|---|%s\n", gaden.empty() ? "" : "---|---|");
+  for (const Case& c : cases) {
+    double total = median(c.total), motion = median(c.steps);
+    std::printf("| %.0f | %d | %.3f | %.3f | %.3f | %.3f | %.2f | %.2f |", c.rate, c.threads, total,
+                *std::min_element(c.total.begin(), c.total.end()), motion,
+                motion / double(c.filament_steps) * 1e6, median(c.render) * 1e3,
+                median(c.write) * 1e3);
+    auto it = gaden.find({int(c.rate), c.threads});
+    if (it != gaden.end()) std::printf(" %.3f | %.2f |", it->second, total / it->second);
+    std::printf("\n");
   }
   std::filesystem::remove(out);
   std::filesystem::path xdmf = out;

@@ -94,6 +94,34 @@ class FieldWriter {
   bool finished_ = false;
 };
 
+// A FieldWriter fed from another thread: append_frame hands the frame over and returns, and a
+// worker compresses and writes it while the caller computes the next one. At most one frame
+// waits besides the one being written (append_frame blocks until the earlier one is taken), so
+// memory stays bounded. Written frames' buffers come back through spare_buffer() for reuse. An
+// error of a frame (e.g. NaN) is rethrown by the next append_frame or by finish(); the file then
+// is never moved into place, as with FieldWriter. The caller must not use HDF5 itself while frames
+// are being written: the library is not built thread-safe.
+class QueuedFieldWriter {
+ public:
+  // background false: no worker; append_frame writes before it returns (one thread in all).
+  QueuedFieldWriter(std::filesystem::path path, FieldMetadata metadata, int zstd_level = 3,
+                    bool background = true);
+  QueuedFieldWriter(const QueuedFieldWriter&) = delete;
+  QueuedFieldWriter& operator=(const QueuedFieldWriter&) = delete;
+  ~QueuedFieldWriter();
+
+  void append_frame(double time_s, std::vector<float>&& values);
+  // A written frame's buffer to fill next (any size, any content), or an empty vector.
+  std::vector<float> spare_buffer();
+  // Writes what is queued, then finishes the file (see FieldWriter::finish).
+  void finish();
+  size_t frames() const;
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
+
 struct DatasetStorage {
   std::string name;
   uint64_t raw_bytes = 0;
