@@ -329,6 +329,42 @@ TEST(FieldFile, FramesSplitIntoSlabsRoundTripAndANanLeavesNoPartFrame) {
   EXPECT_EQ(file.read_frame(1), frame_at(1));
 }
 
+// The writer thread: frames come out in order and whole; a bad frame's error reaches the caller
+// (at a later append or at finish) and the file is then never moved into place; the old file stays.
+TEST(FieldFile, QueuedWriterKeepsOrderAndReportsAFramesError) {
+  test::TempDir dir;
+  for (bool background : {true, false}) {
+    {
+      QueuedFieldWriter writer(dir / "gas.h5", gas_meta(), 3, background);
+      for (int t = 0; t < kNt; ++t) {
+        std::vector<float> frame = writer.spare_buffer();
+        frame = pattern_frame(t);
+        writer.append_frame(t, std::move(frame));
+      }
+      writer.finish();
+      EXPECT_EQ(writer.frames(), size_t(kNt));
+    }
+    FieldFile file(dir / "gas.h5");
+    ASSERT_EQ(file.frame_count(), size_t(kNt));
+    for (int t = 0; t < kNt; ++t) EXPECT_EQ(file.read_frame(size_t(t)), pattern_frame(t));
+  }
+  std::string message;
+  {
+    QueuedFieldWriter writer(dir / "gas.h5", gas_meta());
+    writer.append_frame(0, pattern_frame(0));
+    std::vector<float> bad = pattern_frame(1);
+    bad[gas_meta().grid.index(2, 3, 1)] = std::nanf("");
+    writer.append_frame(1, std::move(bad));
+    message = error_of([&] {
+      for (int t = 2; t < 50; ++t) writer.append_frame(t, pattern_frame(0));
+      writer.finish();
+    });
+  }
+  EXPECT_TRUE(has(message, "frame 1")) << message;
+  EXPECT_TRUE(has(message, "NaN at cell (x 2, y 3, z 1)")) << message;
+  EXPECT_EQ(FieldFile(dir / "gas.h5").frame_count(), size_t(kNt));  // the earlier file stays
+}
+
 TEST(FieldSampler, TrilinearIsExactOnLinearFieldsAndTimeModes) {
   test::TempDir dir;
   FieldMetadata m = gas_meta();
