@@ -29,14 +29,6 @@ class Stream {
 
 constexpr uint64_t kReleaseStream = 0xfeed0000'00000000ULL;
 
-// floor(v) for the grid's cell indices without a libm call (x86-64's baseline has no rounding
-// instruction); NaN and values far off the grid land far outside it.
-inline int cell_floor(double v) {
-  v = v > -1e9 ? (v < 1e9 ? v : 1e9) : -1e9;
-  int t = int(v);
-  return t - int(v < double(t));
-}
-
 // num / den rounded half away from zero (as std::lround), den > 0, in integers.
 int round_ratio(int num, int den) {
   return num >= 0 ? (2 * num + den) / (2 * den) : -((-2 * num + den) / (2 * den));
@@ -175,12 +167,17 @@ bool FilamentEngine::move(Filament& f, const double d[3]) const {
   double count = longest * inv_cell_ / 0.9;  // pieces of at most 0.9 cell
   int pieces = count <= 1 ? 1 : -cell_floor(-count);
   double piece[3] = {d[0] / pieces, d[1] / pieces, d[2] / pieces};
+  int from[3], to[3];
+  state_at(f.x, f.y, f.z, from[0], from[1], from[2]);
   for (int n = 0; n < pieces; ++n) {
-    uint8_t state = path_state(f, piece);
+    uint8_t state = path_state(f, from, piece, to);
     if (state != kCellSolid) {
       f.x += piece[0];
       f.y += piece[1];
       f.z += piece[2];
+      from[0] = to[0];
+      from[1] = to[1];
+      from[2] = to[2];
     } else {
       // Slide: keep the components of the move that do not enter a wall.
       double pos[3] = {f.x, f.y, f.z};
@@ -198,15 +195,15 @@ bool FilamentEngine::move(Filament& f, const double d[3]) const {
       f.x = pos[0];
       f.y = pos[1];
       f.z = pos[2];
+      state_at(f.x, f.y, f.z, from[0], from[1], from[2]);
     }
     if (state == kCellOutlet) return true;
   }
   return false;
 }
 
-uint8_t FilamentEngine::path_state(const Filament& f, const double piece[3]) const {
-  int from[3], to[3];
-  state_at(f.x, f.y, f.z, from[0], from[1], from[2]);
+uint8_t FilamentEngine::path_state(const Filament& f, const int from[3], const double piece[3],
+                                   int to[3]) const {
   uint8_t end = state_at(f.x + piece[0], f.y + piece[1], f.z + piece[2], to[0], to[1], to[2]);
   int changed = (from[0] != to[0]) + (from[1] != to[1]) + (from[2] != to[2]);
   if (changed < 2 || end == kCellSolid) return end;
@@ -236,14 +233,6 @@ uint8_t FilamentEngine::path_state(const Filament& f, const double piece[3]) con
 bool FilamentEngine::solid_or_outside(int i, int j, int k) const {
   if (i < 0 || j < 0 || k < 0 || i >= grid_.nx || j >= grid_.ny || k >= grid_.nz) return true;
   return occupancy_[grid_.index(i, j, k)] == kCellSolid;
-}
-
-uint8_t FilamentEngine::state_at(double x, double y, double z, int& i, int& j, int& k) const {
-  i = cell_floor((x - grid_.origin[0]) * inv_cell_);
-  j = cell_floor((y - grid_.origin[1]) * inv_cell_);
-  k = cell_floor((z - grid_.origin[2]) * inv_cell_);
-  if (i < 0 || j < 0 || k < 0 || i >= grid_.nx || j >= grid_.ny || k >= grid_.nz) return kCellSolid;
-  return occupancy_[grid_.index(i, j, k)];
 }
 
 double FilamentEngine::sigma_m(const Filament& f) const {
@@ -475,6 +464,11 @@ void FilamentEngine::render(std::vector<float>& frame) const {
         }
       };
       weights(st.ex, st.i0, st.i1, f.x, g.origin[0]);
+      // Rows padded with zero weights to a multiple of 8 cells where the grid row allows: whole
+      // vectors, no remainder loop; adding 0 to a cell of the same row (same band, same thread)
+      // changes nothing.
+      st.padded = std::min(((st.i1 - st.i0 + 1) + 7) / 8 * 8, g.nx - st.i0);
+      st.ex.resize(size_t(st.padded), 0.0f);
       weights(st.ey, st.j0, st.j1, f.y, g.origin[1]);
       weights(st.ez, st.k0, st.k1, f.z, g.origin[2]);
       double shrink = p_.sigma0_cm / 100.0 / sigma;
@@ -543,24 +537,25 @@ void FilamentEngine::render(std::vector<float>& frame) const {
         const Stamp& st = stamps[index];
         int width = st.i1 - st.i0 + 1;
         int j0 = std::max(st.j0, row0), j1 = std::min(st.j1, row1);
+        int padded = st.padded;
         float* origin = &frame[g.index(st.i0, j0, st.k0)];
         const float* ey = &st.ey[size_t(j0 - st.j0)];
         if (!st.masked) {
-          add_separable(origin, g.nx, size_t(g.nx) * g.ny, width, j1 - j0 + 1, st.k1 - st.k0 + 1,
+          add_separable(origin, g.nx, size_t(g.nx) * g.ny, padded, j1 - j0 + 1, st.k1 - st.k0 + 1,
                         st.peak, st.ex.data(), 0, ey, st.ez.data());
         } else if (extruded_) {
           // The plan mask folded into the x weights, a row of them per y.
           const Sight& sight = sights_[size_t(sight_of_column_[size_t(st.cj) * g.nx + st.ci])];
           int side = 2 * sight.reach + 1;
-          masked_x.resize(size_t(width) * size_t(j1 - j0 + 1));
+          masked_x.assign(size_t(padded) * size_t(j1 - j0 + 1), 0.0f);
           for (int j = j0; j <= j1; ++j) {
             const uint8_t* seen =
                 &sight.seen[size_t(j - st.cj + sight.reach) * side + (st.i0 - st.ci + sight.reach)];
-            float* out = &masked_x[size_t(j - j0) * width];
+            float* out = &masked_x[size_t(j - j0) * padded];
             for (int i = 0; i < width; ++i) out[i] = seen[i] ? st.ex[size_t(i)] : 0.0f;
           }
-          add_separable(origin, g.nx, size_t(g.nx) * g.ny, width, j1 - j0 + 1, st.k1 - st.k0 + 1,
-                        st.peak, masked_x.data(), size_t(width), ey, st.ez.data());
+          add_separable(origin, g.nx, size_t(g.nx) * g.ny, padded, j1 - j0 + 1, st.k1 - st.k0 + 1,
+                        st.peak, masked_x.data(), size_t(padded), ey, st.ez.data());
         } else {
           const Filament& f = filaments_[index];
           int fi = std::clamp(int(std::floor((f.x - g.origin[0]) / g.cell)), 0, g.nx - 1);

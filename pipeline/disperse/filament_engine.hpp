@@ -79,10 +79,26 @@ class FilamentEngine {
 
  private:
   bool solid_or_outside(int i, int j, int k) const;
-  uint8_t state_at(double x, double y, double z, int& i, int& j, int& k) const;
-  // What a straight piece of a move meets: the state of its end cell, or kCellSolid / kCellOutlet
-  // when a cell it passes through on the way (crossing two or three faces) is one.
-  uint8_t path_state(const Filament& f, const double piece[3]) const;
+  // The state of the cell at a point (kCellSolid outside the grid), its indices in i, j, k.
+  uint8_t state_at(double x, double y, double z, int& i, int& j, int& k) const {
+    i = cell_floor((x - grid_.origin[0]) * inv_cell_);
+    j = cell_floor((y - grid_.origin[1]) * inv_cell_);
+    k = cell_floor((z - grid_.origin[2]) * inv_cell_);
+    if (i < 0 || j < 0 || k < 0 || i >= grid_.nx || j >= grid_.ny || k >= grid_.nz)
+      return kCellSolid;
+    return occupancy_[grid_.index(i, j, k)];
+  }
+  // floor(v) for cell indices without a libm call (x86-64's baseline has no rounding
+  // instruction); NaN and values far off the grid land far outside it.
+  static int cell_floor(double v) {
+    v = v > -1e9 ? (v < 1e9 ? v : 1e9) : -1e9;
+    int t = int(v);
+    return t - int(v < double(t));
+  }
+  // What a straight piece of a move from cell `from` meets: the state of its end cell (indices in
+  // `to`), or kCellSolid / kCellOutlet when a cell it passes through on the way (crossing two or
+  // three faces) is one.
+  uint8_t path_state(const Filament& f, const int from[3], const double piece[3], int to[3]) const;
   bool visible(int i0, int j0, int k0, int i1, int j1, int k1) const;
   // Runs work(t, parts) for t < parts: on every pool thread when `parallel`, else once, inline.
   // Every job gives each part a share fixed by (t, parts) and sums in a fixed order, so results
@@ -119,6 +135,7 @@ class FilamentEngine {
     int i0 = 0, i1 = -1, j0 = 0, j1 = -1, k0 = 0, k1 = -1;
     float peak = 0;
     bool masked = false;
+    int padded = 0;                 // x weights stored, zeros past the box
     int ci = 0, cj = 0, reach = 0;  // only when masked
     std::vector<float> ex, ey, ez;
   };

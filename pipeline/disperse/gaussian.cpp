@@ -27,9 +27,6 @@ ZigguratTables make_tables() {
 
 }  // namespace
 
-const ZigguratTables& ziggurat_tables() {
-  static const ZigguratTables tables = make_tables();
-  return tables;
-}
+const ZigguratTables kZigguratTables = make_tables();
 
 }  // namespace autogdm

@@ -16,14 +16,15 @@ struct ZigguratTables {
   double w[128];    // value to x
   double f[128];    // exp(-x_i^2 / 2) at each layer's edge
 };
-const ZigguratTables& ziggurat_tables();
+// Built once at load time (no guard to check per draw).
+extern const ZigguratTables kZigguratTables;
 
 constexpr double kZigguratR = 3.442619855899;  // where the tail starts
 
 // `bits` returns uniformly distributed 64-bit values; called once for most draws.
 template <class Bits>
 double ziggurat_normal(Bits&& bits) {
-  const ZigguratTables& t = ziggurat_tables();
+  const ZigguratTables& t = kZigguratTables;
   auto open_uniform = [&] { return (double(bits() >> 11) + 0.5) * 0x1.0p-53; };  // in (0, 1)
   for (;;) {
     uint64_t u = bits();
