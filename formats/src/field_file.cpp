@@ -2,6 +2,8 @@
 
 #include <hdf5.h>
 #include <malloc.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -640,6 +642,11 @@ struct QueuedFieldWriter::State {
   std::thread worker;
 
   void loop() {
+    // Below the computing threads: the writer fills the moments they wait (a barrier, the end of
+    // a step) instead of taking a core from one of them, which would hold up all at the next
+    // barrier. Nice 19 still gets a share when the machine is busy, so it never starves; and
+    // when a frame waits, the next append blocks, the computing threads sleep and it runs.
+    setpriority(PRIO_PROCESS, pid_t(syscall(SYS_gettid)), 19);
     std::unique_lock lock(mutex);
     for (;;) {
       changed.wait(lock, [&] { return has_queued || stop; });

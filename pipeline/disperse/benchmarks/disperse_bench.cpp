@@ -10,7 +10,7 @@
 // hits every case alike.
 //
 //   build/bin/bench-disperse [--repeats 5] [--cell 0.1] [--rates 100,1000] [--threads 1,2]
-//                            [--writer-thread] [--gaden-times FILE]
+//                            [--writer-thread] [--zstd-level 3] [--gaden-times FILE]
 //
 // FILE: CSV lines `rate,threads,seconds` (a header line is skipped), e.g. GADEN's times measured on
 // the same machine; the table then shows our median over theirs.
@@ -51,7 +51,8 @@ struct Figures {
 };
 
 Figures run_once(const FieldMetadata& wind_meta, const std::vector<float>& wind, double rate,
-                 int threads, bool writer_thread, const std::filesystem::path& out) {
+                 int threads, bool writer_thread, int zstd_level,
+                 const std::filesystem::path& out) {
   FilamentParams p;
   p.threads = threads;
   p.seed = 7;
@@ -64,7 +65,7 @@ Figures run_once(const FieldMetadata& wind_meta, const std::vector<float>& wind,
   Figures f;
   auto start = Clock::now();
   {
-    QueuedFieldWriter writer(out, gas, 3, writer_thread);
+    QueuedFieldWriter writer(out, gas, zstd_level, writer_thread);
     auto frame_out = [&](int s) {
       auto t0 = Clock::now();
       std::vector<float> frame = writer.spare_buffer();
@@ -108,6 +109,7 @@ int main(int argc, char** argv) {
   std::map<std::pair<int, int>, double> gaden;
   std::string gaden_file;
   bool writer_thread = false;
+  int level = 3;  // the disperse stage's default --zstd-level
   for (int i = 1; i < argc; ++i) {
     bool has_value = i + 1 < argc;
     if (!std::strcmp(argv[i], "--repeats") && has_value) {
@@ -118,6 +120,8 @@ int main(int argc, char** argv) {
       rates = number_list(argv[++i]);
     } else if (!std::strcmp(argv[i], "--threads") && has_value) {
       thread_counts = number_list(argv[++i]);
+    } else if (!std::strcmp(argv[i], "--zstd-level") && has_value) {
+      level = std::atoi(argv[++i]);
     } else if (!std::strcmp(argv[i], "--writer-thread")) {
       writer_thread = true;
     } else if (!std::strcmp(argv[i], "--gaden-times") && has_value) {
@@ -125,7 +129,8 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr,
                    "usage: bench-disperse [--repeats N] [--cell M] [--rates R,R] [--threads T,T] "
-                   "[--writer-thread] [--gaden-times FILE]\n(unknown or incomplete option '%s')\n",
+                   "[--writer-thread] [--zstd-level L] [--gaden-times FILE]\n(unknown or "
+                   "incomplete option '%s')\n",
                    argv[i]);
       return 2;
     }
@@ -189,7 +194,8 @@ int main(int argc, char** argv) {
     for (double threads : thread_counts) cases.push_back({rate, int(threads), {}, {}, {}, {}});
   for (int r = 0; r < repeats; ++r) {
     for (Case& c : cases) {
-      Figures f = run_once(meta, wind, c.rate, c.threads, c.threads > 1 || writer_thread, out);
+      Figures f =
+          run_once(meta, wind, c.rate, c.threads, c.threads > 1 || writer_thread, level, out);
       c.total.push_back(f.total_s);
       c.steps.push_back(f.step_s);
       c.render.push_back(f.render_s / double(f.frames));
