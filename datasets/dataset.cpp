@@ -262,7 +262,8 @@ std::vector<fs::path> environment_files(const fs::path& env_dir) {
   for (auto it = fs::recursive_directory_iterator(env_dir);
        it != fs::recursive_directory_iterator(); ++it) {
     fs::path rel = fs::relative(it->path(), env_dir);
-    if (it->is_directory() && (rel == "cfd" || rel == "pics" || rel == "bench")) {
+    if (it->is_directory() &&
+        (rel == "cfd" || rel == "cfd.new" || rel == "cfd.old" || rel == "pics" || rel == "bench")) {
       it.disable_recursion_pending();  // the solver's working copy, pictures, reports
       continue;
     }

@@ -373,20 +373,28 @@ struct WindFrame {
   std::vector<float> values;
 };
 
-// Writes wind.h5 (and wind.xdmf) from frames on the export grid.
+// The largest speed in the frames (NaN when any component is not finite).
+double largest_speed(const std::vector<WindFrame>& frames) {
+  double max_speed = 0;
+  for (const WindFrame& f : frames) {
+    for (size_t c = 0; 3 * c + 2 < f.values.size(); ++c) {
+      double speed = std::hypot(double(f.values[3 * c]), double(f.values[3 * c + 1]),
+                                double(f.values[3 * c + 2]));
+      if (!std::isfinite(speed)) return std::nan("");
+      max_speed = std::max(max_speed, speed);
+    }
+  }
+  return max_speed;
+}
+
+// Writes wind.h5 (and wind.xdmf) from frames on the export grid; the old file is replaced only
+// when the new one is complete (FieldWriter writes a temporary file and renames it).
 Json write_wind(const fs::path& dir, const FieldMetadata& meta,
                 const std::vector<WindFrame>& frames, size_t cfd_cells, Log& log) {
   const Grid3& g = meta.grid;
   FieldWriter writer(dir / "wind.h5", meta);
-  double max_speed = 0;
-  for (const WindFrame& f : frames) {
-    for (size_t c = 0; c < g.cells(); ++c) {
-      max_speed =
-          std::max(max_speed, std::hypot(double(f.values[3 * c]), double(f.values[3 * c + 1]),
-                                         double(f.values[3 * c + 2])));
-    }
-    writer.append_frame(f.time, f.values);
-  }
+  double max_speed = largest_speed(frames);
+  for (const WindFrame& f : frames) writer.append_frame(f.time, f.values);
   writer.finish();
   log.info("wind.h5: " + std::to_string(g.nx) + " x " + std::to_string(g.ny) + " x " +
            std::to_string(g.nz) + " cells of " + format_number(g.cell) + " m from " +
@@ -546,7 +554,10 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
   double budget = o.get<double>("step_budget_s");
   fs::path case_dir =
       o.get<std::string>("case").empty() ? dir / "case" : fs::path(o.get<std::string>("case"));
-  fs::remove(dir / "wind.h5");  // a failed solve must not leave an old flow behind
+  // A solve works in cfd.new/ and replaces cfd/ and wind.h5 only when it has succeeded, so a
+  // failure or Ctrl-C keeps the previous complete flow; leftovers of a killed run go first.
+  fs::remove_all(dir / "cfd.new");
+  fs::remove_all(dir / "cfd.old");
 
   if (o.get<bool>("export_only")) {
     // By default the solve stage's own finished copy, else case/.
@@ -576,7 +587,7 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
     // user may have edited it); a retry writes the copy for another boundary pair.
     CaseChoice choice = choose_case(dir, case_options, attempt);
     FoamCaseSpec& spec = choice.spec;
-    fs::path work = dir / "cfd";
+    fs::path work = dir / "cfd.new";
     spec.case_dir = work;
     spec.solver = o.get<std::string>("solver");
     spec.convection = o.get<std::string>("convection");
@@ -690,15 +701,19 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
       std::vector<WindFrame> frames = steady
                                           ? std::vector<WindFrame>{{0.0, monitor.result()}}
                                           : frames_at(work, time_folders(work), meta, geo, false);
-      Json exported = write_wind(dir, meta, frames, geo.centres.size(), log);
-      double max_speed = exported["max_speed"].get<double>();
+      double max_speed = largest_speed(frames);
       if (!std::isfinite(max_speed) || max_speed > 20 * spec.inlet_speed) {
-        fs::remove(dir / "wind.h5");
         throw StepFailure{"diverged", "the exported flow reaches " +
                                           format_significant(max_speed, 3) +
                                           " m/s, far above the inlet speed " +
                                           format_number(spec.inlet_speed) + " m/s"};
       }
+      Json exported = write_wind(dir, meta, frames, geo.centres.size(), log);
+      // The finished case replaces the previous one: renames, so a crash in between leaves
+      // cfd.old/ (removed by the next run), never a half case in cfd/.
+      if (fs::exists(dir / "cfd")) fs::rename(dir / "cfd", dir / "cfd.old");
+      fs::rename(work, dir / "cfd");
+      fs::remove_all(dir / "cfd.old");
       record["outcome"] = state;
       record["steps"] = runner.steps;
       record["export"] = exported;

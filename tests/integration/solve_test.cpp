@@ -212,6 +212,8 @@ TEST(Solve, SteadyFlowBalancesAndMatchesTheInlet) {
   EXPECT_GE(c["history"].size(), 3u);
   EXPECT_TRUE(has(test::read_text(dir / "logs" / "simpleFoam.log"), "USER REQUESTED ABORT"));
   EXPECT_TRUE(std::filesystem::exists(dir / "convergence.png"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "cfd" / "system" / "controlDict"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "cfd.new"));  // moved into place on success
   FieldFile wind(dir / "wind.h5");
   std::vector<float> frame = wind.read_frame(0);
   double fastest = 0;
@@ -299,10 +301,24 @@ TEST(Solve, AFieldThatKeepsChangingIsNeverCalledConverged) {
                   "--np must be 0 (one per core) or more"));
 }
 
-TEST(Solve, DivergenceAndTimeoutsEndAsFailuresWithoutWind) {
+TEST(Solve, DivergenceAndTimeoutsEndAsFailuresKeepingThePreviousFlow) {
   test::TempDir dir;
   tiny_environment(dir.path());
   run(case_stage(), dir.path(), {{"seed", "2"}, {"inlet_speed", "2"}});
+  // A previous complete solve's outputs (a stand-in flow and case): a failed solve must leave
+  // them as they were, and keep its own failed case in cfd.new/ for inspection.
+  FieldMetadata previous;
+  previous.kind = FieldKind::kWind;
+  previous.grid = {0.5, {0, 0, 0}, 2, 2, 2};
+  previous.occupancy.assign(8, kCellFree);
+  {
+    FieldWriter writer(dir / "wind.h5", previous);
+    writer.append_frame(0, std::vector<float>(24, 0.25f));
+    writer.finish();
+  }
+  std::string old_wind = test::read_text(dir / "wind.h5");
+  std::filesystem::create_directories(dir / "cfd" / "system");
+  std::ofstream(dir / "cfd" / "system" / "controlDict") << "the previous case\n";
   // An absurd fixed time step under pimpleFoam.
   std::string message = error_of([&] {
     run(solve_stage(), dir.path(),
@@ -316,7 +332,9 @@ TEST(Solve, DivergenceAndTimeoutsEndAsFailuresWithoutWind) {
   });
   EXPECT_TRUE(has(message, "diverged")) << message;
   EXPECT_EQ(read_json_file(dir / "status.json")["outcome"], "diverged");
-  EXPECT_FALSE(std::filesystem::exists(dir / "wind.h5"));
+  EXPECT_EQ(test::read_text(dir / "wind.h5"), old_wind);
+  EXPECT_EQ(test::read_text(dir / "cfd" / "system" / "controlDict"), "the previous case\n");
+  EXPECT_TRUE(std::filesystem::exists(dir / "cfd.new" / "system" / "controlDict"));
 
   message = error_of([&] {
     run(solve_stage(), dir.path(),
@@ -324,7 +342,8 @@ TEST(Solve, DivergenceAndTimeoutsEndAsFailuresWithoutWind) {
   });
   EXPECT_TRUE(has(message, "timed_out")) << message;
   EXPECT_TRUE(has(message, "killed")) << message;
-  EXPECT_FALSE(std::filesystem::exists(dir / "wind.h5"));
+  EXPECT_EQ(test::read_text(dir / "wind.h5"), old_wind);
+  EXPECT_EQ(test::read_text(dir / "cfd" / "system" / "controlDict"), "the previous case\n");
   Json status = read_json_file(dir / "status.json");
   EXPECT_EQ(status["outcome"], "timed_out");
 }
