@@ -70,6 +70,10 @@ add_dependencies(evolve_test autogdm autogdm-evolve autogdm-bench spiral_control
 autogdm_test(dataset_test integration/dataset_test.cpp)
 add_dependencies(dataset_test autogdm autogdm-dataset autogdm-bench autogdm-envgen autogdm-stl autogdm-case
                  autogdm-solve autogdm-disperse)
+# Ctrl-C during solve and disperse keeps the previous complete outputs (real OpenFOAM, tiny case).
+add_test(NAME Cli.InterruptedSolveAndDisperseKeepThePreviousOutputs
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/interrupt_test.sh ${AUTOGDM_RUNTIME_DIR})
+set_tests_properties(Cli.InterruptedSolveAndDisperseKeepThePreviousOutputs PROPERTIES TIMEOUT 300)
 # The Slurm executor through a real local Slurm (scripts/slurm_local.sh); 77 = skipped.
 add_test(NAME Dataset.SlurmExecutorBuildsThroughARealLocalSlurm
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/slurm_dataset_test.sh ${AUTOGDM_RUNTIME_DIR} ${PROJECT_SOURCE_DIR})
