@@ -245,9 +245,21 @@ void write_report(const fs::path& out, const BenchResults& results, const Summar
   std::ostringstream md;
   double never = options.value("never_time", 0.0);
   std::string never_text = never > 0 ? format_number(never) + " s" : std::string("the run length");
+  std::string sensor = options.value("gas_sensor", std::string("ideal"));
+  std::string sensor_text = "gas sensor " + sensor;
+  if (sensor == "mox") {
+    sensor_text += " (rise " + format_number(options.value("mox_rise_s", 0.0)) + " s, decay " +
+                   format_number(options.value("mox_decay_s", 0.0)) + " s, noise " +
+                   format_number(options.value("mox_noise", 0.0)) + ")";
+  } else if (sensor == "pid") {
+    sensor_text += " (tau " + format_number(options.value("pid_tau_s", 0.0)) + " s, noise " +
+                   format_number(options.value("pid_noise", 0.0)) + " ppm)";
+  }
+  if (options.value("sensor_rate", 0.0) > 0)
+    sensor_text += " at " + format_number(options.value("sensor_rate", 0.0)) + " Hz";
   md << "# autogdm bench\n\n"
-     << "World rules: " << options.value("rules", std::string("autogdm-1")) << ". "
-     << results.environments.size() << " environments x " << results.repeats
+     << "World rules: " << options.value("rules", std::string("autogdm-1")) << "; " << sensor_text
+     << ". " << results.environments.size() << " environments x " << results.repeats
      << " repeats per controller; " << options.value("agents", 3) << " agents, "
      << format_number(options.value("run_length", 100.0)) << " s runs at "
      << format_number(options.value("speed", 0.5)) << " m/s, success within "

@@ -55,6 +55,23 @@ void declare_sim_options(OptionSet& o) {
       {"gas_start", "gas time at the start of a run, s (later than the last frame holds it)", 0.0});
   o.declare({"anemometer", "give controllers the wind at their position (from wind.h5)", true});
   o.declare({"range_noise", "standard deviation of relative positions between agents, m", 0.0});
+  o.declare({"gas_sensor",
+             "ideal (the concentration, ppm), mox (metal oxide: lagged, log-log sensitivity, "
+             "noise; reading R_air/R_s - 1) or pid (fast lag, offset, noise; ppm); "
+             "docs/benchmark.md",
+             std::string("ideal")});
+  o.declare({"sensor_rate", "gas readings per second, held between; 0: every step", 0.0});
+  o.declare({"mox_rise_s", "mox: time constant while the gas rises, s (TGS2620, GADEN)", 2.96});
+  o.declare({"mox_decay_s", "mox: time constant while it falls, s (TGS2620, GADEN)", 15.71});
+  o.declare({"mox_a", "mox: Rs/R0 = A c^B, A (TGS2620 to ethanol)", 62.32});
+  o.declare({"mox_b", "mox: Rs/R0 = A c^B, B (negative)", -0.7155});
+  o.declare({"mox_air", "mox: Rs/R0 in clean air", 21.0});
+  o.declare({"mox_noise", "mox: relative standard deviation of Rs/R0", 0.01});
+  o.declare({"pid_tau_s", "pid: time constant, s", 0.2});
+  o.declare({"pid_offset", "pid: offset added to readings, ppm", 0.0});
+  o.declare({"pid_noise", "pid: standard deviation of readings, ppm", 0.05});
+  o.declare({"anemometer_noise", "standard deviation of each wind component read, m/s", 0.0});
+  o.declare({"anemometer_threshold", "wind read slower than this reads calm, m/s", 0.0});
   o.declare({"spawn_clearance", "least distance from a spawn to a wall, m", 0.5});
   o.declare({"spawn_min_source", "least distance from a spawn to the source, m", 3.0});
   o.declare({"never_time",
@@ -126,6 +143,22 @@ SimOptions sim_options(const OptionSet& o) {
   s.spawn_min_gap = o.get<double>("spawn_min_gap");
   s.spawn_max_gap = std::max(s.spawn_max_gap, s.spawn_min_gap + 0.5);
   s.spawns = one_of(o, "spawns", {"auto", "random", "env"});
+  GasSensorSpec& g = s.gas_sensor;
+  g.model = one_of(o, "gas_sensor", {"ideal", "mox", "pid"});
+  g.rate_hz = o.get<double>("sensor_rate");
+  g.rise_s = o.get<double>("mox_rise_s");
+  g.decay_s = o.get<double>("mox_decay_s");
+  g.mox_a = o.get<double>("mox_a");
+  g.mox_b = o.get<double>("mox_b");
+  g.mox_air = o.get<double>("mox_air");
+  g.mox_noise = o.get<double>("mox_noise");
+  g.pid_tau_s = o.get<double>("pid_tau_s");
+  g.pid_offset_ppm = o.get<double>("pid_offset");
+  g.pid_noise_ppm = o.get<double>("pid_noise");
+  validate(g);
+  s.anemometer.noise = o.get<double>("anemometer_noise");
+  s.anemometer.threshold = o.get<double>("anemometer_threshold");
+  validate(s.anemometer);
   if (s.gas_quantum < 0) throw Error("--gas-quantum must not be negative");
   if (!(s.spawn_min_gap > s.crash_agents))
     throw Error("--spawn-min-gap (" + format_number(s.spawn_min_gap) +

@@ -30,11 +30,6 @@ double wall_clearance(const World& w, Vec2 p, double radius) {
   return best;
 }
 
-double gaussian(Rng& rng) {
-  double u1 = std::max(rng.uniform(), 1e-300), u2 = rng.uniform();
-  return std::sqrt(-2 * std::log(u1)) * std::cos(2 * M_PI * u2);
-}
-
 }  // namespace
 
 std::vector<Spawn> draw_spawns(const World& w, const SimOptions& o, uint64_t seed) {
@@ -193,6 +188,12 @@ RunResult simulate(const World& w, const SimOptions& o, Controller& controller,
   std::vector<Observation> obs(static_cast<size_t>(n));
   std::vector<Command> commands(static_cast<size_t>(n));
   Rng noise(mix_seed(controller_seed, 0x7e1a71e));  // the same draws for every controller
+  // Sensors: each agent's own noise stream, the same for every controller of this run.
+  std::vector<GasSensor> sensors;
+  for (int a = 0; a < n; ++a)
+    sensors.emplace_back(o.gas_sensor, mix_seed(controller_seed, 0x5e4503000ULL + uint64_t(a)));
+  std::vector<double> air(static_cast<size_t>(n), 0.0);  // the concentration at each agent
+  Rng wind_noise(mix_seed(controller_seed, 0xa4e403e7ULL));
   for (int a = 0; a < n; ++a) {
     pos[a] = spawns[a].position;
     cos_h[a] = std::cos(spawns[a].heading);
@@ -278,13 +279,14 @@ RunResult simulate(const World& w, const SimOptions& o, Controller& controller,
       ob.position = to_body(a, pos[a] - spawns[a].position);
       ob.velocity = to_body(a, vel[a]);
       ob.laser = lasers[a];
-      if (refresh) gas[a] = quantize(sample(w.gas, o.gas_start + sample_t, pos[a], 0));
+      if (refresh) air[a] = quantize(sample(w.gas, o.gas_start + sample_t, pos[a], 0));
+      gas[a] = o.gas_sensor.ideal() ? air[a] : sensors[a].step(air[a], t, o.dt);
       ob.gas = gas[a];
       ob.has_wind = info.has_wind;
       if (info.has_wind && refresh) {
         Vec2 wind{sample(w.wind, o.gas_start + sample_t, pos[a], 0),
                   sample(w.wind, o.gas_start + sample_t, pos[a], 1)};
-        ob.wind = to_body(a, wind);
+        ob.wind = to_body(a, anemometer_reading(o.anemometer, wind, wind_noise));
       }
     }
     for (int a = 0; a < n; ++a) {
@@ -295,7 +297,8 @@ RunResult simulate(const World& w, const SimOptions& o, Controller& controller,
       for (int b = 0; b < n; ++b) {
         if (b == a || (crashed[b] && !o.crashed_visible)) continue;
         Vec2 rel = to_body(a, pos[b] - pos[a]);
-        if (o.range_noise > 0) rel += Vec2{gaussian(noise), gaussian(noise)} * o.range_noise;
+        if (o.range_noise > 0)
+          rel += Vec2{standard_normal(noise), standard_normal(noise)} * o.range_noise;
         ob.neighbours.push_back({b, ob.position + rel, gas[b]});
       }
     }

@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "controller.hpp"
+#include "sensors.hpp"
 #include "world.hpp"
 
 namespace autogdm {
@@ -26,6 +27,8 @@ struct SimOptions {
   bool gas_linear = false;       // interpolate in time between frames instead of holding
   double gas_start = 0;          // gas time at the start of the run
   double range_noise = 0;        // standard deviation of relative positions (UWB), metres
+  GasSensorSpec gas_sensor;      // ideal: the sampled concentration itself
+  AnemometerSpec anemometer;     // ideal: the sampled wind itself
   double spawn_clearance = 0.5;  // least distance from a spawn to a wall
   double spawn_min_source = 3;   // least distance from a spawn to the source
   double spawn_min_gap = 0.5, spawn_max_gap = 1.5;  // between an agent and its nearest neighbour

@@ -183,6 +183,40 @@ TEST_F(SyntheticWorld, AnAgentFlyingIntoAWallCrashesAndStops) {
   EXPECT_FALSE(c.seen[0].neighbours.size());
 }
 
+// What every controller kind is given as gas is the agent's sensor: the mox model over the very
+// concentrations the ideal sensor reports, step by step, its neighbours' readings included.
+TEST_F(SyntheticWorld, ControllersSeeTheSensorModelsReadings) {
+  World w = load_world(room(), {});
+  SimOptions o;
+  o.run_length = 10;
+  o.gas_update = 0;
+  std::vector<Spawn> spawns = {{{2, 5}, 0}, {{2.8, 5.6}, 0}};
+  Constant ideal({0.2, 0});
+  ASSERT_TRUE(simulate(w, o, ideal, spawns, 1).ok);
+  o.gas_sensor.model = "mox";
+  o.gas_sensor.mox_noise = 0;
+  o.anemometer.noise = 0.05;
+  Constant mox({0.2, 0});
+  ASSERT_TRUE(simulate(w, o, mox, spawns, 1).ok);
+  ASSERT_EQ(ideal.seen.size(), mox.seen.size());
+  GasSensor model(o.gas_sensor, 99);
+  double peak = 0;
+  int wind_differs = 0, neighbour_checks = 0;
+  for (size_t n = 0; n < ideal.seen.size(); n += 2) {  // agent 0 of each step
+    double expected = model.step(ideal.seen[n].gas, ideal.seen[n].t, o.dt);
+    EXPECT_DOUBLE_EQ(mox.seen[n].gas, expected) << "step " << n / 2;
+    if (!mox.seen[n + 1].neighbours.empty()) {
+      EXPECT_DOUBLE_EQ(mox.seen[n + 1].neighbours[0].gas, mox.seen[n].gas);
+      ++neighbour_checks;
+    }
+    peak = std::max(peak, mox.seen[n].gas);
+    wind_differs += mox.seen[n].wind.x != ideal.seen[n].wind.x;
+  }
+  EXPECT_GT(peak, 0);           // the agents flew through gas
+  EXPECT_GT(wind_differs, 50);  // and felt a noisy anemometer
+  EXPECT_GT(neighbour_checks, 50);
+}
+
 TEST_F(SyntheticWorld, TwoAgentsCloserThanHalfAMetreBothCrash) {
   World w = load_world(room(), {});
   SimOptions o;
