@@ -1,12 +1,15 @@
 add_library(autogdm_bench
-  bench_runner.cpp controller_spec.cpp png_file.cpp report.cpp sensors.cpp sim_options.cpp simulator.cpp statistics.cpp
+  bench_runner.cpp controller_spec.cpp png_file.cpp report.cpp sensors.cpp sim_options.cpp simulator.cpp suite.cpp statistics.cpp
   synthetic_environment.cpp wall_map.cpp world.cpp
   controllers/builtin.cpp controllers/params.cpp controllers/sniffy_bug.cpp controllers/sniffy_bug_prose.cpp controllers/pso.cpp
   controllers/ecoli.cpp controllers/random_walker.cpp controllers/dung_beetle.cpp
   controllers/surge_cast.cpp controllers/gradient.cpp
   plugins/lib_controller.cpp plugins/exec_controller.cpp)
 target_include_directories(autogdm_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} include)
-target_link_libraries(autogdm_bench PUBLIC autogdm_pipeline_core PRIVATE autogdm_opencv ${CMAKE_DL_LIBS})
+target_link_libraries(autogdm_bench PUBLIC autogdm_pipeline_core PRIVATE autogdm_opencv yaml-cpp ${CMAKE_DL_LIBS})
+# Suites are looked for in the source tree too, so a build runs `--suite NAME` without installing.
+set_source_files_properties(suite.cpp PROPERTIES COMPILE_DEFINITIONS
+                            AUTOGDM_SOURCE_SUITES="${PROJECT_SOURCE_DIR}/datasets/suites")
 
 add_executable(autogdm-bench main.cpp)
 target_link_libraries(autogdm-bench PRIVATE autogdm_bench)

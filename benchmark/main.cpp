@@ -9,6 +9,7 @@
 #include "controllers/builtin.hpp"
 #include "report.hpp"
 #include "sim_options.hpp"
+#include "suite.hpp"
 
 namespace {
 
@@ -25,6 +26,14 @@ void declare(OptionSet& o) {
              false, false, false});
   o.declare({"list", "list the built-in controllers and their parameters, then exit", false, false,
              false, false});
+  o.declare({"suite",
+             "a named benchmark suite (or a suite .yaml): its dataset (built the first time) and "
+             "protocol; --list-suites shows them",
+             std::string()});
+  o.declare({"suite_dir",
+             "where suites' datasets are built and kept; empty: ~/.cache/autogdm/suites",
+             std::string()});
+  o.declare({"list_suites", "list the benchmark suites, then exit", false, false, false, false});
   o.declare({"repeats", "runs per environment and controller (fresh spawns each)", 10LL});
   declare_sim_options(o);
   o.declare({"seed", "seed of spawns, headings and controllers' random draws", 1LL});
@@ -72,6 +81,33 @@ int main(int argc, char** argv) {
       list_controllers();
       return 0;
     }
+    if (o.get<bool>("list_suites")) {
+      for (const Suite& s : list_suites())
+        std::cout << s.name << " (version " << s.version << "): " << s.description << "\n  "
+                  << s.file.string() << "\n";
+      return 0;
+    }
+    Json suite_record;
+    if (!o.get<std::string>("suite").empty()) {
+      if (!o.get<std::string>("dataset").empty())
+        throw Error("--dataset and --suite exclude each other: a suite brings its own dataset");
+      if (o.get<std::string>("out").empty()) throw Error("--out is required");
+      if (o.get<StringList>("controller").items.empty())
+        throw Error("--controller is required (autogdm bench --list shows the built-ins)");
+      Suite suite = load_suite(o.get<std::string>("suite"));
+      apply_suite_protocol(suite, o);
+      sim_options(o);  // the protocol's values checked before any environment is built
+      std::filesystem::path root = o.get<std::string>("suite_dir").empty()
+                                       ? default_suite_root()
+                                       : std::filesystem::path(o.get<std::string>("suite_dir"));
+      std::filesystem::path dir = ensure_suite_dataset(suite, root, o.get<bool>("quiet"));
+      o.set("dataset", dir.string(), OptionSource::kConfig);
+      suite_record = {{"name", suite.name},
+                      {"version", suite.version},
+                      {"file", suite.file.string()},
+                      {"sha256", suite.sha256},
+                      {"dataset", dir.string()}};
+    }
     for (const char* name : {"dataset", "out"})
       if (o.get<std::string>(name).empty()) throw Error(std::string("--") + name + " is required");
     if (o.get<StringList>("controller").items.empty())
@@ -101,7 +137,9 @@ int main(int argc, char** argv) {
       if (int(e) < c.plot_runs) write_trajectory_plots(c.out, w, e, r);
     });
     Summary summary = summarize(results, resamples, c.seed);
-    write_report(c.out, results, summary, o.to_json());
+    Json options = o.to_json();
+    if (!suite_record.is_null()) options["suite"] = suite_record;
+    write_report(c.out, results, summary, options);
     std::cout << score_table(summary);
     int failed = 0;
     for (const ControllerSummary& cs : summary.controllers) failed += cs.runs - cs.completed;

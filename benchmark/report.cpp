@@ -257,8 +257,14 @@ void write_report(const fs::path& out, const BenchResults& results, const Summar
   }
   if (options.value("sensor_rate", 0.0) > 0)
     sensor_text += " at " + format_number(options.value("sensor_rate", 0.0)) + " Hz";
-  md << "# autogdm bench\n\n"
-     << "World rules: " << options.value("rules", std::string("autogdm-1")) << "; " << sensor_text
+  md << "# autogdm bench\n\n";
+  if (options.contains("suite")) {
+    const Json& s = options["suite"];
+    md << "Suite: " << s.value("name", std::string()) << " version " << s.value("version", 0)
+       << " (" << s.value("file", std::string()) << ", SHA-256 "
+       << s.value("sha256", std::string()).substr(0, 12) << "). ";
+  }
+  md << "World rules: " << options.value("rules", std::string("autogdm-1")) << "; " << sensor_text
      << ". " << results.environments.size() << " environments x " << results.repeats
      << " repeats per controller; " << options.value("agents", 3) << " agents, "
      << format_number(options.value("run_length", 100.0)) << " s runs at "

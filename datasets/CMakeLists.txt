@@ -4,3 +4,5 @@ target_link_libraries(autogdm_datasets PUBLIC autogdm_bench PRIVATE autogdm_open
 add_executable(autogdm-dataset main.cpp)
 target_link_libraries(autogdm-dataset PRIVATE autogdm_datasets autogdm_stages CLI11::CLI11 yaml-cpp)
 install(TARGETS autogdm-dataset RUNTIME DESTINATION bin)
+
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/suites/ DESTINATION share/autogdm/suites)

@@ -74,6 +74,10 @@ add_dependencies(dataset_test autogdm autogdm-dataset autogdm-bench autogdm-envg
 add_test(NAME Cli.InterruptedSolveAndDisperseKeepThePreviousOutputs
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/interrupt_test.sh ${AUTOGDM_RUNTIME_DIR})
 set_tests_properties(Cli.InterruptedSolveAndDisperseKeepThePreviousOutputs PROPERTIES TIMEOUT 300)
+# Benchmark suites: built on first use, reused, bad suite files refused (real OpenFOAM, tiny).
+add_test(NAME Bench.SuiteBuildsItsDatasetOnceAndRefusesBadSuites
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/suite_test.sh ${AUTOGDM_RUNTIME_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(Bench.SuiteBuildsItsDatasetOnceAndRefusesBadSuites PROPERTIES TIMEOUT 600)
 # The Slurm executor through a real local Slurm (scripts/slurm_local.sh); 77 = skipped.
 add_test(NAME Dataset.SlurmExecutorBuildsThroughARealLocalSlurm
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/slurm_dataset_test.sh ${AUTOGDM_RUNTIME_DIR} ${PROJECT_SOURCE_DIR})

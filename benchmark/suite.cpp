@@ -1,0 +1,270 @@
+#include "suite.hpp"
+
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <csignal>
+#include <cstdlib>
+#include <cstring>
+#include <set>
+
+#include "autogdm/formats/atomic_file.hpp"
+#include "autogdm/formats/error.hpp"
+#include "autogdm/formats/sha256.hpp"
+
+#ifndef AUTOGDM_SOURCE_SUITES
+#define AUTOGDM_SOURCE_SUITES ""
+#endif
+
+namespace fs = std::filesystem;
+
+namespace autogdm {
+namespace {
+
+fs::path self_dir() {
+  std::error_code ec;
+  fs::path self = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? fs::path() : self.parent_path();
+}
+
+std::string dashed(std::string name) {
+  std::replace(name.begin(), name.end(), '_', '-');
+  return "--" + name;
+}
+
+void only_keys(const YAML::Node& node, const std::set<std::string>& allowed,
+               const std::string& where) {
+  for (const auto& item : node) {
+    std::string key = item.first.as<std::string>();
+    if (!allowed.count(key)) {
+      std::string list;
+      for (const std::string& a : allowed) list += (list.empty() ? "" : ", ") + a;
+      throw Error(where + ": unknown key '" + key + "' (allowed: " + list + ")");
+    }
+  }
+}
+
+Json yaml_to_json(const YAML::Node& node) {
+  if (node.IsMap()) {
+    Json j = Json::object();
+    for (const auto& item : node) j[item.first.as<std::string>()] = yaml_to_json(item.second);
+    return j;
+  }
+  if (node.IsSequence()) {
+    Json j = Json::array();
+    for (const auto& item : node) j.push_back(yaml_to_json(item));
+    return j;
+  }
+  return node.as<std::string>();
+}
+
+void emit(YAML::Emitter& out, const Json& j) {
+  if (j.is_object()) {
+    out << YAML::BeginMap;
+    for (const auto& [key, value] : j.items()) {
+      out << YAML::Key << key << YAML::Value;
+      emit(out, value);
+    }
+    out << YAML::EndMap;
+  } else if (j.is_array()) {
+    out << YAML::BeginSeq;
+    for (const Json& v : j) emit(out, v);
+    out << YAML::EndSeq;
+  } else {
+    out << j.get<std::string>();
+  }
+}
+
+// Runs args with stdout onto stderr (bench keeps stdout for its table); returns the exit status.
+int run_child(const std::vector<std::string>& args) {
+  pid_t parent = getpid();
+  pid_t pid = fork();
+  if (pid < 0) throw Error(std::string("cannot fork: ") + std::strerror(errno));
+  if (pid == 0) {
+    prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (getppid() != parent) _exit(127);
+    dup2(STDERR_FILENO, STDOUT_FILENO);
+    std::vector<char*> argv;
+    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execvp(argv[0], argv.data());
+    _exit(127);
+  }
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+// Done environments in a dataset's manifest; -1 when there is none.
+int done_environments(const fs::path& dir) {
+  fs::path manifest = dir / "manifest.json";
+  if (!fs::exists(manifest)) return -1;
+  Json m = read_json_file(manifest);
+  return m.value("done", 0);
+}
+
+}  // namespace
+
+std::vector<fs::path> suite_search_path() {
+  std::vector<fs::path> path;
+  if (const char* env = std::getenv("AUTOGDM_SUITES")) {
+    std::string text = env;
+    for (size_t start = 0; start <= text.size();) {
+      size_t end = text.find(':', start);
+      if (end == std::string::npos) end = text.size();
+      if (end > start) path.emplace_back(text.substr(start, end - start));
+      start = end + 1;
+    }
+  }
+  fs::path self = self_dir();
+  if (!self.empty()) path.push_back(self.parent_path() / "share" / "autogdm" / "suites");
+  if (std::strlen(AUTOGDM_SOURCE_SUITES)) path.emplace_back(AUTOGDM_SOURCE_SUITES);
+  return path;
+}
+
+Suite load_suite(const std::string& name_or_path) {
+  fs::path file;
+  bool is_path =
+      name_or_path.find('/') != std::string::npos || fs::path(name_or_path).extension() == ".yaml";
+  if (is_path) {
+    file = name_or_path;
+    if (!fs::exists(file)) throw Error(file.string() + ": no such suite file");
+  } else {
+    std::string searched;
+    for (const fs::path& dir : suite_search_path()) {
+      searched += (searched.empty() ? "" : ", ") + dir.string();
+      if (fs::exists(dir / (name_or_path + ".yaml"))) {
+        file = dir / (name_or_path + ".yaml");
+        break;
+      }
+    }
+    if (file.empty())
+      throw Error("no suite '" + name_or_path + "' (looked in " + searched +
+                  "; autogdm bench --list-suites)");
+  }
+  const std::string where = file.string();
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(file.string());
+  } catch (const YAML::Exception& e) {
+    throw Error(where + ": not valid YAML: " + e.what());
+  }
+  if (!root.IsMap()) throw Error(where + ": a suite file is a map (suite, version, dataset, ...)");
+  only_keys(root, {"suite", "version", "description", "dataset", "protocol"}, where);
+  Suite s;
+  s.file = file;
+  s.sha256 = sha256_file_hex(file);
+  try {
+    if (!root["suite"] || !root["version"] || !root["dataset"] || !root["protocol"])
+      throw Error(where + ": a suite needs suite, version, dataset and protocol");
+    s.name = root["suite"].as<std::string>();
+    s.version = root["version"].as<int>();
+    s.description = root["description"] ? root["description"].as<std::string>() : "";
+    const YAML::Node& d = root["dataset"];
+    only_keys(d, {"count", "seed", "preset", "config"}, where + ": dataset");
+    if (!d["count"]) throw Error(where + ": dataset needs a count");
+    s.count = d["count"].as<int>();
+    s.seed = d["seed"] ? d["seed"].as<long long>() : 1;
+    s.preset = d["preset"] ? d["preset"].as<std::string>() : "";
+    if (d["config"]) s.config = yaml_to_json(d["config"]);
+    const YAML::Node& p = root["protocol"];
+    if (!p.IsMap()) throw Error(where + ": protocol is a map of bench options");
+    for (const auto& item : p)
+      s.protocol.push_back({item.first.as<std::string>(), item.second.as<std::string>()});
+  } catch (const YAML::Exception& e) {
+    throw Error(where + ": " + e.what());
+  }
+  if (s.name.empty() || s.name.find('/') != std::string::npos)
+    throw Error(where + ": the suite's name must be a plain word");
+  if (s.version < 0) throw Error(where + ": version must be 0 or more");
+  if (s.count < 1) throw Error(where + ": dataset count must be at least 1");
+  return s;
+}
+
+std::vector<Suite> list_suites() {
+  std::vector<Suite> suites;
+  std::set<std::string> seen;
+  for (const fs::path& dir : suite_search_path()) {
+    if (!fs::is_directory(dir)) continue;
+    std::vector<fs::path> files;
+    for (const auto& entry : fs::directory_iterator(dir))
+      if (entry.path().extension() == ".yaml") files.push_back(entry.path());
+    std::sort(files.begin(), files.end());
+    for (const fs::path& f : files) {
+      if (seen.count(f.stem().string())) continue;  // the first on the path wins, as for load
+      seen.insert(f.stem().string());
+      suites.push_back(load_suite(f.string()));
+    }
+  }
+  return suites;
+}
+
+void apply_suite_protocol(const Suite& s, OptionSet& o) {
+  for (const auto& [name, value] : s.protocol) {
+    if (!o.has(name))
+      throw Error(s.file.string() + ": protocol key '" + name + "' is not an option of bench");
+    if (o.source(name) == OptionSource::kCommandLine)
+      throw Error(dashed(name) + " is fixed by suite " + s.name + " version " +
+                  std::to_string(s.version) + " (" + s.file.string() +
+                  "); drop it, or run without --suite");
+    o.set_text(name, value, OptionSource::kConfig);
+  }
+}
+
+fs::path default_suite_root() {
+  if (const char* cache = std::getenv("XDG_CACHE_HOME"); cache && *cache)
+    return fs::path(cache) / "autogdm" / "suites";
+  const char* home = std::getenv("HOME");
+  return fs::path(home && *home ? home : "/tmp") / ".cache" / "autogdm" / "suites";
+}
+
+fs::path ensure_suite_dataset(const Suite& s, const fs::path& root, bool quiet) {
+  fs::path dir = root / s.folder_name();
+  if (done_environments(dir) == s.count) {
+    if (!quiet)
+      std::fprintf(stderr, "bench: suite %s version %d: dataset %s ready\n", s.name.c_str(),
+                   s.version, dir.c_str());
+    return dir;
+  }
+  fs::create_directories(root);
+  std::vector<std::string> args = {(self_dir() / "autogdm").string(),
+                                   "dataset",
+                                   "build",
+                                   "--out",
+                                   dir.string(),
+                                   "--count",
+                                   std::to_string(s.count),
+                                   "--seed",
+                                   std::to_string(s.seed)};
+  if (!fs::exists(args[0])) args[0] = "autogdm";
+  if (!s.preset.empty()) args.insert(args.end(), {"--preset", s.preset});
+  if (!s.config.is_null()) {
+    fs::path config = root / (s.folder_name() + ".config.yaml");
+    YAML::Emitter out;
+    emit(out, s.config);
+    write_file_atomic(config, std::string(out.c_str()) + "\n");
+    args.insert(args.end(), {"--config", config.string()});
+  }
+  if (quiet) args.push_back("--quiet");
+  if (!quiet)
+    std::fprintf(stderr,
+                 "bench: suite %s version %d: building its dataset in %s (%d environments)\n",
+                 s.name.c_str(), s.version, dir.c_str(), s.count);
+  int rc = run_child(args);
+  int done = done_environments(dir);
+  if (rc != 0 || done != s.count) {
+    throw Error(
+        "suite " + s.name + ": its dataset in " + dir.string() + " could not be built (" +
+        (rc ? "autogdm dataset build exited " + std::to_string(rc)
+            : std::to_string(done) + " of " + std::to_string(s.count) + " environments done") +
+        "; " + (dir / "manifest.json").string() +
+        " says why); nothing was scored. Run the same command again to resume.");
+  }
+  return dir;
+}
+
+}  // namespace autogdm

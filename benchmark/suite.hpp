@@ -1,0 +1,48 @@
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "autogdm/formats/json_file.hpp"
+#include "autogdm/pipeline/option_set.hpp"
+
+namespace autogdm {
+
+// A named, versioned benchmark suite (datasets/suites/NAME.yaml, docs/benchmark.md "Suites"): a
+// dataset recipe (count, seed, preset, per-stage config) and a protocol (bench options), so that
+// two labs running `autogdm bench --suite NAME` score on the same environments and rules.
+struct Suite {
+  std::string name, description;
+  int version = 0;
+  std::filesystem::path file;
+  std::string sha256;  // of the suite file, in the report
+  int count = 0;
+  long long seed = 1;
+  std::string preset;
+  Json config;  // sections per stage, as `autogdm dataset build --config`; null when none
+  std::vector<std::pair<std::string, std::string>> protocol;  // option name -> value
+  std::string folder_name() const { return name + "-v" + std::to_string(version); }
+};
+
+// Where suite files are looked for: $AUTOGDM_SUITES (':'-separated), the installed
+// share/autogdm/suites next to the executable, then the source tree's datasets/suites.
+std::vector<std::filesystem::path> suite_search_path();
+// NAME from the search path, or a path to a .yaml file. Throws naming the file and the problem
+// (an unknown key, a missing or bad value).
+Suite load_suite(const std::string& name_or_path);
+std::vector<Suite> list_suites();
+
+// The suite's protocol over the bench options: a protocol option also given on the command line
+// is refused (the suite fixes it), one that bench does not have is an error naming the file.
+void apply_suite_protocol(const Suite& suite, OptionSet& options);
+
+// The suite's dataset in root/NAME-vVERSION: used as it is when complete, else built (or
+// resumed) with `autogdm dataset build` first. Throws when it cannot be built.
+std::filesystem::path ensure_suite_dataset(const Suite& suite, const std::filesystem::path& root,
+                                           bool quiet);
+// $XDG_CACHE_HOME/autogdm/suites, else ~/.cache/autogdm/suites.
+std::filesystem::path default_suite_root();
+
+}  // namespace autogdm

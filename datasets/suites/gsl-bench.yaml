@@ -1,0 +1,19 @@
+# GSL-Bench's protocol (Erwich et al., ICRA 2024) as far as 2.5-D environments allow: one
+# agent, 300 s runs, success within 1.0 m, a MOX sensor read at 4 Hz, 90 runs per environment
+# (GSL-Bench: 9 start positions x 10 runs; here 90 drawn starts). GSL-Bench's own scenes are
+# Isaac Sim warehouses; these are generated offices.
+suite: gsl-bench
+version: 1
+description: GSL-Bench's protocol (one agent, 300 s, 1.0 m, MOX at 4 Hz) on ten office environments
+dataset:
+  count: 10
+  seed: 2024
+  preset: office
+protocol:
+  rules: swarmulator
+  agents: 1
+  run_length: 300
+  success_radius: 1.0
+  repeats: 90
+  gas_sensor: mox
+  sensor_rate: 4

@@ -1,0 +1,17 @@
+# The Sniffy Bug paper's protocol (Duisterhof et al. 2021, section VI): AutoGDM-style random
+# 10 x 10 m indoor environments, 3 agents, 100 s runs, success within 1.5 m of the source, the
+# paper's simulator rules (Swarmulator's code), an ideal gas reading.
+suite: sniffy-bug-2021
+version: 1
+description: the Sniffy Bug paper's protocol on ten 10 x 10 m generated environments
+dataset:
+  count: 10
+  seed: 2021
+  preset: classic
+protocol:
+  rules: swarmulator
+  agents: 3
+  run_length: 100
+  success_radius: 1.5
+  repeats: 10
+  gas_sensor: ideal

@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# `autogdm bench --suite`: the first run builds the suite's dataset and scores, the second reuses
+# it; a protocol option on the command line, a suite file with an unknown key and a dataset that
+# cannot be built each fail with a clear message and write no report.
+set -euo pipefail
+bin=$1
+source_dir=$2
+work=$(mktemp -d /tmp/autogdm-suite-XXXXXX)
+trap 'rm -rf "$work"' EXIT
+suite=$source_dir/tests/fixtures/suites/tiny-test.yaml
+bench() { "$bin/autogdm" bench --suite-dir "$work/suites" --controller random-walker --quiet "$@"; }
+fail() { echo "FAIL: $*" >&2; exit 1; }
+
+start=$(date +%s)
+bench --suite "$suite" --out "$work/r1" > /dev/null
+grep -q "Suite: tiny-test version 1" "$work/r1/summary.md" || fail "the report does not name the suite"
+grep -q "gas sensor mox" "$work/r1/summary.md" || fail "the report does not name the sensor"
+python3 - "$work" <<'PY'
+import json, sys
+w = sys.argv[1]
+assert json.load(open(w + "/suites/tiny-test-v1/manifest.json"))["done"] == 2
+s = json.load(open(w + "/r1/summary.json"))
+assert s["options"]["suite"]["version"] == 1 and s["options"]["run_length"] == 20, s["options"]
+PY
+echo "first run (build + score): $(( $(date +%s) - start )) s"
+start=$(date +%s)
+bench --suite "$suite" --out "$work/r2" 2> "$work/r2.err" > /dev/null
+took=$(( $(date +%s) - start ))
+echo "second run (reuse): $took s"
+[ "$took" -lt 20 ] || fail "the second run took $took s: it rebuilt the dataset"
+cmp -s "$work/r1/runs.csv" "$work/r2/runs.csv" || fail "the same suite gave different runs"
+
+expect_error() {  # expect_error TEXT ARGS...: fails with TEXT on stderr, no report folder
+  local text=$1
+  shift
+  if bench "$@" --out "$work/bad" 2> "$work/bad.err" > /dev/null; then fail "accepted: $*"; fi
+  grep -qF -- "$text" "$work/bad.err" || { cat "$work/bad.err" >&2; fail "no '$text' for: $*"; }
+  [ ! -e "$work/bad" ] || fail "a report was written for: $*"
+}
+expect_error "--run-length is fixed by suite tiny-test version 1" --suite "$suite" --run-length 50
+sed 's/^protocol:/protocl:/' "$suite" > "$work/typo.yaml"
+expect_error "$work/typo.yaml: unknown key 'protocl'" --suite "$work/typo.yaml"
+sed 's/^  count: 2/  count: 1\n  preset: nonexistent/' "$suite" | sed 's/^suite: tiny-test/suite: broken/' > "$work/broken.yaml"
+expect_error "suite broken: its dataset in" --suite "$work/broken.yaml"
+expect_error "no suite 'no-such-suite'" --suite no-such-suite
+echo "suite: built, reused, and refused what it must"
