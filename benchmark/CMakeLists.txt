@@ -6,7 +6,7 @@ add_library(autogdm_bench
   controllers/surge_cast.cpp controllers/gradient.cpp
   plugins/lib_controller.cpp plugins/exec_controller.cpp)
 target_include_directories(autogdm_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} include)
-target_link_libraries(autogdm_bench PUBLIC autogdm_pipeline_core PRIVATE autogdm_opencv yaml-cpp ${CMAKE_DL_LIBS})
+target_link_libraries(autogdm_bench PUBLIC autogdm_pipeline_core PRIVATE autogdm_opencv ${CMAKE_DL_LIBS})
 # Suites are looked for in the source tree too, so a build runs `--suite NAME` without installing.
 set_source_files_properties(suite.cpp PROPERTIES COMPILE_DEFINITIONS
                             AUTOGDM_SOURCE_SUITES="${PROJECT_SOURCE_DIR}/datasets/suites")

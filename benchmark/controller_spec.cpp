@@ -118,6 +118,7 @@ ControllerSpec parse_controller_spec(const std::string& given) {
 }
 
 Json ControllerSpec::describe() const {
+  if (!recorded.is_null()) return recorded;
   Json j = {{"label", label}, {"spec", text}};
   switch (kind) {
     case Kind::kBuiltin: {

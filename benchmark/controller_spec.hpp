@@ -40,6 +40,9 @@ struct ControllerSpec {
 
   bool isolated() const { return kind == Kind::kLib; }
   Json describe() const;  // for summary.json
+  // A description an earlier report recorded (bench merge): describe() returns it as it is, and
+  // the spec cannot make a controller.
+  Json recorded;
   std::unique_ptr<Controller> make(const RunContext& context) const;
   // Called after a run: lets an exec: process exit cleanly.
   static void finish(Controller& controller);

@@ -67,9 +67,47 @@ void list_controllers() {
 
 }  // namespace
 
+// autogdm bench merge R1 R2 ... --out L [--bootstrap N]
+int merge_main(int argc, char** argv) {
+  std::vector<std::filesystem::path> reports;
+  std::filesystem::path out;
+  int resamples = 10000;
+  for (int i = 2; i < argc; ++i) {
+    std::string a = argv[i];
+    if (a == "--out" && i + 1 < argc) {
+      out = argv[++i];
+    } else if (a == "--bootstrap" && i + 1 < argc) {
+      resamples = std::atoi(argv[++i]);
+    } else if (a == "-h" || a == "--help") {
+      std::cout << "autogdm bench merge R1 R2 ... --out L [--bootstrap 10000]: one leaderboard "
+                   "(leaderboard.md, leaderboard.png, and the usual report) from reports of the "
+                   "same suite version\n";
+      return 0;
+    } else if (!a.empty() && a[0] == '-') {
+      throw Error("bench merge: unknown option " + a);
+    } else {
+      reports.emplace_back(a);
+    }
+  }
+  if (out.empty()) throw Error("bench merge: --out is required");
+  if (resamples < 100) throw Error("bench merge: --bootstrap must be at least 100");
+  merge_reports(reports, out, resamples);
+  std::cerr << "bench merge: " << reports.size() << " reports; leaderboard in "
+            << (out / "leaderboard.md").string() << '\n';
+  return 0;
+}
+
 int main(int argc, char** argv) {
   // A plug-in process that dies must not take the benchmark with it through a broken pipe.
   signal(SIGPIPE, SIG_IGN);
+  if (argc > 1 && std::string(argv[1]) == "merge") {
+    try {
+      return merge_main(argc, argv);
+    } catch (const std::exception& e) {
+      std::cerr << "autogdm bench merge: " << e.what() << '\n';
+      return 1;
+    }
+  }
   OptionSet o("bench");
   try {
     declare(o);
@@ -140,6 +178,7 @@ int main(int argc, char** argv) {
     Json options = o.to_json();
     if (!suite_record.is_null()) options["suite"] = suite_record;
     write_report(c.out, results, summary, options);
+    if (!suite_record.is_null()) write_leaderboard(c.out, summary, options);
     std::cout << score_table(summary);
     int failed = 0;
     for (const ControllerSummary& cs : summary.controllers) failed += cs.runs - cs.completed;

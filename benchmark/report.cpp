@@ -7,6 +7,8 @@
 #include <sstream>
 
 #include "autogdm/formats/atomic_file.hpp"
+#include "autogdm/formats/error.hpp"
+#include "autogdm/formats/json_file.hpp"
 #include "autogdm/formats/number_format.hpp"
 #include "autogdm/pipeline/random.hpp"
 #include "autogdm/pipeline/version.hpp"
@@ -189,6 +191,24 @@ void write_report(const fs::path& out, const BenchResults& results, const Summar
     }
   }
   if (any_track) write_file_atomic(out / "tracks.csv", tracks.str());
+  // runs.json: every run's results without tracks, for `autogdm bench merge`.
+  {
+    Json runs = Json::array();
+    for (size_t c = 0; c < results.controllers.size(); ++c) {
+      Json list = Json::array();
+      for (const RunResult& r : results.runs[c]) {
+        Json x = run_result_to_json(r);
+        for (Json& a : x["agents"]) a.erase("track");
+        list.push_back(std::move(x));
+      }
+      runs.push_back({{"controller", results.controllers[c].describe()}, {"runs", list}});
+    }
+    write_json_file(out / "runs.json", {{"format", "autogdm.bench-runs"},
+                                        {"format_version", 1},
+                                        {"repeats", results.repeats},
+                                        {"success_radius", results.success_radius},
+                                        {"controllers", runs}});
+  }
 
   const auto& metrics = run_metrics();
   Json j;
@@ -258,7 +278,7 @@ void write_report(const fs::path& out, const BenchResults& results, const Summar
   if (options.value("sensor_rate", 0.0) > 0)
     sensor_text += " at " + format_number(options.value("sensor_rate", 0.0)) + " Hz";
   md << "# autogdm bench\n\n";
-  if (options.contains("suite")) {
+  if (options.value("suite", Json()).is_object()) {
     const Json& s = options["suite"];
     md << "Suite: " << s.value("name", std::string()) << " version " << s.value("version", 0)
        << " (" << s.value("file", std::string()) << ", SHA-256 "
@@ -404,6 +424,189 @@ void write_trajectory_plots(const fs::path& out, const World& w, size_t e,
       label += (std::isalnum(static_cast<unsigned char>(ch)) || ch == '-' || ch == '.') ? ch : '_';
     write_png(out / "trajectories" / label / (w.name + "-r0.png"), framed);
   }
+}
+
+BenchResults read_report_runs(const fs::path& report, Json* options) {
+  for (const char* file : {"summary.json", "runs.json"}) {
+    if (!fs::exists(report / file))
+      throw Error((report / file).string() + ": missing; is " + report.string() +
+                  " an autogdm bench report (written by this version)?");
+  }
+  Json summary = read_json_file(report / "summary.json");
+  Json runs = read_json_file(report / "runs.json");
+  if (runs.value("format", std::string()) != "autogdm.bench-runs")
+    throw Error((report / "runs.json").string() + ": not an autogdm bench runs file");
+  if (options) *options = summary.value("options", Json::object());
+  BenchResults results;
+  results.repeats = runs.at("repeats").get<int>();
+  results.success_radius = runs.value("success_radius", 1.5);
+  results.wall_seconds = summary.value("wall_seconds", 0.0);
+  for (const Json& e : summary.at("environments")) {
+    EnvironmentInfo info;
+    info.name = e.at("name").get<std::string>();
+    info.path = e.value("path", std::string());
+    info.gas_sha256 = e.value("gas_sha256", std::string());
+    info.failure = e.value("failure", std::string());
+    if (e.contains("source"))
+      info.source = {e["source"][0].get<double>(), e["source"][1].get<double>()};
+    info.flight_height = e.value("flight_height", 0.0);
+    results.environments.push_back(info);
+  }
+  for (const Json& c : runs.at("controllers")) {
+    ControllerSpec spec;
+    spec.recorded = c.at("controller");
+    spec.label = spec.recorded.at("label").get<std::string>();
+    spec.text = spec.recorded.value("spec", std::string());
+    results.controllers.push_back(spec);
+    std::vector<RunResult> list;
+    for (const Json& r : c.at("runs")) {
+      Json full = r;
+      for (Json& a : full["agents"]) a["track"] = Json::array();
+      list.push_back(run_result_from_json(full));
+    }
+    results.runs.push_back(std::move(list));
+  }
+  return results;
+}
+
+void write_leaderboard(const fs::path& out, const Summary& summary, const Json& options) {
+  std::vector<size_t> order(summary.controllers.size());
+  for (size_t c = 0; c < order.size(); ++c) order[c] = c;
+  auto mean = [&](size_t c, size_t m) {
+    return summary.controllers[c].completed ? summary.controllers[c].metrics[m].mean : -1e300;
+  };
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    if (mean(a, 0) != mean(b, 0)) return mean(a, 0) > mean(b, 0);
+    return mean(a, 1) < mean(b, 1);
+  });
+  auto p_value = [&](const std::string& a, const std::string& b) {
+    for (const Comparison& c : summary.comparisons)
+      if (c.metric == "success_rate" && ((c.a == a && c.b == b) || (c.a == b && c.b == a)))
+        return c.p_value;
+    return std::nan("");
+  };
+  std::ostringstream md;
+  md << "# Leaderboard\n\n";
+  if (options.value("suite", Json()).is_object()) {
+    const Json& s = options["suite"];
+    md << "Suite " << s.value("name", std::string()) << " version " << s.value("version", 0)
+       << " (SHA-256 " << s.value("sha256", std::string()).substr(0, 12) << "). ";
+  }
+  md << "Ranked by success, then average distance; 95 % bootstrap intervals; p: paired bootstrap "
+        "p-value of the success difference with the next one down.\n\n"
+     << "| rank | controller | success [%] | avg distance [m] | avg time to source [s] | p vs "
+        "next | runs |\n|---|---|---|---|---|---|---|\n";
+  auto interval = [&](const Estimate& e) {
+    return format_significant(e.mean, 3) + " [" + format_significant(e.low, 3) + ", " +
+           format_significant(e.high, 3) + "]";
+  };
+  for (size_t k = 0; k < order.size(); ++k) {
+    const ControllerSummary& c = summary.controllers[order[k]];
+    md << "| " << k + 1 << " | " << c.label << " | ";
+    if (!c.completed) {
+      md << "- | - | - | - | 0 of " << c.runs << " |\n";
+      continue;
+    }
+    double p = k + 1 < order.size() ? p_value(c.label, summary.controllers[order[k + 1]].label)
+                                    : std::nan("");
+    md << interval(c.metrics[0]) << " | " << interval(c.metrics[1]) << " | "
+       << interval(c.metrics[2]) << " | " << (std::isnan(p) ? "" : format_significant(p, 2))
+       << " | " << c.completed << " |\n";
+  }
+  write_file_atomic(out / "leaderboard.md", md.str());
+
+  // leaderboard.png: success with its interval per controller, best on top.
+  int row = 30, label_w = 220, plot_w = 420;
+  cv::Mat image(50 + row * int(order.size()), label_w + plot_w + 40, CV_8UC3,
+                cv::Scalar(255, 255, 255));
+  auto px = [&](double v) { return int(label_w + v / 100.0 * plot_w); };
+  cv::putText(image, "success [%], 95 % interval", {label_w, 18}, cv::FONT_HERSHEY_SIMPLEX, 0.45,
+              cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  int axis = 30 + row * int(order.size());
+  cv::line(image, {px(0), axis}, {px(100), axis}, cv::Scalar(0, 0, 0), 1);
+  for (double v : {0.0, 25.0, 50.0, 75.0, 100.0}) {
+    cv::line(image, {px(v), axis - 3}, {px(v), axis + 3}, cv::Scalar(0, 0, 0), 1);
+    cv::putText(image, format_significant(v, 3), {px(v) - 8, axis + 16}, cv::FONT_HERSHEY_SIMPLEX,
+                0.35, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  }
+  for (size_t k = 0; k < order.size(); ++k) {
+    const ControllerSummary& c = summary.controllers[order[k]];
+    int y = 36 + row * int(k);
+    cv::putText(image, std::to_string(k + 1) + ". " + c.label.substr(0, 24), {6, y + 4},
+                cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    if (!c.completed) continue;
+    const Estimate& e = c.metrics[0];
+    cv::rectangle(image, {px(0), y - 7}, {px(e.mean), y + 7}, cv::Scalar(220, 170, 120),
+                  cv::FILLED);
+    cv::line(image, {px(e.low), y}, {px(e.high), y}, cv::Scalar(40, 40, 40), 2, cv::LINE_AA);
+    cv::line(image, {px(e.low), y - 5}, {px(e.low), y + 5}, cv::Scalar(40, 40, 40), 1);
+    cv::line(image, {px(e.high), y - 5}, {px(e.high), y + 5}, cv::Scalar(40, 40, 40), 1);
+  }
+  write_png(out / "leaderboard.png", image);
+}
+
+void merge_reports(const std::vector<fs::path>& reports, const fs::path& out, int resamples) {
+  if (reports.size() < 2) throw Error("bench merge needs at least two report folders");
+  BenchResults merged;
+  Json first_options;
+  std::string first;
+  auto same = [](const Json& a, const Json& b, const char* key) {
+    return a.value(key, Json()) == b.value(key, Json());
+  };
+  for (const fs::path& report : reports) {
+    Json options;
+    BenchResults r = read_report_runs(report, &options);
+    if (!options.value("suite", Json()).is_object())
+      throw Error(report.string() +
+                  ": not run on a suite (autogdm bench --suite); only suite "
+                  "reports merge into a leaderboard");
+    if (first.empty()) {
+      first = report.string();
+      first_options = options;
+      merged = r;
+      merged.controllers.clear();
+      merged.runs.clear();
+    } else {
+      const Json &a = first_options["suite"], &b = options["suite"];
+      if (!same(a, b, "name") || !same(a, b, "version") || !same(a, b, "sha256"))
+        throw Error(report.string() + " was run on suite " + b.value("name", std::string()) +
+                    " version " + std::to_string(b.value("version", 0)) + ", " + first + " on " +
+                    a.value("name", std::string()) + " version " +
+                    std::to_string(a.value("version", 0)) +
+                    " (or their suite files differ): their numbers do not compare");
+      for (const char* key : {"seed", "repeats", "rules"}) {
+        if (!same(first_options, options, key))
+          throw Error(report.string() + " and " + first + " differ in --" + key +
+                      ": their runs are not paired");
+      }
+      if (r.environments.size() != merged.environments.size())
+        throw Error(report.string() + " and " + first + " scored different environments");
+      for (size_t e = 0; e < r.environments.size(); ++e) {
+        if (r.environments[e].name != merged.environments[e].name ||
+            r.environments[e].gas_sha256 != merged.environments[e].gas_sha256)
+          throw Error(report.string() + " and " + first + " scored different environments (" +
+                      r.environments[e].name + ")");
+      }
+    }
+    for (size_t c = 0; c < r.controllers.size(); ++c) {
+      for (const ControllerSpec& have : merged.controllers) {
+        if (have.label == r.controllers[c].label)
+          throw Error("controller " + have.label + " is in more than one report (" +
+                      report.string() + "); give one a new label (LABEL=SPEC) and run it again");
+      }
+      merged.controllers.push_back(r.controllers[c]);
+      merged.runs.push_back(r.runs[c]);
+    }
+    merged.wall_seconds += r.wall_seconds;
+  }
+  uint64_t seed = uint64_t(first_options.value("seed", 1));
+  Summary summary = summarize(merged, resamples, seed);
+  Json options = first_options;
+  Json sources = Json::array();
+  for (const fs::path& report : reports) sources.push_back(fs::absolute(report).string());
+  options["merged_from"] = sources;
+  write_report(out, merged, summary, options);
+  write_leaderboard(out, summary, options);
 }
 
 }  // namespace autogdm

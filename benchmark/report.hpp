@@ -45,6 +45,22 @@ Summary summarize(const BenchResults& results, int resamples, uint64_t seed);
 void write_report(const std::filesystem::path& out, const BenchResults& results,
                   const Summary& summary, const Json& options);
 
+// The runs of a report folder (its runs.json, with summary.json's options in *options), to merge
+// reports; controllers come back as recorded descriptions. Throws naming the file.
+BenchResults read_report_runs(const std::filesystem::path& report, Json* options);
+
+// leaderboard.md and leaderboard.png in `out`: controllers ranked by success (then average
+// distance), with 95 % intervals and the paired p-value against the next one down; the suite and
+// version named at the top.
+void write_leaderboard(const std::filesystem::path& out, const Summary& summary,
+                       const Json& options);
+
+// autogdm bench merge R1 R2 ... --out L: one leaderboard from reports of the same suite version
+// (same environments, repeats and seed); a controller label in two reports, or reports of other
+// suites, versions or protocols, are refused before anything is written.
+void merge_reports(const std::vector<std::filesystem::path>& reports,
+                   const std::filesystem::path& out, int resamples);
+
 // The paper's Table II layout with intervals, as in summary.md.
 std::string score_table(const Summary& summary);
 

@@ -3,7 +3,6 @@
 #include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
-#include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <csignal>
@@ -14,6 +13,7 @@
 #include "autogdm/formats/atomic_file.hpp"
 #include "autogdm/formats/error.hpp"
 #include "autogdm/formats/sha256.hpp"
+#include "autogdm/pipeline/yaml_json.hpp"
 
 #ifndef AUTOGDM_SOURCE_SUITES
 #define AUTOGDM_SOURCE_SUITES ""
@@ -35,47 +35,33 @@ std::string dashed(std::string name) {
   return "--" + name;
 }
 
-void only_keys(const YAML::Node& node, const std::set<std::string>& allowed,
-               const std::string& where) {
-  for (const auto& item : node) {
-    std::string key = item.first.as<std::string>();
-    if (!allowed.count(key)) {
+void only_keys(const Json& node, const std::set<std::string>& allowed, const std::string& where) {
+  if (!node.is_object()) throw Error(where + " must be a map");
+  for (const auto& item : node.items()) {
+    if (!allowed.count(item.key())) {
       std::string list;
       for (const std::string& a : allowed) list += (list.empty() ? "" : ", ") + a;
-      throw Error(where + ": unknown key '" + key + "' (allowed: " + list + ")");
+      throw Error(where + ": unknown key '" + item.key() + "' (allowed: " + list + ")");
     }
   }
 }
 
-Json yaml_to_json(const YAML::Node& node) {
-  if (node.IsMap()) {
-    Json j = Json::object();
-    for (const auto& item : node) j[item.first.as<std::string>()] = yaml_to_json(item.second);
-    return j;
-  }
-  if (node.IsSequence()) {
-    Json j = Json::array();
-    for (const auto& item : node) j.push_back(yaml_to_json(item));
-    return j;
-  }
-  return node.as<std::string>();
+// A scalar of the suite file (YAML scalars arrive as strings).
+std::string scalar(const Json& node, const std::string& key, const std::string& where) {
+  if (!node.contains(key) || !node[key].is_string())
+    throw Error(where + ": '" + key + "' must be a single value");
+  return node[key].get<std::string>();
 }
 
-void emit(YAML::Emitter& out, const Json& j) {
-  if (j.is_object()) {
-    out << YAML::BeginMap;
-    for (const auto& [key, value] : j.items()) {
-      out << YAML::Key << key << YAML::Value;
-      emit(out, value);
-    }
-    out << YAML::EndMap;
-  } else if (j.is_array()) {
-    out << YAML::BeginSeq;
-    for (const Json& v : j) emit(out, v);
-    out << YAML::EndSeq;
-  } else {
-    out << j.get<std::string>();
+long long integer(const Json& node, const std::string& key, const std::string& where) {
+  std::string text = scalar(node, key, where);
+  try {
+    size_t used = 0;
+    long long v = std::stoll(text, &used);
+    if (used == text.size()) return v;
+  } catch (const std::exception&) {
   }
+  throw Error(where + ": '" + key + "' must be a whole number, not '" + text + "'");
 }
 
 // Runs args with stdout onto stderr (bench keeps stdout for its table); returns the exit status.
@@ -147,37 +133,31 @@ Suite load_suite(const std::string& name_or_path) {
                   "; autogdm bench --list-suites)");
   }
   const std::string where = file.string();
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(file.string());
-  } catch (const YAML::Exception& e) {
-    throw Error(where + ": not valid YAML: " + e.what());
-  }
-  if (!root.IsMap()) throw Error(where + ": a suite file is a map (suite, version, dataset, ...)");
+  Json root = yaml_file_to_json(file);
   only_keys(root, {"suite", "version", "description", "dataset", "protocol"}, where);
+  for (const char* key : {"suite", "version", "dataset", "protocol"})
+    if (!root.contains(key))
+      throw Error(where + ": a suite needs suite, version, dataset and protocol; '" + key +
+                  "' is missing");
   Suite s;
   s.file = file;
   s.sha256 = sha256_file_hex(file);
-  try {
-    if (!root["suite"] || !root["version"] || !root["dataset"] || !root["protocol"])
-      throw Error(where + ": a suite needs suite, version, dataset and protocol");
-    s.name = root["suite"].as<std::string>();
-    s.version = root["version"].as<int>();
-    s.description = root["description"] ? root["description"].as<std::string>() : "";
-    const YAML::Node& d = root["dataset"];
-    only_keys(d, {"count", "seed", "preset", "config"}, where + ": dataset");
-    if (!d["count"]) throw Error(where + ": dataset needs a count");
-    s.count = d["count"].as<int>();
-    s.seed = d["seed"] ? d["seed"].as<long long>() : 1;
-    s.preset = d["preset"] ? d["preset"].as<std::string>() : "";
-    if (d["config"]) s.config = yaml_to_json(d["config"]);
-    const YAML::Node& p = root["protocol"];
-    if (!p.IsMap()) throw Error(where + ": protocol is a map of bench options");
-    for (const auto& item : p)
-      s.protocol.push_back({item.first.as<std::string>(), item.second.as<std::string>()});
-  } catch (const YAML::Exception& e) {
-    throw Error(where + ": " + e.what());
+  s.name = scalar(root, "suite", where);
+  s.version = int(integer(root, "version", where));
+  s.description = root.contains("description") ? scalar(root, "description", where) : "";
+  const Json& d = root["dataset"];
+  only_keys(d, {"count", "seed", "preset", "config"}, where + ": dataset");
+  s.count = int(integer(d, "count", where + ": dataset"));
+  s.seed = d.contains("seed") ? integer(d, "seed", where + ": dataset") : 1;
+  s.preset = d.contains("preset") ? scalar(d, "preset", where + ": dataset") : "";
+  if (d.contains("config")) {
+    if (!d["config"].is_object()) throw Error(where + ": dataset config must be a map of stages");
+    s.config = d["config"];
   }
+  const Json& p = root["protocol"];
+  if (!p.is_object()) throw Error(where + ": protocol must be a map of bench options");
+  for (const auto& item : p.items())
+    s.protocol.push_back({item.key(), scalar(p, item.key(), where + ": protocol")});
   if (s.name.empty() || s.name.find('/') != std::string::npos)
     throw Error(where + ": the suite's name must be a plain word");
   if (s.version < 0) throw Error(where + ": version must be 0 or more");
@@ -244,9 +224,7 @@ fs::path ensure_suite_dataset(const Suite& s, const fs::path& root, bool quiet) 
   if (!s.preset.empty()) args.insert(args.end(), {"--preset", s.preset});
   if (!s.config.is_null()) {
     fs::path config = root / (s.folder_name() + ".config.yaml");
-    YAML::Emitter out;
-    emit(out, s.config);
-    write_file_atomic(config, std::string(out.c_str()) + "\n");
+    write_file_atomic(config, json_to_yaml(s.config) + "\n");
     args.insert(args.end(), {"--config", config.string()});
   }
   if (quiet) args.push_back("--quiet");

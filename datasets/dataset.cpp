@@ -7,7 +7,6 @@
 #include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
-#include <yaml-cpp/yaml.h>
 #include <zstd.h>
 
 #include <chrono>
@@ -40,43 +39,6 @@ fs::path status_path(const fs::path& dir, const std::string& name) {
 }
 fs::path thumbnail_path(const fs::path& dir, const std::string& name) {
   return dir / ".build" / (name + ".png");
-}
-
-// YAML <-> JSON for the config sections (scalars stay strings: the stages parse their types).
-Json yaml_to_json(const YAML::Node& node) {
-  if (node.IsMap()) {
-    Json j = Json::object();
-    for (const auto& item : node) j[item.first.as<std::string>()] = yaml_to_json(item.second);
-    return j;
-  }
-  if (node.IsSequence()) {
-    Json j = Json::array();
-    for (const auto& item : node) j.push_back(yaml_to_json(item));
-    return j;
-  }
-  if (node.IsScalar()) return node.Scalar();
-  return nullptr;
-}
-
-void emit_json_as_yaml(YAML::Emitter& out, const Json& j) {
-  if (j.is_object()) {
-    out << YAML::BeginMap;
-    for (const auto& [key, value] : j.items()) {
-      out << YAML::Key << key << YAML::Value;
-      emit_json_as_yaml(out, value);
-    }
-    out << YAML::EndMap;
-  } else if (j.is_array()) {
-    out << YAML::BeginSeq;
-    for (const Json& item : j) emit_json_as_yaml(out, item);
-    out << YAML::EndSeq;
-  } else if (j.is_string()) {
-    out << j.get<std::string>();
-  } else if (j.is_null()) {
-    out << YAML::Null;
-  } else {
-    out << j.dump();
-  }
 }
 
 fs::path self_dir() {
@@ -177,17 +139,6 @@ Json plume_statistics(const fs::path& env_dir, const fs::path& thumbnail) {
 }
 
 }  // namespace
-
-Json yaml_file_to_json(const fs::path& path) {
-  try {
-    YAML::Node root = YAML::LoadFile(path.string());
-    if (!root.IsNull() && !root.IsMap())
-      throw Error(path.string() + ": a config file must be a map");
-    return root.IsNull() ? Json::object() : yaml_to_json(root);
-  } catch (const YAML::Exception& e) {
-    throw Error(path.string() + ": not valid YAML: " + e.what());
-  }
-}
 
 std::string environment_name(int index, int count) {
   int width = 4;
@@ -307,11 +258,9 @@ Json build_environment(const DatasetPlan& plan, int index,
     config["case"]["seed"] = std::to_string(seeds.case_seed);
     config["disperse"]["seed"] = std::to_string(seeds.disperse);
     config["solve"]["np"] = std::to_string(plan.solver_cores);
-    YAML::Emitter yaml;
-    emit_json_as_yaml(yaml, config);
     fs::path config_path = plan.dir / "configs" / (name + ".yaml");
     write_file_atomic(config_path, std::string("# autogdm dataset: the config of ") + name + "\n" +
-                                       yaml.c_str() + "\n");
+                                       json_to_yaml(config) + "\n");
     status["seeds"] = {
         {"envgen", seeds.envgen}, {"case", seeds.case_seed}, {"disperse", seeds.disperse}};
     fs::create_directories(env_dir / "logs");

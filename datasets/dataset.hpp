@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "autogdm/formats/json_file.hpp"
+#include "autogdm/pipeline/yaml_json.hpp"
 
 namespace autogdm {
 
@@ -28,9 +29,6 @@ struct DatasetPlan {
 };
 
 std::string environment_name(int index, int count);
-
-// A YAML config file (sections per stage) as JSON, scalars as strings; throws naming the file.
-Json yaml_file_to_json(const std::filesystem::path& path);
 
 // Seeds of environment k's stages: from (seed, k) only, so environment k is the same whatever
 // the count, the jobs or the executor. The case seed changes with each retry.

@@ -4,6 +4,8 @@
 #include <iostream>
 
 #include "autogdm/formats/error.hpp"
+#include "autogdm/formats/json_file.hpp"
+#include "autogdm/pipeline/stage.hpp"
 #include "autogdm/pipeline/version.hpp"
 #include "stage_registry.hpp"
 
@@ -30,6 +32,24 @@ int run_command(int argc, char** argv) {
   }
 
   try {
+    // Outputs without a record are someone's data (an imported plan, a copied gas.h5), not a
+    // half-built environment: regenerating over them would destroy them.
+    fs::path env_file = fs::path(dir) / kEnvFileName;
+    bool recorded = false;
+    if (fs::exists(env_file)) {
+      Json env = read_json_file(env_file);
+      recorded = (env.contains("stages") && !env["stages"].empty()) || env.contains("import");
+    }
+    if (!recorded) {
+      for (const char* file : {"occupancy.png", "flow_volume.stl", "wind.h5", "gas.h5"}) {
+        if (!fs::exists(fs::path(dir) / file)) continue;
+        throw Error(
+            (fs::path(dir) / kEnvFileName).string() + " is missing or holds no stage record, " +
+            "yet " + (fs::path(dir) / file).string() +
+            " is there: not an autogdm environment. Run autogdm envgen (or autogdm import) " +
+            "on it, or give an empty folder");
+      }
+    }
     const auto& stages = pipeline_stages();
     for (size_t k = 0; k < stages.size(); ++k) {
       const Stage& stage = *stages[k];

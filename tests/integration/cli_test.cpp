@@ -87,6 +87,29 @@ TEST(Cli, BadInputsFailWithAMessageAndWriteNothing) {
   EXPECT_TRUE(has(no_dir.output, "occupancy.png")) << no_dir.output;
 }
 
+// A folder whose env.json is gone or empty but whose data is there (an imported plan) is not
+// regenerated over: run refuses, naming both files, and leaves the data as it was.
+TEST(Cli, RunRefusesDataWithoutItsRecord) {
+  test::TempDir dir;
+  auto made = run_command("autogdm envgen --out " + (dir / "e").string() + " --image " +
+                          test::fixture("holes.png").string());
+  ASSERT_EQ(made.exit_code, 0) << made.output;
+  std::string plan = test::read_text(dir / "e" / "occupancy.png");
+  for (const char* record : {"", "{}"}) {
+    if (*record) {
+      std::ofstream(dir / "e" / "env.json") << record;
+    } else {
+      std::filesystem::remove(dir / "e" / "env.json");
+    }
+    auto run = run_command("autogdm run " + (dir / "e").string());
+    EXPECT_NE(run.exit_code, 0) << record;
+    EXPECT_TRUE(has(run.output, "env.json is missing or holds no stage record")) << run.output;
+    EXPECT_TRUE(has(run.output, "occupancy.png is there: not an autogdm environment"))
+        << run.output;
+    EXPECT_EQ(test::read_text(dir / "e" / "occupancy.png"), plan);
+  }
+}
+
 TEST(Cli, ImportedPlanTouchingTheBorderIsClosedAndSaid) {
   test::TempDir dir;
   auto result = run_command("autogdm envgen --out " + (dir / "e").string() + " --image " +

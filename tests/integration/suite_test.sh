@@ -8,11 +8,11 @@ source_dir=$2
 work=$(mktemp -d /tmp/autogdm-suite-XXXXXX)
 trap 'rm -rf "$work"' EXIT
 suite=$source_dir/tests/fixtures/suites/tiny-test.yaml
-bench() { "$bin/autogdm" bench --suite-dir "$work/suites" --controller random-walker --quiet "$@"; }
+bench() { "$bin/autogdm" bench --suite-dir "$work/suites" --quiet "$@"; }
 fail() { echo "FAIL: $*" >&2; exit 1; }
 
 start=$(date +%s)
-bench --suite "$suite" --out "$work/r1" > /dev/null
+bench --suite "$suite" --controller random-walker --out "$work/r1" > /dev/null
 grep -q "Suite: tiny-test version 1" "$work/r1/summary.md" || fail "the report does not name the suite"
 grep -q "gas sensor mox" "$work/r1/summary.md" || fail "the report does not name the sensor"
 python3 - "$work" <<'PY'
@@ -24,7 +24,7 @@ assert s["options"]["suite"]["version"] == 1 and s["options"]["run_length"] == 2
 PY
 echo "first run (build + score): $(( $(date +%s) - start )) s"
 start=$(date +%s)
-bench --suite "$suite" --out "$work/r2" 2> "$work/r2.err" > /dev/null
+bench --suite "$suite" --controller random-walker --out "$work/r2" 2> "$work/r2.err" > /dev/null
 took=$(( $(date +%s) - start ))
 echo "second run (reuse): $took s"
 [ "$took" -lt 20 ] || fail "the second run took $took s: it rebuilt the dataset"
@@ -33,7 +33,9 @@ cmp -s "$work/r1/runs.csv" "$work/r2/runs.csv" || fail "the same suite gave diff
 expect_error() {  # expect_error TEXT ARGS...: fails with TEXT on stderr, no report folder
   local text=$1
   shift
-  if bench "$@" --out "$work/bad" 2> "$work/bad.err" > /dev/null; then fail "accepted: $*"; fi
+  if bench --controller random-walker "$@" --out "$work/bad" 2> "$work/bad.err" > /dev/null; then
+    fail "accepted: $*"
+  fi
   grep -qF -- "$text" "$work/bad.err" || { cat "$work/bad.err" >&2; fail "no '$text' for: $*"; }
   [ ! -e "$work/bad" ] || fail "a report was written for: $*"
 }
@@ -43,4 +45,32 @@ expect_error "$work/typo.yaml: unknown key 'protocl'" --suite "$work/typo.yaml"
 sed 's/^  count: 2/  count: 1\n  preset: nonexistent/' "$suite" | sed 's/^suite: tiny-test/suite: broken/' > "$work/broken.yaml"
 expect_error "suite broken: its dataset in" --suite "$work/broken.yaml"
 expect_error "no suite 'no-such-suite'" --suite no-such-suite
-echo "suite: built, reused, and refused what it must"
+
+# Leaderboards: each suite report has one; reports of the same suite version merge into one.
+grep -q "^| 1 | random-walker |" "$work/r1/leaderboard.md" || fail "no leaderboard in r1"
+test -s "$work/r1/leaderboard.png"
+bench --suite "$suite" --controller ecoli --controller sb=sniffy-bug:evolved --out "$work/r3" > /dev/null
+"$bin/autogdm" bench merge "$work/r1" "$work/r3" --out "$work/board" 2> /dev/null
+for label in random-walker ecoli sb; do
+  grep -q "| $label |" "$work/board/leaderboard.md" || fail "$label missing from the merged board"
+done
+grep -q "Suite tiny-test version 1" "$work/board/leaderboard.md" || fail "the board does not name the suite"
+test -s "$work/board/leaderboard.png" && test -s "$work/board/runs.csv"
+merge_error() {  # merge_error REPORTS...: refused (the message in merge.err), nothing written
+  if "$bin/autogdm" bench merge "$@" --out "$work/bad-board" 2> "$work/merge.err"; then
+    fail "merge accepted: $*"
+  fi
+  [ ! -e "$work/bad-board" ] || fail "merge wrote a board for: $*"
+}
+merge_error "$work/r1" "$work/r2"
+grep -qF "controller random-walker is in more than one report" "$work/merge.err" || fail "no label clash message"
+cp -r "$work/r3" "$work/r4"
+python3 - "$work/r4/summary.json" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+s["options"]["suite"]["version"] = 2
+json.dump(s, open(sys.argv[1], "w"))
+PY
+merge_error "$work/r1" "$work/r4"
+grep -qF "version 2" "$work/merge.err" && grep -qF "do not compare" "$work/merge.err" || fail "no version message: $(cat "$work/merge.err")"
+echo "suite: built, reused, refused what it must, and merged into one leaderboard"
