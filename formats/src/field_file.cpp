@@ -221,6 +221,7 @@ FieldWriter::FieldWriter(fs::path path, FieldMetadata metadata, int zstd_level)
     : path_(std::move(path)), meta_(std::move(metadata)), h_(std::make_unique<Handles>()) {
   register_zstd_filter();
   validate(meta_, path_.string());
+  sweep_stale_temporaries(path_);
   temp_ = path_;
   temp_ += ".tmp-" + std::to_string(::getpid());
   const Grid3& g = meta_.grid;

@@ -52,4 +52,10 @@ if [ "$interrupted" -lt 3 ]; then
   exit 1
 fi
 test -f "$env/wind.h5" && test -f "$env/gas.h5" && test -d "$env/cfd"
+# The interrupted disperse left gas.h5.tmp-PID; the next run sweeps it (its process is gone).
+"$bin/autogdm" disperse "$env" --sim-time 5 2> /dev/null
+if ls "$env" | grep -q '\.tmp-'; then
+  echo "FAIL: temporaries of killed runs are still there: $(ls "$env" | grep '\.tmp-')" >&2
+  exit 1
+fi
 echo "interrupt: previous outputs kept through $interrupted interrupted runs"

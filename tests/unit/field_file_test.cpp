@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 #include <hdf5.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <fstream>
@@ -140,6 +141,21 @@ TEST(FieldFile, UnfinishedWriteLeavesNothingAndKeepsTheOldFile) {
     writer.append_frame(0, pattern_frame(1));
   }
   EXPECT_FALSE(std::filesystem::exists(dir / "new.h5"));
+}
+
+// Temporaries of killed writers (TARGET.tmp-PID of a process that is gone) are swept by the next
+// writer of that file; a live process's temporary and other files stay.
+TEST(FieldFile, NextWriterSweepsTemporariesOfDeadProcesses) {
+  test::TempDir dir;
+  std::ofstream(dir / "gas.h5.tmp-999999999") << "left by a killed run";
+  std::string live = "gas.h5.tmp-" + std::to_string(getppid());
+  std::ofstream(dir / live) << "a running writer's";
+  std::ofstream(dir / "gas.h5.tmp-notes") << "not a temporary of ours";
+  write_pattern(dir / "gas.h5");
+  EXPECT_FALSE(std::filesystem::exists(dir / "gas.h5.tmp-999999999"));
+  EXPECT_TRUE(std::filesystem::exists(dir / live));
+  EXPECT_TRUE(std::filesystem::exists(dir / "gas.h5.tmp-notes"));
+  EXPECT_EQ(FieldFile(dir / "gas.h5").frame_count(), size_t(kNt));
 }
 
 TEST(FieldFile, RefusesNanInfAndBadFrames) {

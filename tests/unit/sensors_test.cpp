@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <vector>
 
 #include "autogdm/formats/error.hpp"
@@ -28,6 +29,18 @@ double time_constant_of_step(GasSensor& sensor, double from, double to, double d
     previous = now;
   }
   return -1;
+}
+
+// Mean and standard deviation of `count` draws of f(n).
+std::pair<double, double> moments(int count, const std::function<double(int)>& f) {
+  double sum = 0, sum2 = 0;
+  for (int n = 0; n < count; ++n) {
+    double v = f(n);
+    sum += v;
+    sum2 += v * v;
+  }
+  double mean = sum / count;
+  return {mean, std::sqrt(sum2 / count - mean * mean)};
 }
 
 }  // namespace
@@ -73,14 +86,8 @@ TEST(Sensors, PidIsFastWithOffsetAndNoiseOfTheirSize) {
   spec.pid_offset_ppm = 2;
   GasSensor noisy(spec, 7);
   for (int n = 0; n < 500; ++n) noisy.step(10, n * 0.1, 0.1);  // settle
-  double sum = 0, sum2 = 0;
   const int count = 40000;
-  for (int n = 0; n < count; ++n) {
-    double r = noisy.step(10, 50 + n * 0.1, 0.1);
-    sum += r;
-    sum2 += r * r;
-  }
-  double mean = sum / count, sd = std::sqrt(sum2 / count - mean * mean);
+  auto [mean, sd] = moments(count, [&](int n) { return noisy.step(10, 50 + n * 0.1, 0.1); });
   EXPECT_NEAR(mean, 12, 5 * 0.5 / std::sqrt(count));
   EXPECT_NEAR(sd, 0.5, 0.02 * 0.5);
 }
@@ -92,15 +99,11 @@ TEST(Sensors, MoxNoiseIsRelativeOnTheResistanceRatio) {
   GasSensor sensor(spec, 3);
   for (int n = 0; n < 3000; ++n) sensor.step(20, n * 0.1, 0.1);
   double ratio = spec.mox_a * std::pow(20.0, spec.mox_b);
-  double sum = 0, sum2 = 0;
   const int count = 40000;
-  for (int n = 0; n < count; ++n) {
-    // reading = air / (ratio (1 + e)) - 1, so ratio (1 + e) = air / (reading + 1)
-    double e = spec.mox_air / (sensor.step(20, 300 + n * 0.1, 0.1) + 1) / ratio - 1;
-    sum += e;
-    sum2 += e * e;
-  }
-  double mean = sum / count, sd = std::sqrt(sum2 / count - mean * mean);
+  // reading = air / (ratio (1 + e)) - 1, so ratio (1 + e) = air / (reading + 1)
+  auto [mean, sd] = moments(count, [&](int n) {
+    return spec.mox_air / (sensor.step(20, 300 + n * 0.1, 0.1) + 1) / ratio - 1;
+  });
   EXPECT_NEAR(mean, 0, 5 * 0.02 / std::sqrt(count));
   EXPECT_NEAR(sd, 0.02, 0.02 * 0.02);
 }

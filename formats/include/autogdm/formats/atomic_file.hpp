@@ -27,6 +27,9 @@ class AtomicFile {
 };
 
 void write_file_atomic(const std::filesystem::path& target, std::string_view bytes);
+// Removes TARGET.tmp-PID siblings left by processes that no longer run (a killed stage), so a
+// Ctrl-C leaves no lasting litter; a live process's temporary is left alone. Returns how many.
+int sweep_stale_temporaries(const std::filesystem::path& target);
 std::string read_file_bytes(const std::filesystem::path& path);
 
 }  // namespace autogdm
