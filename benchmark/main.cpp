@@ -169,7 +169,11 @@ int main(int argc, char** argv) {
     c.world = world_options(o);
     c.limits = run_limits(o);
     if (c.repeats < 1) throw Error("--repeats must be at least 1");
-    int resamples = int(o.get<long long>("bootstrap"));
+    long long bootstrap = o.get<long long>("bootstrap");
+    if (bootstrap < 100 || bootstrap > 10'000'000)
+      throw Error("--bootstrap must be within 100..10000000 resamples, not " +
+                  std::to_string(bootstrap));
+    int resamples = int(bootstrap);
 
     BenchResults results = run_benchmark(c, [&](const World& w, size_t e, const BenchResults& r) {
       if (int(e) < c.plot_runs) write_trajectory_plots(c.out, w, e, r);

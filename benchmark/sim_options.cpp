@@ -168,6 +168,11 @@ SimOptions sim_options(const OptionSet& o) {
   if (!(s.dt > 0) || !(s.run_length >= s.dt) || !(s.speed > 0) || !(s.success_radius > 0))
     throw Error(
         "--dt, --run-length, --speed and --success-radius must be positive (run length >= dt)");
+  // Ranges beyond which a run is meaningless or would not end (a 1e12 s run, a 1e30 m/s agent).
+  if (s.agents > 100) throw Error("--agents must be at most 100");
+  if (!(s.speed <= 50)) throw Error("--speed must be at most 50 m/s");
+  if (!(s.dt >= 1e-3)) throw Error("--dt must be at least 0.001 s");
+  if (!(s.run_length <= 1e5)) throw Error("--run-length must be at most 100000 s");
   if (s.laser_range < 0 || !(s.velocity_gain > 0) || s.gas_update < 0 || s.range_noise < 0)
     throw Error(
         "--velocity-gain must be positive, --laser-range, --gas-update and --range-noise not "

@@ -72,7 +72,12 @@ void resolve(OptionSet& o) {
   const std::string& pool = o.get<std::string>("boundary_pool");
   if (pool != "all" && pool != "envelope")
     throw Error("--boundary-pool must be all or envelope, not '" + pool + "'");
-  if (o.get<double>("background_cell") <= 0) throw Error("--background-cell must be positive");
+  if (!(o.get<double>("background_cell") >= 0.02 && o.get<double>("background_cell") <= 2))
+    throw Error("--background-cell must be within 0.02..2 m, not " +
+                format_number(o.get<double>("background_cell")));
+  if (!(o.get<double>("length_scale") > 0 && o.get<double>("length_scale") <= 10))
+    throw Error("--length-scale must be within (0, 10] m (epsilon divides by it), not " +
+                format_number(o.get<double>("length_scale")));
   if (o.get<long long>("surface_level") < 0 || o.get<long long>("surface_level") > 4) {
     throw Error("--surface-level must be within 0..4");
   }
@@ -260,6 +265,13 @@ CaseChoice choose_case(const fs::path& dir, const OptionSet& o, int attempt) {
                   std::ceil(grid.height * cell / b - 1e-9) * b + b,
                   std::ceil(height / b - 1e-9) * b + b};
   spec.background_cell = b;
+  double background_cells = (spec.box_max[0] - spec.box_min[0]) / b *
+                            ((spec.box_max[1] - spec.box_min[1]) / b) *
+                            ((spec.box_max[2] - spec.box_min[2]) / b);
+  if (background_cells > 2e7)
+    throw Error("--background-cell " + format_number(b) + " m makes a " +
+                format_significant(background_cells, 3) +
+                "-cell background mesh before any refinement; at most 2e7 (use a larger cell)");
   spec.surface_level = int(o.get<long long>("surface_level"));
   spec.floor_level = o.get<long long>("floor_level") < 0 ? spec.surface_level
                                                          : int(o.get<long long>("floor_level"));

@@ -86,6 +86,15 @@ void resolve(OptionSet& o) {
   }
   if (o.get<DoubleRange>("filaments_per_s").min <= 0)
     throw Error("--filaments-per-s must be positive");
+  // Filaments are held in memory (about 40 bytes each) and rendered every frame.
+  double most = o.get<DoubleRange>("filaments_per_s").max;
+  if (!(most <= 1e5))
+    throw Error("--filaments-per-s must be at most 100000 (GADEN's scenarios use 10-1000), not " +
+                format_number(most));
+  if (!(most * sim <= 5e7))
+    throw Error("--filaments-per-s " + format_number(most) + " for --sim-time " +
+                format_number(sim) + " s would release " + format_significant(most * sim, 3) +
+                " filaments; at most 5e7 fit a run");
   if (o.get<double>("sigma0_cm") <= 0) throw Error("--sigma0-cm must be positive");
   if (o.get<double>("gamma_cm2_per_s") < 0) throw Error("--gamma-cm2-per-s cannot be negative");
   if (o.get<double>("ppm0") <= 0) throw Error("--ppm0 must be positive");

@@ -177,6 +177,13 @@ TEST_F(BenchDataset, BadInputStopsWithAClearMessageAndNoReport) {
   fails("--dataset " + out("nowhere") + " --out " + report + " --controller pso",
         "no such dataset");
   fails("--dataset " + data() + " --controller pso", "--out is required");
+  // Values that would make a run meaningless or endless are refused before any run.
+  fails("--dataset " + data() + " --out " + report + " --controller pso --bootstrap -5",
+        "--bootstrap must be within 100..10000000 resamples, not -5");
+  fails("--dataset " + data() + " --out " + report + " --controller pso --speed 1e30",
+        "--speed must be at most 50 m/s");
+  fails("--dataset " + data() + " --out " + report + " --controller pso --run-length 1e12",
+        "--run-length must be at most 100000 s");
   {
     std::ofstream params(out("params.json"));
     params << R"({"w": 0.3, "phi": 1})";

@@ -138,6 +138,23 @@ TEST(BoundarySelection, PlausibleVentilation) {
                     run(case_stage(), dir.path(), {{"cells_between_levels", "0"}});
                   }),
                   "--cells-between-levels must be within 1..8"));
+  EXPECT_TRUE(has(error_of([&] {
+                    run(case_stage(), dir.path(), {{"length_scale", "0"}});
+                  }),
+                  "--length-scale must be within (0, 10] m"));
+  EXPECT_TRUE(has(error_of([&] {
+                    run(case_stage(), dir.path(), {{"background_cell", "1e-4"}});
+                  }),
+                  "--background-cell must be within 0.02..2 m, not 1e-04"));
+  // A fine background cell on a large floor: refused from the estimate, before blockMesh.
+  test::TempDir large;
+  run(envgen_stage(), large.path(), {{"size", "40x40"}, {"rooms", "1"}, {"seed", "3"}});
+  run(stl_stage(), large.path());
+  EXPECT_TRUE(has(error_of([&] {
+                    run(case_stage(), large.path(), {{"background_cell", "0.02"}});
+                  }),
+                  "-cell background mesh before any refinement; at most 2e7"));
+  EXPECT_FALSE(std::filesystem::exists(large / "case"));
 }
 
 TEST(FoamFields, ReadsUniformAndNonuniformAndRefusesDamage) {

@@ -8,9 +8,9 @@
 
 #include "autogdm/formats/error.hpp"
 #include "autogdm/formats/field_file.hpp"
+#include "autogdm/pipeline/random.hpp"
 #include "disperse_stage.hpp"
 #include "envgen_stage.hpp"
-#include "autogdm/pipeline/random.hpp"
 #include "filament_engine.hpp"
 #include "gaussian.hpp"
 #include "test_support.hpp"
@@ -439,6 +439,14 @@ TEST(Dispersion, BadInputsAreRefused) {
                     disperse(dir.path(), {{"filaments_per_s", "0"}});
                   }),
                   "--filaments-per-s"));
+  EXPECT_TRUE(has(error_of([&] {
+                    disperse(dir.path(), {{"filaments_per_s", "1e12"}});
+                  }),
+                  "--filaments-per-s must be at most 100000"));
+  EXPECT_TRUE(has(error_of([&] {
+                    disperse(dir.path(), {{"filaments_per_s", "50000"}, {"sim_time", "5000"}});
+                  }),
+                  "would release 2.5e+08 filaments; at most 5e7"));
   EXPECT_TRUE(has(error_of([&] { disperse(dir.path(), {{"sigma0_cm", "-1"}}); }), "--sigma0-cm"));
   EXPECT_TRUE(has(error_of([&] {
                     disperse(dir.path(), {{"save_dt", "0.25"}});
