@@ -90,7 +90,7 @@ int merge_main(int argc, char** argv) {
     }
   }
   if (out.empty()) throw Error("bench merge: --out is required");
-  if (resamples < 100) throw Error("bench merge: --bootstrap must be at least 100");
+  if (resamples < 10) throw Error("bench merge: --bootstrap must be at least 10");
   merge_reports(reports, out, resamples);
   std::cerr << "bench merge: " << reports.size() << " reports; leaderboard in "
             << (out / "leaderboard.md").string() << '\n';
@@ -170,8 +170,8 @@ int main(int argc, char** argv) {
     c.limits = run_limits(o);
     if (c.repeats < 1) throw Error("--repeats must be at least 1");
     long long bootstrap = o.get<long long>("bootstrap");
-    if (bootstrap < 100 || bootstrap > 10'000'000)
-      throw Error("--bootstrap must be within 100..10000000 resamples, not " +
+    if (bootstrap < 10 || bootstrap > 10'000'000)
+      throw Error("--bootstrap must be within 10..10000000 resamples, not " +
                   std::to_string(bootstrap));
     int resamples = int(bootstrap);
 

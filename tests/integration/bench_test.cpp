@@ -179,7 +179,7 @@ TEST_F(BenchDataset, BadInputStopsWithAClearMessageAndNoReport) {
   fails("--dataset " + data() + " --controller pso", "--out is required");
   // Values that would make a run meaningless or endless are refused before any run.
   fails("--dataset " + data() + " --out " + report + " --controller pso --bootstrap -5",
-        "--bootstrap must be within 100..10000000 resamples, not -5");
+        "--bootstrap must be within 10..10000000 resamples, not -5");
   fails("--dataset " + data() + " --out " + report + " --controller pso --speed 1e30",
         "--speed must be at most 50 m/s");
   fails("--dataset " + data() + " --out " + report + " --controller pso --run-length 1e12",
