@@ -353,6 +353,7 @@ void check_layout_params(const LayoutParams& p) {
     throw Error("--min-gap " + metres(p.min_gap) + " is narrower than the minimum passage of " +
                 metres(kMinPassage));
   }
+  if (!(p.min_gap <= 10)) throw Error("--min-gap must be at most 10 m, not " + metres(p.min_gap));
   if (p.rooms.min < 1) throw Error("--rooms must be at least 1");
   if (p.boxes.min < 0 || p.short_walls.min < 0 || p.extra_connections.min < 0) {
     throw Error("--boxes, --short-walls and --extra-connections cannot be negative");

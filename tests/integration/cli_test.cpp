@@ -73,6 +73,7 @@ TEST(Cli, BadInputsFailWithAMessageAndWriteNothing) {
            Case{"--door-width 0.5", "narrower than the minimum passage"},
            Case{"--romos 3", "--romos"},
            Case{"--cell 0,1", "'0,1' is not a number"},
+           Case{"--min-gap 1e9", "--min-gap must be at most 10 m"},
            Case{"--config " + (dir / "typo.yaml").string(),
                 "typo.yaml:2: 'sead' is not an option of stage envgen (did you mean 'seed'?)"},
        }) {
@@ -108,6 +109,33 @@ TEST(Cli, RunRefusesDataWithoutItsRecord) {
         << run.output;
     EXPECT_EQ(test::read_text(dir / "e" / "occupancy.png"), plan);
   }
+}
+
+// An env.json from a newer autogdm, or with a cell size that makes no sense, is refused by the
+// next stage, naming the file and the value.
+TEST(Cli, StagesRefuseAnEnvironmentRecordTheyCannotTrust) {
+  test::TempDir dir;
+  auto made = run_command("autogdm envgen --out " + (dir / "e").string() +
+                          " --size 4x3 --rooms 1 --boxes 0 --short-walls 0 --seed 2");
+  ASSERT_EQ(made.exit_code, 0) << made.output;
+  std::filesystem::path env = dir / "e" / "env.json";
+  Json good = read_json_file(env);
+  Json newer = good;
+  newer["format_version"] = 99;
+  write_json_file(env, newer);
+  auto r = run_command("autogdm stl " + (dir / "e").string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_TRUE(has(r.output, "env.json: format_version 99 is newer than this autogdm reads (1)"))
+      << r.output;
+  Json mirrored = good;
+  mirrored["stages"]["envgen"]["result"]["grid"]["cell"] = -1;
+  write_json_file(env, mirrored);
+  r = run_command("autogdm stl " + (dir / "e").string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_TRUE(has(r.output, "stages.envgen.result.grid.cell is -1 m")) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "e" / "flow_volume.stl"));
+  write_json_file(env, good);
+  EXPECT_EQ(run_command("autogdm stl " + (dir / "e").string()).exit_code, 0);
 }
 
 TEST(Cli, ImportedPlanTouchingTheBorderIsClosedAndSaid) {
