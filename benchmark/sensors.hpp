@@ -19,8 +19,8 @@ namespace autogdm {
 //   N(0, 1)); the reading is air / (Rs/R0) - 1: 0 in clean air, higher for more gas, as the paper
 //   reports its TGS8100's corrected V_RL. Defaults: Figaro TGS2620 to ethanol as GADEN's
 //   simulated MOX sensor models it (tau 2.96 s rise, 15.71 s decay; A 62.32, B -0.7155, air 21;
-//   MAPIRlab/gaden, simulated_gas_sensor fake_gas_sensor.h); the paper's TGS8100 is of the same
-//   family, with no published time constants.
+//   MAPIRlab/gaden, package simulated_gas_sensor, its MOX model header); the paper's TGS8100 is of
+//   the same family, with no published time constants.
 // - pid: a photo-ionisation detector: a fast first-order lag (tau 0.2 s), plus an offset and
 //   Gaussian noise, in ppm.
 // Readings are taken `rate_hz` times a second and held between (0: every step). The lag is

@@ -390,10 +390,10 @@ double largest_speed(const std::vector<WindFrame>& frames) {
 // Writes wind.h5 (and wind.xdmf) from frames on the export grid; the old file is replaced only
 // when the new one is complete (FieldWriter writes a temporary file and renames it).
 Json write_wind(const fs::path& dir, const FieldMetadata& meta,
-                const std::vector<WindFrame>& frames, size_t cfd_cells, Log& log) {
+                const std::vector<WindFrame>& frames, double max_speed, size_t cfd_cells,
+                Log& log) {
   const Grid3& g = meta.grid;
   FieldWriter writer(dir / "wind.h5", meta);
-  double max_speed = largest_speed(frames);
   for (const WindFrame& f : frames) writer.append_frame(f.time, f.values);
   writer.finish();
   log.info("wind.h5: " + std::to_string(g.nx) + " x " + std::to_string(g.ny) + " x " +
@@ -451,8 +451,8 @@ Json export_case(const fs::path& dir, const fs::path& case_dir, const OptionSet&
     times = {latest_time(case_dir)};
   if (times.empty()) throw Error(case_dir.string() + ": no solution time folder to export");
   CellGeometry geo = cell_geometry(case_dir, times.back(), runner);
-  return write_wind(dir, meta, frames_at(case_dir, times, meta, geo, times.size() == 1),
-                    geo.centres.size(), log);
+  std::vector<WindFrame> frames = frames_at(case_dir, times, meta, geo, times.size() == 1);
+  return write_wind(dir, meta, frames, largest_speed(frames), geo.centres.size(), log);
 }
 
 // Watches a running simpleFoam: reads each U it writes (decomposed or not), resamples it on the
@@ -708,7 +708,7 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
                                           " m/s, far above the inlet speed " +
                                           format_number(spec.inlet_speed) + " m/s"};
       }
-      Json exported = write_wind(dir, meta, frames, geo.centres.size(), log);
+      Json exported = write_wind(dir, meta, frames, max_speed, geo.centres.size(), log);
       // The finished case replaces the previous one: renames, so a crash in between leaves
       // cfd.old/ (removed by the next run), never a half case in cfd/.
       if (fs::exists(dir / "cfd")) fs::rename(dir / "cfd", dir / "cfd.old");
