@@ -156,92 +156,116 @@ std::vector<Spawn> spawns_for(const World& w, const SimOptions& o, uint64_t seed
               " m apart");
 }
 
-RunResult simulate(const World& w, const SimOptions& o, Controller& controller,
-                   const std::vector<Spawn>& spawns, uint64_t controller_seed) {
-  auto started = std::chrono::steady_clock::now();
-  const int n = int(spawns.size());
+// The state of one episode. Members keep the names the loop had when it was one function.
+struct Episode::State {
+  const World& w;
+  const SimOptions& o;
+  std::vector<Spawn> spawns;
+  std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
+  int n = 0;
   RunResult result;
-  result.environment = w.name;
-  result.agents.resize(static_cast<size_t>(n));
-
   RunInfo info;
-  info.agents = n;
-  info.dt = o.dt;
-  info.speed = o.speed;
-  info.run_length = o.run_length;
-  info.seed = controller_seed;
-  info.has_wind = !w.wind.empty();
-  Vec2 arena_centre = (w.arena_min + w.arena_max) * 0.5;
-  info.arena_half_size = (w.arena_max - w.arena_min) * 0.5;
-  for (const Spawn& s : spawns) info.starts.push_back({s.position - arena_centre, s.heading});
-  // Swarmulator's lasers reach past the whole arena (environment.env_diagonal).
-  const double laser_range = o.laser_range > 0 ? o.laser_range : norm(w.arena_max - w.arena_min);
-  info.laser_range = laser_range;
-  const double laser_offset =
-      o.laser_offset >= 0 ? o.laser_offset : (w.line_walls ? 0 : w.cell / 2);
-
-  std::vector<Vec2> pos(static_cast<size_t>(n)), vel(static_cast<size_t>(n));
-  std::vector<double> cos_h(static_cast<size_t>(n)), sin_h(static_cast<size_t>(n)),
-      gas(static_cast<size_t>(n));
-  std::vector<std::array<double, 4>> lasers(static_cast<size_t>(n));
-  std::vector<bool> crashed(static_cast<size_t>(n), false);
-  std::vector<Observation> obs(static_cast<size_t>(n));
-  std::vector<Command> commands(static_cast<size_t>(n));
-  Rng noise(mix_seed(controller_seed, 0x7e1a71e));  // the same draws for every controller
+  double laser_range = 0, laser_offset = 0;
+  std::vector<Vec2> pos, vel;
+  std::vector<double> cos_h, sin_h, gas;
+  std::vector<std::array<double, 4>> lasers;
+  std::vector<bool> crashed;
+  std::vector<Observation> obs;
+  Rng noise;  // the same draws for every controller
   // Sensors: each agent's own noise stream, the same for every controller of this run.
   std::vector<GasSensor> sensors;
-  for (int a = 0; a < n; ++a)
-    sensors.emplace_back(o.gas_sensor, mix_seed(controller_seed, 0x5e4503000ULL + uint64_t(a)));
-  std::vector<double> air(static_cast<size_t>(n), 0.0);  // the concentration at each agent
-  Rng wind_noise(mix_seed(controller_seed, 0xa4e403e7ULL));
-  for (int a = 0; a < n; ++a) {
-    pos[a] = spawns[a].position;
-    cos_h[a] = std::cos(spawns[a].heading);
-    sin_h[a] = std::sin(spawns[a].heading);
-    AgentResult& r = result.agents[a];
-    r.spawn = spawns[a];
-    r.time_to_source = o.run_length;
-    r.min_distance = norm(spawns[a].position - w.source);
-    double shortest = w.shortest_path(spawns[a].position);
-    r.shortest_path = std::max(0.0, shortest - o.success_radius);
+  std::vector<double> air;  // the concentration at each agent
+  Rng wind_noise;
+  long steps = 0, track_stride = 0, step = 0;
+  double gas_time = -1;
+  bool reached_any = false, finished = false, closed = false;
+
+  State(const World& world, const SimOptions& options, const std::vector<Spawn>& s, uint64_t seed)
+      : w(world),
+        o(options),
+        spawns(s),
+        n(int(s.size())),
+        noise(mix_seed(seed, 0x7e1a71e)),
+        wind_noise(mix_seed(seed, 0xa4e403e7ULL)) {
+    const size_t count = size_t(n);
+    result.environment = w.name;
+    result.agents.resize(count);
+    info.agents = n;
+    info.dt = o.dt;
+    info.speed = o.speed;
+    info.run_length = o.run_length;
+    info.seed = seed;
+    info.has_wind = !w.wind.empty();
+    Vec2 arena_centre = (w.arena_min + w.arena_max) * 0.5;
+    info.arena_half_size = (w.arena_max - w.arena_min) * 0.5;
+    for (const Spawn& sp : spawns) info.starts.push_back({sp.position - arena_centre, sp.heading});
+    // Swarmulator's lasers reach past the whole arena (environment.env_diagonal).
+    laser_range = o.laser_range > 0 ? o.laser_range : norm(w.arena_max - w.arena_min);
+    info.laser_range = laser_range;
+    laser_offset = o.laser_offset >= 0 ? o.laser_offset : (w.line_walls ? 0 : w.cell / 2);
+    pos.resize(count);
+    vel.resize(count);
+    cos_h.resize(count);
+    sin_h.resize(count);
+    gas.resize(count);
+    lasers.resize(count);
+    crashed.assign(count, false);
+    obs.resize(count);
+    air.assign(count, 0.0);
+    for (int a = 0; a < n; ++a)
+      sensors.emplace_back(o.gas_sensor, mix_seed(seed, 0x5e4503000ULL + uint64_t(a)));
+    for (int a = 0; a < n; ++a) {
+      pos[a] = spawns[a].position;
+      cos_h[a] = std::cos(spawns[a].heading);
+      sin_h[a] = std::sin(spawns[a].heading);
+      AgentResult& r = result.agents[a];
+      r.spawn = spawns[a];
+      r.time_to_source = o.run_length;
+      r.min_distance = norm(spawns[a].position - w.source);
+      double shortest = w.shortest_path(spawns[a].position);
+      r.shortest_path = std::max(0.0, shortest - o.success_radius);
+    }
+    for (int a = 0; a < n; ++a) read_lasers(a);
+    steps = std::lround(o.run_length / o.dt);
+    track_stride = o.track_every > 0 ? std::max(1L, std::lround(o.track_every / o.dt)) : 0;
+    result.run_length = o.run_length;
+    result.track_dt = double(track_stride) * o.dt;
+    if (steps > 0)
+      prepare_step();
+    else
+      finished = true;
   }
-  auto to_body = [&](int a, Vec2 v) {
+
+  Vec2 to_body(int a, Vec2 v) const {
     return Vec2{cos_h[a] * v.x + sin_h[a] * v.y, -sin_h[a] * v.x + cos_h[a] * v.y};
-  };
-  auto to_world = [&](int a, Vec2 v) {
+  }
+  Vec2 to_world(int a, Vec2 v) const {
     return Vec2{cos_h[a] * v.x - sin_h[a] * v.y, sin_h[a] * v.x + cos_h[a] * v.y};
-  };
-  auto read_lasers = [&](int a) {
+  }
+  void read_lasers(int a) {
     for (int k = 0; k < 4; ++k) {
       double d = w.walls.ray(pos[a], to_world(a, laser_direction(k)), laser_range);
       lasers[a][k] = std::min(laser_range, d + laser_offset);
     }
-  };
-  auto quantize = [&](double v) {
+  }
+  double quantize(double v) const {
     return o.gas_quantum > 0 ? std::floor(v / o.gas_quantum + 1e-6) * o.gas_quantum : v;
-  };
-  auto sample = [&](const FieldSlice& f, double t, Vec2 p, int c) {
+  }
+  double sample(const FieldSlice& f, double t, Vec2 p, int c) const {
     return o.gas_cell_lookup ? double(f.cell_at_time(t, p.x, p.y, c))
                              : double(f.at_time(t, o.gas_linear, p.x, p.y, c));
-  };
-  auto crash = [&](int a, double t, std::string reason) {
+  }
+  void crash(int a, double t, std::string reason) {
     if (crashed[a]) return;
     crashed[a] = true;
     vel[a] = {};
     result.agents[a].crashed = true;
     result.agents[a].crash_time = t;
     result.agents[a].crash_reason = std::move(reason);
-  };
-  for (int a = 0; a < n; ++a) read_lasers(a);
+  }
 
-  controller.begin(info);
-  const long steps = std::lround(o.run_length / o.dt);
-  const long track_stride = o.track_every > 0 ? std::max(1L, std::lround(o.track_every / o.dt)) : 0;
-  result.run_length = o.run_length;
-  result.track_dt = double(track_stride) * o.dt;
-  double gas_time = -1;
-  bool reached_any = false;
-  for (long step = 0; step < steps; ++step) {
+  // The start of a step: track point, crash checks before the move, the observations.
+  void prepare_step() {
     double t = step * o.dt;
     if (track_stride && step % track_stride == 0)
       for (int a = 0; a < n; ++a) result.agents[a].track.push_back(pos[a]);
@@ -302,14 +326,11 @@ RunResult simulate(const World& w, const SimOptions& o, Controller& controller,
         ob.neighbours.push_back({b, ob.position + rel, gas[b]});
       }
     }
-    for (Command& c : commands) c = {};
-    try {
-      controller.step(obs, commands);
-    } catch (const ControllerFailure& e) {
-      result.ok = false;
-      result.failure = e.what();
-      break;
-    }
+  }
+
+  // The rest of a step: the moves, crash checks after them, the metrics.
+  void advance(std::span<const Command> commands) {
+    double t = step * o.dt;
     double t_next = t + o.dt;
     for (int a = 0; a < n; ++a) {
       if (crashed[a]) continue;
@@ -347,7 +368,10 @@ RunResult simulate(const World& w, const SimOptions& o, Controller& controller,
         pos[a] = next;
       }
     }
-    if (!result.ok) break;
+    if (!result.ok) {
+      finished = true;
+      return;
+    }
     for (int a = 0; a < n; ++a) {
       if (crashed[a]) continue;
       read_lasers(a);
@@ -386,23 +410,98 @@ RunResult simulate(const World& w, const SimOptions& o, Controller& controller,
         }
       }
     }
+    if (++step < steps)
+      prepare_step();
+    else
+      finished = true;
   }
-  if (!reached_any) result.time_to_source = o.run_length;
-  result.success = reached_any;
-  double distance_sum = 0;
-  for (AgentResult& r : result.agents) {
-    r.avg_distance /= double(std::max(1L, steps));
-    distance_sum += r.avg_distance;
-    result.collisions += r.crashed;
-    if (track_stride) r.track.push_back(pos[size_t(&r - result.agents.data())]);
+
+  void close() {
+    if (closed) return;
+    closed = true;
+    if (!reached_any) result.time_to_source = o.run_length;
+    result.success = reached_any;
+    double distance_sum = 0;
+    for (AgentResult& r : result.agents) {
+      r.avg_distance /= double(std::max(1L, steps));
+      distance_sum += r.avg_distance;
+      result.collisions += r.crashed;
+      if (track_stride) r.track.push_back(pos[size_t(&r - result.agents.data())]);
+    }
+    result.avg_distance = distance_sum / std::max(1, n);
+    double never = o.never_time > 0 ? o.never_time : o.run_length;
+    for (const AgentResult& r : result.agents)
+      result.agents_time_to_source += (r.reached ? r.time_to_source : never) / std::max(1, n);
+    result.wall_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   }
-  result.avg_distance = distance_sum / std::max(1, n);
-  double never = o.never_time > 0 ? o.never_time : o.run_length;
-  for (const AgentResult& r : result.agents)
-    result.agents_time_to_source += (r.reached ? r.time_to_source : never) / std::max(1, n);
-  result.wall_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  return result;
+};
+
+Episode::Episode(const World& world, const SimOptions& options, const std::vector<Spawn>& spawns,
+                 uint64_t controller_seed)
+    : state_(std::make_unique<State>(world, options, spawns, controller_seed)) {}
+Episode::~Episode() = default;
+Episode::Episode(Episode&&) noexcept = default;
+Episode& Episode::operator=(Episode&&) noexcept = default;
+
+const RunInfo& Episode::info() const {
+  return state_->info;
+}
+bool Episode::finished() const {
+  return state_->finished;
+}
+long Episode::step_index() const {
+  return state_->step;
+}
+long Episode::steps() const {
+  return state_->steps;
+}
+std::span<const Observation> Episode::observations() const {
+  return state_->obs;
+}
+void Episode::advance(std::span<const Command> commands) {
+  if (state_->finished) throw Error("Episode::advance: the episode is over");
+  if (commands.size() != state_->obs.size())
+    throw Error("Episode::advance: " + std::to_string(commands.size()) + " commands for " +
+                std::to_string(state_->obs.size()) + " agents");
+  state_->advance(commands);
+}
+void Episode::fail(const std::string& why) {
+  state_->result.ok = false;
+  state_->result.failure = why;
+  state_->finished = true;
+}
+std::span<const Vec2> Episode::world_positions() const {
+  return state_->pos;
+}
+const std::vector<AgentResult>& Episode::agents() const {
+  return state_->result.agents;
+}
+bool Episode::reached() const {
+  return state_->reached_any;
+}
+const RunResult& Episode::result() {
+  if (!state_->finished) throw Error("Episode::result: the episode is not over");
+  state_->close();
+  return state_->result;
+}
+
+RunResult simulate(const World& w, const SimOptions& o, Controller& controller,
+                   const std::vector<Spawn>& spawns, uint64_t controller_seed) {
+  Episode episode(w, o, spawns, controller_seed);
+  controller.begin(episode.info());
+  std::vector<Command> commands(spawns.size());
+  while (!episode.finished()) {
+    for (Command& c : commands) c = {};
+    try {
+      controller.step(episode.observations(), commands);
+    } catch (const ControllerFailure& e) {
+      episode.fail(e.what());
+      break;
+    }
+    episode.advance(commands);
+  }
+  return episode.result();
 }
 
 Json run_result_to_json(const RunResult& r) {

@@ -1,5 +1,7 @@
 #pragma once
 
+#include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -92,6 +94,38 @@ struct RunResult {
   double run_length = 0;  // simulated seconds
   double track_dt = 0;    // seconds between track points (the last one is at the run's end)
   std::vector<AgentResult> agents;
+};
+
+// One episode, step by step: the world rules of `simulate` with the controller outside (the
+// Python API's Simulator drives it from Python). observations() are the current step's; advance()
+// applies one command per agent (body frame, m/s) and moves to the next step. A non-finite
+// command fails the episode as it fails a run of `autogdm bench`.
+class Episode {
+ public:
+  Episode(const World& world, const SimOptions& options, const std::vector<Spawn>& spawns,
+          uint64_t controller_seed);
+  ~Episode();
+  Episode(Episode&&) noexcept;
+  Episode& operator=(Episode&&) noexcept;
+
+  const RunInfo& info() const;  // what the controller's begin() gets
+  bool finished() const;        // the run length is reached, or the episode failed
+  long step_index() const;      // steps done so far
+  long steps() const;           // steps in the run
+  std::span<const Observation> observations() const;
+  void advance(std::span<const Command> commands);
+  void fail(const std::string& why);  // ends the episode as a failed run
+  // The state so far, for monitoring: world positions, per-agent results (crashes, arrivals,
+  // path lengths; distances are summed, not yet averaged), whether any agent reached the source.
+  std::span<const Vec2> world_positions() const;
+  const std::vector<AgentResult>& agents() const;
+  bool reached() const;
+  // The run's result, as `simulate` returns it; only once finished().
+  const RunResult& result();
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
 };
 
 // Runs one episode. A ControllerFailure thrown by the controller ends the run as failed (ok =
