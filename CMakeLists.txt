@@ -10,6 +10,8 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 add_compile_options(-Wall -Wextra -Wpedantic)
+# The Python module links the project's static libraries into a shared object.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(AutogdmDependencies)
@@ -23,6 +25,7 @@ add_subdirectory(solver-adapters)
 add_subdirectory(pipeline)
 add_subdirectory(benchmark)
 add_subdirectory(datasets)
+add_subdirectory(python)
 
 if(BUILD_TESTING)
   add_subdirectory(tests)

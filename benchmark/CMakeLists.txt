@@ -4,9 +4,12 @@ add_library(autogdm_bench
   controllers/builtin.cpp controllers/params.cpp controllers/sniffy_bug.cpp controllers/sniffy_bug_prose.cpp controllers/pso.cpp
   controllers/ecoli.cpp controllers/random_walker.cpp controllers/dung_beetle.cpp
   controllers/surge_cast.cpp controllers/gradient.cpp
-  plugins/lib_controller.cpp plugins/exec_controller.cpp)
+  plugins/lib_controller.cpp plugins/exec_controller.cpp plugins/python_controller.cpp)
 target_include_directories(autogdm_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} include)
 target_link_libraries(autogdm_bench PUBLIC autogdm_pipeline_core PRIVATE autogdm_opencv ${CMAKE_DL_LIBS})
+# py: controllers: the Python bridge is looked for beside an installed tool, then in this build.
+set_source_files_properties(plugins/python_controller.cpp PROPERTIES COMPILE_DEFINITIONS
+                            AUTOGDM_PYTHON_BRIDGE_BUILD="${CMAKE_BINARY_DIR}/lib/libautogdm_python.so")
 # Suites are looked for in the source tree too, so a build runs `--suite NAME` without installing.
 set_source_files_properties(suite.cpp PROPERTIES COMPILE_DEFINITIONS
                             AUTOGDM_SOURCE_SUITES="${PROJECT_SOURCE_DIR}/datasets/suites")

@@ -65,6 +65,8 @@ class Controller {
   // Starts a run: all earlier state is dropped.
   virtual void begin(const RunInfo& info) = 0;
   virtual void step(std::span<const Observation> observations, std::span<Command> commands) = 0;
+  // Ends a run that finished (an exec: process exits, a py: class's end() is called); optional.
+  virtual void end() {}
 };
 
 // A controller that misbehaved (a plug-in's crash, time-out or malformed answer): its run fails

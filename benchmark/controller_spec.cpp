@@ -4,6 +4,7 @@
 
 #include "controllers/builtin.hpp"
 #include "plugins/lib_controller.hpp"
+#include "plugins/python_source.hpp"
 
 namespace autogdm {
 namespace fs = std::filesystem;
@@ -29,7 +30,7 @@ ControllerSpec parse_controller_spec(const std::string& given) {
   std::string text = given;
   static const std::regex labelled("^([A-Za-z0-9_.+-]+)=(.+)$");
   std::smatch m;
-  if (text.rfind("lib:", 0) != 0 && text.rfind("exec:", 0) != 0 &&
+  if (text.rfind("lib:", 0) != 0 && text.rfind("exec:", 0) != 0 && text.rfind("py:", 0) != 0 &&
       std::regex_match(text, m, labelled)) {
     spec.label = m[1];
     text = m[2];
@@ -56,6 +57,38 @@ ControllerSpec parse_controller_spec(const std::string& given) {
       if (best.empty()) best = spec.command.substr(0, spec.command.find(' '));
       spec.label = "exec:" + fs::path(best).filename().string();
     }
+    return spec;
+  }
+  if (text.rfind("py:", 0) == 0) {
+    // py:FILE.py[:CLASS][:PARAMS.json]
+    spec.kind = ControllerSpec::Kind::kPython;
+    std::string rest = text.substr(3);
+    size_t end = rest.find(".py");
+    while (end != std::string::npos && end + 3 < rest.size() && rest[end + 3] != ':')
+      end = rest.find(".py", end + 1);
+    if (end == std::string::npos)
+      throw Error("--controller " + given +
+                  ": py: needs a Python file, py:FILE.py[:CLASS][:PARAMS.json]");
+    std::string file = rest.substr(0, end + 3), class_name;
+    std::vector<std::string> extra;
+    for (size_t start = end + 3; start < rest.size();) {
+      size_t colon = rest.find(':', start + 1);
+      extra.push_back(
+          rest.substr(start + 1, colon == std::string::npos ? colon : colon - start - 1));
+      start = colon == std::string::npos ? rest.size() : colon;
+    }
+    for (const std::string& part : extra) {
+      if (ends_with(part, ".json"))
+        spec.params_json = read_params(part);
+      else if (class_name.empty() && !part.empty())
+        class_name = part;
+      else
+        throw Error("--controller " + given + ": '" + part +
+                    "' is neither a class name nor a parameter file (.json)");
+    }
+    spec.python = load_python_controller(given, file, class_name);
+    spec.param_specs = spec.python->parameters();
+    if (spec.label.empty()) spec.label = "py:" + fs::path(file).stem().string();
     return spec;
   }
   if (text.rfind("lib:", 0) == 0) {
@@ -86,7 +119,7 @@ ControllerSpec parse_controller_spec(const std::string& given) {
     for (const BuiltinController& c : builtin_controllers())
       known += (known.empty() ? "" : ", ") + c.name;
     throw Error("--controller " + given + ": '" + parts[0] + "' is not a built-in controller (" +
-                known + "), nor lib:PATH.so or exec:COMMAND");
+                known + "), nor lib:PATH.so, exec:COMMAND or py:FILE.py");
   }
   spec.kind = ControllerSpec::Kind::kBuiltin;
   spec.builtin = builtin->name;
@@ -138,6 +171,16 @@ Json ControllerSpec::describe() const {
       j["kind"] = "exec";
       j["command"] = command;
       break;
+    case Kind::kPython: {
+      j["kind"] = "python";
+      j["file"] = fs::absolute(python->file()).string();
+      j["class"] = python->class_name();
+      Json values = Json::object();
+      for (const ParamSpec& p : param_specs) values[p.name] = p.default_value;
+      for (auto& [k, v] : params_json.items()) values[k] = v;
+      j["parameters"] = values;
+      break;
+    }
   }
   return j;
 }
@@ -152,12 +195,14 @@ std::unique_ptr<Controller> ControllerSpec::make(const RunContext& context) cons
       return std::make_unique<ExecController>(
           command, params_json, context.log,
           ExecLimits{context.start_timeout, context.step_timeout, context.run_timeout});
+    case Kind::kPython:
+      return python->make(params_json.dump(), context.log);
   }
   return nullptr;
 }
 
 void ControllerSpec::finish(Controller& controller) {
-  if (auto* exec = dynamic_cast<ExecController*>(&controller)) exec->end();
+  controller.end();
 }
 
 }  // namespace autogdm

@@ -12,6 +12,7 @@
 namespace autogdm {
 
 class PluginLibrary;
+class PythonControllerSource;
 
 // Per-run details a controller may need besides RunInfo.
 struct RunContext {
@@ -25,9 +26,10 @@ struct RunContext {
 //   NAME[:PRESET][:PARAMS.json]   a built-in (autogdm bench --list)
 //   lib:PATH.so[:PARAMS.json]     a plug-in library (controller_abi.h)
 //   exec:COMMAND                  a process speaking the line-JSON protocol
+//   py:FILE.py[:CLASS][:PARAMS.json]  a Python class run in-process (docs/python.md)
 // optionally prefixed with LABEL= to name it in the reports.
 struct ControllerSpec {
-  enum class Kind { kBuiltin, kLib, kExec };
+  enum class Kind { kBuiltin, kLib, kExec, kPython };
   std::string label;
   std::string text;  // as given
   Kind kind = Kind::kBuiltin;
@@ -36,6 +38,7 @@ struct ControllerSpec {
   Json params_json = Json::object();  // plug-ins: what PARAMS.json held
   std::vector<ParamSpec> param_specs;
   std::shared_ptr<const PluginLibrary> library;
+  std::shared_ptr<const PythonControllerSource> python;
   std::string command;
 
   bool isolated() const { return kind == Kind::kLib; }
@@ -44,7 +47,7 @@ struct ControllerSpec {
   // the spec cannot make a controller.
   Json recorded;
   std::unique_ptr<Controller> make(const RunContext& context) const;
-  // Called after a run: lets an exec: process exit cleanly.
+  // Called after a run that finished: lets an exec: process exit cleanly, calls a py: end().
   static void finish(Controller& controller);
 };
 

@@ -95,7 +95,12 @@ if(NOT ZLIB_FOUND)
   autogdm_missing("zlib" zlib1g-dev)
 endif()
 
-find_package(Python3 COMPONENTS Interpreter QUIET)
+# Python: the package and py: controllers (python/), for the system interpreter, not a python3 that
+# comes first in PATH (pyenv, conda): Debian's pybind11 and numpy are the system's.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
+find_package(Python3 COMPONENTS Interpreter Development.Module Development.Embed QUIET)
 
 find_package(Pagmo QUIET)
 if(NOT Pagmo_FOUND)

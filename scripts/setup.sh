@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs every Debian package autogdm needs (only the missing ones; apt is not touched when all
-# are present) and builds the project in Release mode into build/.
+# are present), builds the project in Release mode into build/ and installs the tools and the
+# Python package under /usr/local (as root; otherwise it says how to use them from build/).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -13,6 +14,7 @@ packages=(
   libhdf5-dev libzstd-dev zlib1g-dev libopencv-videoio-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-h5py python3-hdf5plugin python3-numpy
+  python3-dev pybind11-dev python3-pybind11 python3-pytest python3-matplotlib
   openfoam openmpi-bin slurm-wlm munge
   locales
 )
@@ -57,4 +59,13 @@ if [ "$(id -u)" -eq 0 ]; then
   fi
 else
   echo "setup: not root; for h5py set HDF5_PLUGIN_PATH=$PWD/build/hdf5-plugins" >&2
+fi
+
+# The tools (autogdm, autogdm-bench, ...) into /usr/local/bin and `import autogdm` for the system
+# python3 (/usr/local/lib/python3.X/dist-packages), so the README's commands work as typed.
+if [ "$(id -u)" -eq 0 ]; then
+  cmake --install build >/dev/null
+  echo "setup: installed the autogdm tools into /usr/local/bin and the Python package (import autogdm)" >&2
+else
+  echo "setup: not root, nothing installed; use build/bin/autogdm and PYTHONPATH=$PWD/build/python" >&2
 fi

@@ -83,3 +83,17 @@ add_test(NAME Dataset.SlurmExecutorBuildsThroughARealLocalSlurm
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/slurm_dataset_test.sh ${AUTOGDM_RUNTIME_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(Dataset.SlurmExecutorBuildsThroughARealLocalSlurm PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77
                      RUN_SERIAL TRUE)
+# The Python package and py: controllers (pytest, tests/python), when the package is built.
+if(TARGET autogdm_python_core)
+  add_test(NAME Python.Package
+           COMMAND ${AUTOGDM_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider
+                   ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(Python.Package PROPERTIES TIMEOUT 600 ENVIRONMENT
+                       "PYTHONPATH=${CMAKE_BINARY_DIR}/python;AUTOGDM_SOURCE=${PROJECT_SOURCE_DIR};MPLBACKEND=Agg"
+                       DEPENDS "")
+  add_test(NAME Python.Examples
+           COMMAND ${AUTOGDM_PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/examples/python/quickstart.py
+                   --out ${CMAKE_BINARY_DIR}/python-example)
+  set_tests_properties(Python.Examples PROPERTIES TIMEOUT 300 ENVIRONMENT
+                       "PYTHONPATH=${CMAKE_BINARY_DIR}/python;MPLBACKEND=Agg")
+endif()

@@ -1,10 +1,14 @@
 // bench-sim: simulated seconds per wall second of the swarm simulator (3 agents, sniffy-bug, one
 // thread), and the per-step cost of the exec: protocol against the same runs with a built-in.
-// Usage: bench-sim [--dataset ENV_OR_DATASET] [--runs N] [--exec "COMMAND"]
+// Usage: bench-sim [--dataset ENV_OR_DATASET] [--runs N] [--exec "COMMAND"] [--py FILE.py]
+// With --py (default examples/python/ecoli_controller.py when it exists): the py: controller's
+// cost per step against the ecoli built-in, whether its runs equal the built-in's, and the cost of
+// the py: interface alone (a controller that returns the same zero array every step).
 #include <algorithm>
 #include <chrono>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 
 #include "autogdm/formats/number_format.hpp"
@@ -23,9 +27,11 @@ double median(std::vector<double> v) {
   return v.empty() ? 0 : v[v.size() / 2];
 }
 
-// Wall seconds of each run of `spec` over the environments, repeats 0 .. runs-1.
+// Wall seconds of each run of `spec` over the environments, repeats 0 .. runs-1; the results
+// (without their wall times) into `results` when given.
 std::vector<double> time_runs(const std::vector<World>& worlds, const SimOptions& sim,
-                              const ControllerSpec& spec, int runs, const fs::path& logs) {
+                              const ControllerSpec& spec, int runs, const fs::path& logs,
+                              std::vector<std::string>* results = nullptr) {
   std::vector<double> seconds;
   for (int r = 0; r < runs; ++r) {
     const World& w = worlds[size_t(r) % worlds.size()];
@@ -38,6 +44,10 @@ std::vector<double> time_runs(const std::vector<World>& worlds, const SimOptions
     ControllerSpec::finish(*c);
     seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     if (!result.ok) throw Error(spec.label + ": run failed: " + result.failure);
+    if (results) {
+      result.wall_seconds = 0;
+      results->push_back(run_result_to_json(result).dump());
+    }
   }
   return seconds;
 }
@@ -49,6 +59,9 @@ int main(int argc, char** argv) {
     fs::path dataset;
     int runs = 40;
     std::string exec = "python3 examples/controllers/upwind_ecoli.py";
+    std::string py = fs::exists("examples/python/ecoli_controller.py")
+                         ? "examples/python/ecoli_controller.py"
+                         : "";
     for (int i = 1; i < argc; ++i) {
       std::string a = argv[i];
       if (a == "--dataset" && i + 1 < argc)
@@ -57,8 +70,11 @@ int main(int argc, char** argv) {
         runs = std::max(1, std::atoi(argv[++i]));
       else if (a == "--exec" && i + 1 < argc)
         exec = argv[++i];
+      else if (a == "--py" && i + 1 < argc)
+        py = argv[++i];
       else {
-        std::cerr << "usage: bench-sim [--dataset PATH] [--runs N] [--exec \"COMMAND\"]\n";
+        std::cerr << "usage: bench-sim [--dataset PATH] [--runs N] [--exec \"COMMAND\"] "
+                     "[--py FILE.py]\n";
         return 2;
       }
     }
@@ -113,6 +129,45 @@ int main(int argc, char** argv) {
               << " us per step for the whole simulation with the ecoli built-in; process start "
               << format_significant(start * 1e3, 3) << " ms per run (medians of " << exec_runs
               << " runs of 100 s and of 20 s)\n";
+
+    if (!py.empty()) {
+      // py: in-process Python. Medians of interleaved rounds, so both see the same machine.
+      ControllerSpec python = parse_controller_spec("py:" + py);
+      fs::path null_file = temp / "null_controller.py";
+      std::ofstream(null_file) << "import numpy as np\n\nclass Null:\n"
+                                  "    def begin(self, info):\n"
+                                  "        self.out = np.zeros((info['agents'], 2))\n\n"
+                                  "    def step(self, obs):\n        return self.out\n";
+      ControllerSpec null_py = parse_controller_spec("py:" + null_file.string());
+      ControllerSpec zero = parse_controller_spec("random-walker");
+      int py_runs = std::max(5, runs / 4);
+      std::vector<std::string> builtin_results, python_results;
+      time_runs(worlds, sim, python, 2, temp);  // warm-up: imports, caches
+      std::vector<double> b, p, n, z;
+      for (int k = 0; k < 3; ++k) {
+        builtin_results.clear();
+        python_results.clear();
+        b.push_back(median(time_runs(worlds, sim, ecoli, py_runs, temp, &builtin_results)));
+        p.push_back(median(time_runs(worlds, sim, python, py_runs, temp, &python_results)));
+        n.push_back(median(time_runs(worlds, sim, null_py, py_runs, temp)));
+        z.push_back(median(time_runs(worlds, sim, zero, py_runs, temp)));
+      }
+      size_t same = 0;
+      for (size_t r = 0; r < builtin_results.size(); ++r)
+        same += builtin_results[r] == python_results[r];
+      double us = 1e6 / long_steps;
+      std::cout << "py:" << py << ": " << format_significant((median(p) - median(b)) * us, 3)
+                << " us per step more than the ecoli built-in ("
+                << format_significant(median(b) * us, 3)
+                << " us per step for the whole simulation), Python's own work included; runs equal "
+                   "to the built-in's: "
+                << same << " of " << builtin_results.size() << "\n"
+                << "py: interface alone (a controller returning one zero array): "
+                << format_significant((median(n) - median(z)) * us, 3)
+                << " us per step more than the random-walker built-in (medians of 3 interleaved "
+                   "rounds of "
+                << py_runs << " runs of 100 s)\n";
+    }
     fs::remove_all(temp);
     return 0;
   } catch (const std::exception& e) {

@@ -27,7 +27,7 @@ class ExecController : public Controller {
   ~ExecController() override;
   void begin(const RunInfo& info) override;
   void step(std::span<const Observation> observations, std::span<Command> commands) override;
-  void end();  // tells the process the run is over and reaps it
+  void end() override;  // tells the process the run is over and reaps it
 
  private:
   void send(const std::string& line, double t);

@@ -1,0 +1,119 @@
+"""The `ecoli` built-in (benchmark/controllers/ecoli.cpp) written in Python, step for step, as a
+py: controller: `autogdm bench --controller py:examples/python/ecoli_controller.py`.
+
+It gives the same runs as the built-in (tests/python/test_bench.py checks runs.csv), which shows
+that a py: controller sees exactly what a built-in sees. To get the same numbers it draws from
+autogdm.Rng seeded as the built-ins seed their agents, and computes lengths with C's hypot.
+
+E. coli: the biased random walk of bacterial chemotaxis (Russell et al., RAS 2003): keep going
+while the reading rises, tumble to a random new direction when it does not.
+"""
+import math
+
+import autogdm
+
+LASERS = ((1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0))  # body +x, +y, -x, -y
+norm = autogdm.hypot  # the built-ins' vector length (math.hypot may differ in the last bit)
+
+
+def nearest_laser(x, y):
+    v = math.atan2(y, x) / (math.pi / 2)
+    k = int(math.copysign(math.floor(abs(v) + 0.5), v))  # C's lround: halves away from zero
+    return k % 4
+
+
+def with_length(x, y, length):
+    n = norm(x, y)
+    return (x * (length / n), y * (length / n)) if n > 1e-12 else (0.0, 0.0)
+
+
+def random_free_direction(lasers, rng, clearance):
+    for _ in range(12):
+        a = rng.uniform(0, 2 * math.pi)
+        d = (math.cos(a), math.sin(a))
+        if lasers[nearest_laser(*d)] >= clearance:
+            return d
+    best = 0
+    for k in range(1, 4):
+        if lasers[k] > lasers[best]:
+            best = k
+    return LASERS[best]
+
+
+def steer(position, lasers, neighbours, direction, speed):
+    """Head for `direction` at `speed`, pushed off walls nearer than 0.6 m and agents nearer
+    than 1 m (steering.hpp's steer)."""
+    px = py = 0.0
+    for k in range(4):
+        if lasers[k] < 0.6:
+            s = 5.0 * (0.6 - lasers[k])
+            px -= LASERS[k][0] * s
+            py -= LASERS[k][1] * s
+    for _, nx, ny, _ in neighbours:
+        ax, ay = position[0] - nx, position[1] - ny
+        d = norm(ax, ay)
+        if 1e-9 < d < 1.0:
+            s = 5.0 * (1.0 - d) / d
+            px += ax * s
+            py += ay * s
+    hx, hy = with_length(direction[0], direction[1], speed)
+    return with_length(hx + px, hy + py, speed)
+
+
+class Bacterium:
+    def __init__(self, rng):
+        self.rng = rng
+        self.direction = (0.0, 0.0)
+        self.run_start = 0.0
+        self.last_reading = 0.0
+
+
+class Ecoli:
+    # Declared parameters: autogdm evolve tunes those with "evolve" true (the default).
+    parameters = [
+        {"name": "run_time_s", "default": 2, "min": 0.2, "max": 20},
+        {"name": "max_tumble_deg", "default": 90, "min": 0, "max": 180},
+        {"name": "clearance", "default": 0.7, "min": 0.2, "max": 3},
+        {"name": "threshold", "default": 1.0, "min": 0, "max": 100, "evolve": False},
+    ]
+
+    def __init__(self, params):
+        self.run_time = params["run_time_s"]
+        self.max_tumble = params["max_tumble_deg"] * math.pi / 180
+        self.clearance = params["clearance"]
+        self.threshold = params["threshold"]
+
+    def begin(self, info):
+        self.speed = info["speed"]
+        self.agents = [Bacterium(autogdm.Rng(autogdm.mix_seed(info["seed"], a)))
+                       for a in range(info["agents"])]
+        self.commands = [[0.0, 0.0] for _ in range(info["agents"])]
+
+    def step(self, obs):
+        # .tolist() once per array: plain floats are much faster to use than numpy scalars.
+        t, crashed, gas = obs["t"].tolist(), obs["crashed"].tolist(), obs["gas"].tolist()
+        laser, position = obs["laser"].tolist(), obs["position"].tolist()
+        neighbours, counts = obs["neighbours"].tolist(), obs["neighbour_count"].tolist()
+        for a, s in enumerate(self.agents):
+            if crashed[a]:
+                self.commands[a] = [0.0, 0.0]
+                continue
+            lasers = laser[a]
+            if s.direction == (0.0, 0.0):
+                s.direction = random_free_direction(lasers, s.rng, self.clearance)
+            if t[a] - s.run_start >= self.run_time:
+                if not (gas[a] > self.threshold and gas[a] > s.last_reading):
+                    # Tumble: a bounded random turn, or any direction without gas.
+                    spread = self.max_tumble if gas[a] > self.threshold else math.pi
+                    angle = s.rng.uniform(-spread, spread)
+                    c, n = math.cos(angle), math.sin(angle)
+                    x, y = s.direction
+                    s.direction = (c * x - n * y, n * x + c * y)
+                s.last_reading = gas[a]
+                s.run_start = t[a]
+            if lasers[nearest_laser(*s.direction)] < self.clearance:
+                s.direction = random_free_direction(lasers, s.rng, self.clearance + 0.3)
+                s.run_start = t[a]
+            self.commands[a] = list(steer(position[a], lasers, neighbours[a][:counts[a]],
+                                          s.direction, self.speed))
+        return self.commands
