@@ -29,8 +29,15 @@ double median(std::vector<double> v) {
 
 // Wall seconds of each run of `spec` over the environments, repeats 0 .. runs-1; the results
 // (without their wall times) into `results` when given.
+// A controller that does nothing: the simulation's own cost.
+class Idle : public Controller {
+ public:
+  void begin(const RunInfo&) override {}
+  void step(std::span<const Observation>, std::span<Command>) override {}
+};
+
 std::vector<double> time_runs(const std::vector<World>& worlds, const SimOptions& sim,
-                              const ControllerSpec& spec, int runs, const fs::path& logs,
+                              const ControllerSpec* spec, int runs, const fs::path& logs,
                               std::vector<std::string>* results = nullptr) {
   std::vector<double> seconds;
   for (int r = 0; r < runs; ++r) {
@@ -39,11 +46,11 @@ std::vector<double> time_runs(const std::vector<World>& worlds, const SimOptions
     RunContext context;
     context.log = logs / ("run" + std::to_string(r) + ".log");
     auto t0 = std::chrono::steady_clock::now();
-    std::unique_ptr<Controller> c = spec.make(context);
+    std::unique_ptr<Controller> c = spec ? spec->make(context) : std::make_unique<Idle>();
     RunResult result = simulate(w, sim, *c, spawns, uint64_t(r));
     ControllerSpec::finish(*c);
     seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-    if (!result.ok) throw Error(spec.label + ": run failed: " + result.failure);
+    if (!result.ok) throw Error((spec ? spec->label : "idle") + ": run failed: " + result.failure);
     if (results) {
       result.wall_seconds = 0;
       results->push_back(run_result_to_json(result).dump());
@@ -95,10 +102,10 @@ int main(int argc, char** argv) {
               << sim.rules << ", one thread\n";
 
     ControllerSpec sniffy = parse_controller_spec("sniffy-bug:evolved");
-    time_runs(worlds, sim, sniffy, 3, temp);  // warm-up
+    time_runs(worlds, sim, &sniffy, 3, temp);  // warm-up
     std::vector<double> rounds;
     for (int k = 0; k < 5; ++k) {
-      std::vector<double> s = time_runs(worlds, sim, sniffy, runs, temp);
+      std::vector<double> s = time_runs(worlds, sim, &sniffy, runs, temp);
       double total = 0;
       for (double x : s) total += x;
       rounds.push_back(runs * sim.run_length / total);
@@ -117,9 +124,9 @@ int main(int argc, char** argv) {
     SimOptions shorter = sim;
     shorter.run_length = 20;
     double long_steps = sim.run_length / sim.dt, short_steps = shorter.run_length / sim.dt;
-    double builtin_long = median(time_runs(worlds, sim, ecoli, exec_runs, temp));
-    double piped_long = median(time_runs(worlds, sim, external, exec_runs, temp));
-    double piped_short = median(time_runs(worlds, shorter, external, exec_runs, temp));
+    double builtin_long = median(time_runs(worlds, sim, &ecoli, exec_runs, temp));
+    double piped_long = median(time_runs(worlds, sim, &external, exec_runs, temp));
+    double piped_short = median(time_runs(worlds, shorter, &external, exec_runs, temp));
     double per_step = (piped_long - piped_short) / (long_steps - short_steps);
     double start = piped_short - per_step * short_steps;
     std::cout << "exec:" << exec << ": " << format_significant(per_step * 1e6, 3)
@@ -139,18 +146,17 @@ int main(int argc, char** argv) {
                                   "        self.out = np.zeros((info['agents'], 2))\n\n"
                                   "    def step(self, obs):\n        return self.out\n";
       ControllerSpec null_py = parse_controller_spec("py:" + null_file.string());
-      ControllerSpec zero = parse_controller_spec("random-walker");
       int py_runs = std::max(5, runs / 4);
       std::vector<std::string> builtin_results, python_results;
-      time_runs(worlds, sim, python, 2, temp);  // warm-up: imports, caches
+      time_runs(worlds, sim, &python, 2, temp);  // warm-up: imports, caches
       std::vector<double> b, p, n, z;
       for (int k = 0; k < 3; ++k) {
         builtin_results.clear();
         python_results.clear();
-        b.push_back(median(time_runs(worlds, sim, ecoli, py_runs, temp, &builtin_results)));
-        p.push_back(median(time_runs(worlds, sim, python, py_runs, temp, &python_results)));
-        n.push_back(median(time_runs(worlds, sim, null_py, py_runs, temp)));
-        z.push_back(median(time_runs(worlds, sim, zero, py_runs, temp)));
+        b.push_back(median(time_runs(worlds, sim, &ecoli, py_runs, temp, &builtin_results)));
+        p.push_back(median(time_runs(worlds, sim, &python, py_runs, temp, &python_results)));
+        n.push_back(median(time_runs(worlds, sim, &null_py, py_runs, temp)));
+        z.push_back(median(time_runs(worlds, sim, nullptr, py_runs, temp)));
       }
       size_t same = 0;
       for (size_t r = 0; r < builtin_results.size(); ++r)
@@ -164,7 +170,7 @@ int main(int argc, char** argv) {
                 << same << " of " << builtin_results.size() << "\n"
                 << "py: interface alone (a controller returning one zero array): "
                 << format_significant((median(n) - median(z)) * us, 3)
-                << " us per step more than the random-walker built-in (medians of 3 interleaved "
+                << " us per step more than a C++ controller that does nothing (medians of 3 interleaved "
                    "rounds of "
                 << py_runs << " runs of 100 s)\n";
     }

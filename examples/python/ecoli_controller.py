@@ -87,7 +87,7 @@ class Ecoli:
         self.speed = info["speed"]
         self.agents = [Bacterium(autogdm.Rng(autogdm.mix_seed(info["seed"], a)))
                        for a in range(info["agents"])]
-        self.commands = [[0.0, 0.0] for _ in range(info["agents"])]
+        self.commands = [(0.0, 0.0)] * info["agents"]
 
     def step(self, obs):
         # .tolist() once per array: plain floats are much faster to use than numpy scalars.
@@ -96,7 +96,7 @@ class Ecoli:
         neighbours, counts = obs["neighbours"].tolist(), obs["neighbour_count"].tolist()
         for a, s in enumerate(self.agents):
             if crashed[a]:
-                self.commands[a] = [0.0, 0.0]
+                self.commands[a] = (0.0, 0.0)
                 continue
             lasers = laser[a]
             if s.direction == (0.0, 0.0):
@@ -114,6 +114,6 @@ class Ecoli:
             if lasers[nearest_laser(*s.direction)] < self.clearance:
                 s.direction = random_free_direction(lasers, s.rng, self.clearance + 0.3)
                 s.run_start = t[a]
-            self.commands[a] = list(steer(position[a], lasers, neighbours[a][:counts[a]],
-                                          s.direction, self.speed))
+            self.commands[a] = steer(position[a], lasers, neighbours[a][:counts[a]], s.direction,
+                                     self.speed)
         return self.commands

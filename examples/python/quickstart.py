@@ -100,7 +100,7 @@ def main():
     summary = autogdm.bench(env_path, ["ecoli", "py:%s" % (HERE / "ecoli_controller.py")],
                             out=out / "bench", repeats=5, bootstrap=1000)
     for c in summary["controllers"]:
-        print("%-22s success %5.1f %%" % (c["label"], 100 * c["metrics"]["success_rate"]["mean"]))
+        print("%-22s success %5.1f %%" % (c["label"], c["metrics"]["success_rate"]["mean"]))
     print("report in", summary["report"])
 
 

@@ -124,6 +124,27 @@ inline std::string describe_answer(py::handle answer) {
 // ControllerFailure naming `who` and what was wrong; non-finite values are passed on (the
 // simulator fails the run naming the agent and time, as for every controller kind).
 inline void read_commands(py::handle answer, std::span<Command> out, const std::string& who) {
+  // Fast path: a list or tuple of n pairs of Python numbers, read without numpy.
+  PyObject* seq = answer.ptr();
+  const Py_ssize_t count = Py_ssize_t(out.size());
+  if ((PyList_Check(seq) || PyTuple_Check(seq)) && PySequence_Fast_GET_SIZE(seq) == count) {
+    bool plain = true;
+    for (Py_ssize_t i = 0; i < count && plain; ++i) {
+      PyObject* pair = PySequence_Fast_GET_ITEM(seq, i);
+      if (!(PyList_Check(pair) || PyTuple_Check(pair)) || PySequence_Fast_GET_SIZE(pair) != 2) {
+        plain = false;
+        break;
+      }
+      PyObject* x = PySequence_Fast_GET_ITEM(pair, 0);
+      PyObject* y = PySequence_Fast_GET_ITEM(pair, 1);
+      if (!PyFloat_Check(x) || !PyFloat_Check(y)) {
+        plain = false;
+        break;
+      }
+      out[size_t(i)].velocity = {PyFloat_AS_DOUBLE(x), PyFloat_AS_DOUBLE(y)};
+    }
+    if (plain) return;
+  }
   py::array_t<double, py::array::c_style | py::array::forcecast> a;
   try {
     a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(answer);
