@@ -9,17 +9,19 @@ E. coli: the biased random walk of bacterial chemotaxis (Russell et al., RAS 200
 while the reading rises, tumble to a random new direction when it does not.
 """
 import math
+from math import atan2, copysign, cos, floor, pi, sin
 
 import autogdm
 
 LASERS = ((1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0))  # body +x, +y, -x, -y
+HALF_PI = pi / 2
+TWO_PI = 2 * pi
 norm = autogdm.hypot  # the built-ins' vector length (math.hypot may differ in the last bit)
 
 
 def nearest_laser(x, y):
-    v = math.atan2(y, x) / (math.pi / 2)
-    k = int(math.copysign(math.floor(abs(v) + 0.5), v))  # C's lround: halves away from zero
-    return k % 4
+    v = atan2(y, x) / HALF_PI
+    return int(copysign(floor(abs(v) + 0.5), v)) % 4  # C's lround: halves away from zero
 
 
 def with_length(x, y, length):
@@ -29,8 +31,8 @@ def with_length(x, y, length):
 
 def random_free_direction(lasers, rng, clearance):
     for _ in range(12):
-        a = rng.uniform(0, 2 * math.pi)
-        d = (math.cos(a), math.sin(a))
+        a = rng.uniform(0, TWO_PI)
+        d = (cos(a), sin(a))
         if lasers[nearest_laser(*d)] >= clearance:
             return d
     best = 0
@@ -44,11 +46,12 @@ def steer(position, lasers, neighbours, direction, speed):
     """Head for `direction` at `speed`, pushed off walls nearer than 0.6 m and agents nearer
     than 1 m (steering.hpp's steer)."""
     px = py = 0.0
-    for k in range(4):
-        if lasers[k] < 0.6:
-            s = 5.0 * (0.6 - lasers[k])
-            px -= LASERS[k][0] * s
-            py -= LASERS[k][1] * s
+    if min(lasers) < 0.6:
+        for k in range(4):
+            if lasers[k] < 0.6:
+                s = 5.0 * (0.6 - lasers[k])
+                px -= LASERS[k][0] * s
+                py -= LASERS[k][1] * s
     for _, nx, ny, _ in neighbours:
         ax, ay = position[0] - nx, position[1] - ny
         d = norm(ax, ay)
@@ -56,8 +59,14 @@ def steer(position, lasers, neighbours, direction, speed):
             s = 5.0 * (1.0 - d) / d
             px += ax * s
             py += ay * s
-    hx, hy = with_length(direction[0], direction[1], speed)
-    return with_length(hx + px, hy + py, speed)
+    x, y = direction
+    n = norm(x, y)
+    if n > 1e-12:
+        x, y = x * (speed / n) + px, y * (speed / n) + py
+    else:
+        x, y = px, py
+    n = norm(x, y)
+    return (x * (speed / n), y * (speed / n)) if n > 1e-12 else (0.0, 0.0)
 
 
 class Bacterium:
@@ -106,7 +115,7 @@ class Ecoli:
                     # Tumble: a bounded random turn, or any direction without gas.
                     spread = self.max_tumble if gas[a] > self.threshold else math.pi
                     angle = s.rng.uniform(-spread, spread)
-                    c, n = math.cos(angle), math.sin(angle)
+                    c, n = cos(angle), sin(angle)
                     x, y = s.direction
                     s.direction = (c * x - n * y, n * x + c * y)
                 s.last_reading = gas[a]
