@@ -14,8 +14,17 @@ set_source_files_properties(plugins/python_controller.cpp PROPERTIES COMPILE_DEF
 set_source_files_properties(suite.cpp PROPERTIES COMPILE_DEFINITIONS
                             AUTOGDM_SOURCE_SUITES="${PROJECT_SOURCE_DIR}/datasets/suites")
 
+# lib: plug-ins run in this process, one per run (plugins/plugin_host.cpp).
+add_executable(autogdm-plugin-host plugins/plugin_host.cpp)
+target_include_directories(autogdm-plugin-host PRIVATE include)
+target_link_libraries(autogdm-plugin-host PRIVATE ${CMAKE_DL_LIBS})
+install(TARGETS autogdm-plugin-host RUNTIME DESTINATION bin)
+set_property(SOURCE plugins/lib_controller.cpp APPEND PROPERTY COMPILE_DEFINITIONS
+             AUTOGDM_PLUGIN_HOST_BUILD="${AUTOGDM_RUNTIME_DIR}/autogdm-plugin-host")
+
 add_executable(autogdm-bench main.cpp)
 target_link_libraries(autogdm-bench PRIVATE autogdm_bench)
+add_dependencies(autogdm_bench autogdm-plugin-host)
 install(TARGETS autogdm-bench RUNTIME DESTINATION bin)
 install(FILES include/autogdm/controller_abi.h DESTINATION include/autogdm)
 

@@ -73,19 +73,11 @@ RunResult run_controller(const ControllerSpec& spec, const World& world, const S
     }
     return result;
   };
-  RunResult out;
-  if (spec.isolated()) {
-    IsolatedOutcome o = run_isolated([&]() { return run_result_to_json(run_once()).dump(); },
-                                     context.run_timeout, context.step_timeout);
-    if (o.ok) {
-      out = run_result_from_json(Json::parse(o.text));
-    } else {
-      out.ok = false;
-      out.failure = spec.label + ": " + o.failure;
-    }
-  } else {
-    out = run_once();
-  }
+  // Plug-ins run in processes of their own (lib: in autogdm-plugin-host, exec: as given); the
+  // simulation and its scores are computed here, out of their reach.
+  RunResult out = run_once();
+  if (!out.ok && spec.kind == ControllerSpec::Kind::kLib)
+    out.failure = spec.label + ": " + out.failure;
   out.environment = world.name;
   return out;
 }

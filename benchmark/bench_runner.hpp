@@ -56,8 +56,8 @@ uint64_t spawn_seed(uint64_t seed, const std::string& environment, int repeat);
 
 // Runs every controller on every (environment, repeat). Environments go one at a time (its gas
 // slice in memory), their runs in parallel. Progress on stderr.
-// One run of a controller on a world from the given spawns: in this process, or in a forked child
-// for isolated (lib:) controllers. A misbehaving controller gives a failed RunResult.
+// One run of a controller on a world from the given spawns, simulated in this process (plug-ins
+// answer from their own processes). A misbehaving controller gives a failed RunResult.
 RunResult run_controller(const ControllerSpec& spec, const World& world, const SimOptions& sim,
                          const std::vector<Spawn>& spawns, uint64_t controller_seed,
                          const RunContext& context);

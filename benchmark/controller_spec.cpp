@@ -164,7 +164,7 @@ Json ControllerSpec::describe() const {
     case Kind::kLib:
       j["kind"] = "lib";
       j["library"] = fs::absolute(library->path()).string();
-      j["name"] = library->api().name ? library->api().name : "";
+      j["name"] = library->name();
       j["parameters"] = params_json;
       break;
     case Kind::kExec:
@@ -190,11 +190,14 @@ std::unique_ptr<Controller> ControllerSpec::make(const RunContext& context) cons
     case Kind::kBuiltin:
       return find_builtin(builtin)->make(params);
     case Kind::kLib:
-      return std::make_unique<LibController>(library, params_json.dump(), context.step_timeout);
+      return std::make_unique<LibController>(library, params_json.dump(), context.log,
+                                             context.step_timeout, context.run_timeout,
+                                             context.start_timeout, context.limits);
     case Kind::kExec:
       return std::make_unique<ExecController>(
           command, params_json, context.log,
-          ExecLimits{context.start_timeout, context.step_timeout, context.run_timeout});
+          ExecLimits{context.start_timeout, context.step_timeout, context.run_timeout,
+                     context.limits});
     case Kind::kPython:
       return python->make(params_json.dump(), context.log);
   }

@@ -8,6 +8,7 @@
 #include "controller.hpp"
 #include "controllers/params.hpp"
 #include "plugins/exec_controller.hpp"
+#include "plugins/lib_controller.hpp"
 
 namespace autogdm {
 
@@ -17,9 +18,10 @@ class PythonControllerSource;
 // Per-run details a controller may need besides RunInfo.
 struct RunContext {
   std::filesystem::path log;  // where an exec: controller's stderr goes
-  double step_timeout = 1;    // lib: in an isolated child, exec: per answer
+  double step_timeout = 1;    // lib: and exec:, per answer
   double run_timeout = 600;
   double start_timeout = 20;
+  ProcessLimits limits;  // lib: and exec: processes
 };
 
 // One --controller argument, parsed and checked before any run starts:
@@ -41,7 +43,6 @@ struct ControllerSpec {
   std::shared_ptr<const PythonControllerSource> python;
   std::string command;
 
-  bool isolated() const { return kind == Kind::kLib; }
   Json describe() const;  // for summary.json
   // A description an earlier report recorded (bench merge): describe() returns it as it is, and
   // the spec cannot make a controller.

@@ -86,8 +86,14 @@ void declare_sim_options(OptionSet& o) {
              std::string("auto")});
   o.declare({"step_timeout", "plug-ins: seconds a step may take", 1.0});
   o.declare({"run_timeout", "plug-ins: seconds a whole run may take", 600.0});
-  o.declare(
-      {"start_timeout", "exec: plug-ins: seconds to start and answer the begin message", 20.0});
+  o.declare({"start_timeout",
+             "plug-ins: seconds to start (exec: and answer the begin message, lib: load)", 20.0});
+  o.declare({"plugin_memory",
+             "plug-ins (lib: and exec:): address space limit of their processes, MiB; 0: none",
+             4096.0});
+  o.declare({"plugin_log_limit",
+             "plug-ins: largest stdout/stderr log a run keeps, MiB (the rest is dropped); 0: none",
+             64.0});
 }
 
 void apply_rules(OptionSet& o) {
@@ -195,6 +201,14 @@ RunContext run_limits(const OptionSet& o) {
   c.start_timeout = o.get<double>("start_timeout");
   if (!(c.step_timeout > 0) || !(c.run_timeout > 0) || !(c.start_timeout > 0))
     throw Error("--step-timeout, --run-timeout and --start-timeout must be positive");
+  c.limits.memory_mb = o.get<double>("plugin_memory");
+  c.limits.log_mb = o.get<double>("plugin_log_limit");
+  if (!(c.limits.memory_mb == 0 || (c.limits.memory_mb >= 64 && c.limits.memory_mb <= 1e7)))
+    throw Error("--plugin-memory must be 0 (no limit) or 64 .. 10000000 MiB, not " +
+                format_number(c.limits.memory_mb));
+  if (!(c.limits.log_mb >= 0 && c.limits.log_mb <= 1e6))
+    throw Error("--plugin-log-limit must be 0 (no limit) or up to 1000000 MiB, not " +
+                format_number(c.limits.log_mb));
   return c;
 }
 

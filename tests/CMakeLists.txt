@@ -47,7 +47,7 @@ target_link_libraries(bench_sim_test PRIVATE autogdm_bench)
 autogdm_test(import_test unit/import_test.cpp)
 target_link_libraries(import_test PRIVATE autogdm_import autogdm_bench ZLIB::ZLIB)
 # Controller plug-ins for the benchmark's failure tests (and the C example, as a working one).
-foreach(mode 1 2 3 4)
+foreach(mode 1 2 3 4 5 6 7 8 9 10 11 12)
   add_library(misbehaving_controller_${mode} MODULE plugins/misbehaving_controller.c)
   target_compile_definitions(misbehaving_controller_${mode} PRIVATE MISBEHAVE=${mode})
   target_include_directories(misbehaving_controller_${mode} PRIVATE ${PROJECT_SOURCE_DIR}/benchmark/include)
@@ -60,9 +60,10 @@ autogdm_test(bench_test integration/bench_test.cpp)
 target_link_libraries(bench_test PRIVATE autogdm_bench)
 target_compile_definitions(bench_test PRIVATE AUTOGDM_TEST_PLUGINS="${CMAKE_BINARY_DIR}/test-plugins"
                            AUTOGDM_EXAMPLE_PLUGINS="${CMAKE_BINARY_DIR}/examples")
-add_dependencies(bench_test autogdm autogdm-bench spiral_controller wrong_abi_controller
-                 misbehaving_controller_1 misbehaving_controller_2 misbehaving_controller_3
-                 misbehaving_controller_4)
+add_dependencies(bench_test autogdm autogdm-bench spiral_controller wrong_abi_controller)
+foreach(mode 1 2 3 4 5 6 7 8 9 10 11 12)
+  add_dependencies(bench_test misbehaving_controller_${mode})
+endforeach()
 autogdm_test(evolve_test unit/evolve_test.cpp integration/evolve_test.cpp)
 target_link_libraries(evolve_test PRIVATE autogdm_evolution)
 add_dependencies(evolve_test autogdm autogdm-evolve autogdm-bench spiral_controller)

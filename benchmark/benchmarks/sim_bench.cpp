@@ -66,6 +66,10 @@ int main(int argc, char** argv) {
     fs::path dataset;
     int runs = 40;
     std::string exec = "python3 examples/controllers/upwind_ecoli.py";
+    std::error_code ec;
+    fs::path example_lib = fs::read_symlink("/proc/self/exe", ec).parent_path().parent_path() /
+                           "examples" / "libspiral_controller.so";
+    std::string lib = fs::exists(example_lib) ? example_lib.string() : "";
     std::string py = fs::exists("examples/python/ecoli_controller.py")
                          ? "examples/python/ecoli_controller.py"
                          : "";
@@ -79,9 +83,11 @@ int main(int argc, char** argv) {
         exec = argv[++i];
       else if (a == "--py" && i + 1 < argc)
         py = argv[++i];
+      else if (a == "--lib" && i + 1 < argc)
+        lib = argv[++i];
       else {
         std::cerr << "usage: bench-sim [--dataset PATH] [--runs N] [--exec \"COMMAND\"] "
-                     "[--py FILE.py]\n";
+                     "[--py FILE.py] [--lib PLUGIN.so]\n";
         return 2;
       }
     }
@@ -137,6 +143,27 @@ int main(int argc, char** argv) {
               << format_significant(start * 1e3, 3) << " ms per run (medians of " << exec_runs
               << " runs of 100 s and of 20 s)\n";
 
+    if (!lib.empty()) {
+      // lib: in its host process: a pipe round trip per step, a process start per run.
+      ControllerSpec plugin = parse_controller_spec("lib:" + lib);
+      int lib_runs = std::max(5, runs / 4);
+      time_runs(worlds, sim, &plugin, 2, temp);  // warm-up
+      std::vector<double> l, s, z;
+      for (int k = 0; k < 3; ++k) {
+        l.push_back(median(time_runs(worlds, sim, &plugin, lib_runs, temp)));
+        s.push_back(median(time_runs(worlds, shorter, &plugin, lib_runs, temp)));
+        z.push_back(median(time_runs(worlds, sim, nullptr, lib_runs, temp)));
+      }
+      double lib_step = (median(l) - median(s)) / (long_steps - short_steps);
+      double lib_start = median(s) - lib_step * short_steps;
+      std::cout << "lib:" << fs::path(lib).filename().string() << ": "
+                << format_significant((lib_step - median(z) / long_steps) * 1e6, 3)
+                << " us per step more than a C++ controller that does nothing (the host process's "
+                   "pipe round trip and the plug-in's work); host start "
+                << format_significant(lib_start * 1e3, 3) << " ms per run (medians of 3 rounds of "
+                << lib_runs << " runs of 100 s and of 20 s)\n";
+    }
+
     if (!py.empty()) {
       // py: in-process Python. Medians of interleaved rounds, so both see the same machine.
       ControllerSpec python = parse_controller_spec("py:" + py);
@@ -162,17 +189,17 @@ int main(int argc, char** argv) {
       for (size_t r = 0; r < builtin_results.size(); ++r)
         same += builtin_results[r] == python_results[r];
       double us = 1e6 / long_steps;
-      std::cout << "py:" << py << ": " << format_significant((median(p) - median(b)) * us, 3)
-                << " us per step more than the ecoli built-in ("
-                << format_significant(median(b) * us, 3)
-                << " us per step for the whole simulation), Python's own work included; runs equal "
-                   "to the built-in's: "
-                << same << " of " << builtin_results.size() << "\n"
-                << "py: interface alone (a controller returning one zero array): "
-                << format_significant((median(n) - median(z)) * us, 3)
-                << " us per step more than a C++ controller that does nothing (medians of 3 interleaved "
-                   "rounds of "
-                << py_runs << " runs of 100 s)\n";
+      std::cout
+          << "py:" << py << ": " << format_significant((median(p) - median(b)) * us, 3)
+          << " us per step more than the ecoli built-in (" << format_significant(median(b) * us, 3)
+          << " us per step for the whole simulation), Python's own work included; runs equal "
+             "to the built-in's: "
+          << same << " of " << builtin_results.size() << "\n"
+          << "py: interface alone (a controller returning one zero array): "
+          << format_significant((median(n) - median(z)) * us, 3)
+          << " us per step more than a C++ controller that does nothing (medians of 3 interleaved "
+             "rounds of "
+          << py_runs << " runs of 100 s)\n";
     }
     fs::remove_all(temp);
     return 0;

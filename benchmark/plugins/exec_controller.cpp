@@ -113,8 +113,17 @@ void ExecController::begin(const RunInfo& info) {
   posix_spawnattr_setsigdefault(&attr, &defaults);
   posix_spawnattr_setpgroup(&attr, 0);
   posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP | POSIX_SPAWN_SETSIGDEF);
+  ignore_plugin_signals();
   std::string sh = "/bin/sh", dash_c = "-c";
-  char* argv[] = {sh.data(), dash_c.data(), command_.data(), nullptr};
+  // The limits through the shell's ulimit (posix_spawn cannot set them): -v KiB, -f 512-byte
+  // blocks. SIGXFSZ is ignored in bench and so in the child: a log at its limit stops growing.
+  std::string limited;
+  if (limits_.process.memory_mb > 0)
+    limited += "ulimit -v " + std::to_string((long long)(limits_.process.memory_mb * 1024)) + "; ";
+  if (limits_.process.log_mb > 0)
+    limited += "ulimit -f " + std::to_string((long long)(limits_.process.log_mb * 2048)) + "; ";
+  limited += command_;
+  char* argv[] = {sh.data(), dash_c.data(), limited.data(), nullptr};
   int rc = posix_spawn(&pid_, "/bin/sh", &actions, &attr, argv, environ);
   posix_spawn_file_actions_destroy(&actions);
   posix_spawnattr_destroy(&attr);

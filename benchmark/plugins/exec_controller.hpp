@@ -8,6 +8,7 @@
 
 #include "../controller.hpp"
 #include "autogdm/formats/json_file.hpp"
+#include "process_limits.hpp"
 
 namespace autogdm {
 
@@ -15,6 +16,7 @@ struct ExecLimits {
   double start_s = 20;  // to start and answer the begin message
   double step_s = 1;    // per step
   double run_s = 600;   // per run, all steps together
+  ProcessLimits process;
 };
 
 // A controller in another process speaking line-delimited JSON over its stdin and stdout

@@ -1,242 +1,321 @@
 #include "lib_controller.hpp"
 
-#include <dlfcn.h>
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
-#include <sys/time.h>
+#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <cerrno>
-#include <chrono>
 #include <cmath>
 #include <cstring>
+#include <mutex>
+#include <thread>
 
 #include "autogdm/formats/number_format.hpp"
+#include "host_protocol.hpp"
+
+extern char** environ;
 
 namespace autogdm {
 namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+Clock::time_point after(double seconds) {
+  return Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                            std::chrono::duration<double>(std::min(seconds, 1e7)));
+}
+
+// A pipe's end moved above the standard descriptors, close-on-exec.
+int high_fd(int fd) {
+  int moved = fcntl(fd, F_DUPFD_CLOEXEC, 10);
+  close(fd);
+  if (moved < 0) throw Error(std::string("cannot duplicate a pipe: ") + std::strerror(errno));
+  return moved;
+}
+
+constexpr double kProbeTimeout = 20;  // seconds to load a library when a spec is parsed
+
+}  // namespace
+
+fs::path plugin_host_path() {
+  if (const char* given = std::getenv("AUTOGDM_PLUGIN_HOST"); given && *given) return given;
+  std::error_code ec;
+  fs::path self = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec && fs::exists(self.parent_path() / "autogdm-plugin-host"))
+    return self.parent_path() / "autogdm-plugin-host";
+#ifdef AUTOGDM_PLUGIN_HOST_BUILD
+  if (fs::exists(AUTOGDM_PLUGIN_HOST_BUILD)) return AUTOGDM_PLUGIN_HOST_BUILD;
+#endif
+  throw Error("autogdm-plugin-host is missing beside " + self.string() +
+              " (lib: plug-ins run in it; reinstall autogdm)");
+}
+
+PluginHost::PluginHost(const fs::path& library, const fs::path& log, const ProcessLimits& limits,
+                       double start_timeout_s)
+    : library_(library), log_(log) {
+  ignore_plugin_signals();
+  fs::path host = plugin_host_path();
+  int requests[2], answers[2];
+  if (pipe2(requests, O_CLOEXEC) != 0 || pipe2(answers, O_CLOEXEC) != 0)
+    throw Error(std::string("cannot create pipes: ") + std::strerror(errno));
+  for (int* fd : {&requests[0], &requests[1], &answers[0], &answers[1]}) *fd = high_fd(*fd);
+  int log_fd = -1;
+  if (!log_.empty()) {
+    std::error_code ec;
+    fs::create_directories(log_.parent_path(), ec);
+    log_fd = open(log_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  }
+  if (log_fd < 0) log_fd = open("/dev/null", O_WRONLY | O_CLOEXEC);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_adddup2(&actions, log_fd, 1);
+  posix_spawn_file_actions_adddup2(&actions, log_fd, 2);
+  posix_spawn_file_actions_adddup2(&actions, requests[0], 3);
+  posix_spawn_file_actions_adddup2(&actions, answers[1], 4);
+  posix_spawnattr_t attr;
+  posix_spawnattr_init(&attr);
+  posix_spawnattr_setpgroup(&attr, 0);  // its own group: whatever it forks dies with it
+  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP);
+  std::string exe = host.string(), lib = fs::absolute(library).string(),
+              memory = std::to_string((long long)limits.memory_mb),
+              log_mb = std::to_string((long long)limits.log_mb);
+  char* argv[] = {exe.data(), lib.data(), memory.data(), log_mb.data(), nullptr};
+  int rc = posix_spawn(&pid_, exe.c_str(), &actions, &attr, argv, environ);
+  posix_spawn_file_actions_destroy(&actions);
+  posix_spawnattr_destroy(&attr);
+  close(requests[0]);
+  close(answers[1]);
+  close(log_fd);
+  to_host_ = requests[1];
+  from_host_ = answers[0];
+  group_ = rc == 0 ? pid_ : -1;
+  if (rc != 0) {
+    pid_ = -1;
+    stop();
+    throw ControllerFailure(exe + ": cannot start: " + std::strerror(rc));
+  }
+  std::string hello =
+      request("", 'H', after(start_timeout_s), "loading the library", start_timeout_s);
+  try {
+    host::Reader r(hello);
+    r.u32();
+    name_ = r.str();
+    parameters_json_ = r.str();
+    has_parameters_ = r.u8() != 0;
+  } catch (const std::exception&) {
+    fail("its hello message is malformed");
+  }
+}
+
+PluginHost::~PluginHost() {
+  stop();
+}
+
+void PluginHost::stop() {
+  if (to_host_ >= 0) close(to_host_);
+  if (from_host_ >= 0) close(from_host_);
+  to_host_ = from_host_ = -1;
+  // The host's process group: the host and anything it forked, even once the host itself has
+  // exited (a group id is not reused while the group has members).
+  if (group_ > 0) kill(-group_, SIGKILL);
+  group_ = -1;
+  if (pid_ > 0) {
+    int status;
+    while (waitpid(pid_, &status, 0) < 0 && errno == EINTR) {
+    }
+    pid_ = -1;
+  }
+}
+
+std::string PluginHost::exit_description() {
+  if (pid_ <= 0) return "it is not running";
+  int status = 0;
+  pid_t done = 0;
+  for (int i = 0; i < 100 && (done = waitpid(pid_, &status, WNOHANG)) == 0; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  if (done != pid_) return "it closed its answer pipe";
+  pid_ = -1;
+  if (WIFSIGNALED(status)) {
+    int sig = WTERMSIG(status);
+    return "the plug-in crashed: killed by signal " + std::to_string(sig) + " (" + strsignal(sig) +
+           ")";
+  }
+  return "the plug-in's process exited with status " + std::to_string(WEXITSTATUS(status));
+}
+
+void PluginHost::fail(const std::string& why) {
+  stop();
+  throw ControllerFailure(library_.string() + ": " + why);
+}
+
+std::string PluginHost::request(const std::string& message, char expected,
+                                Clock::time_point deadline, const std::string& what,
+                                double limit_s) {
+  if (to_host_ < 0) fail("its process has ended");
+  // An answer nobody asked for (a second one to the last step, or stray bytes) is a violation.
+  pollfd early{from_host_, POLLIN, 0};
+  if (!message.empty() && poll(&early, 1, 0) > 0 && (early.revents & POLLIN))
+    fail("it wrote to its answer pipe without being asked (two answers to one step?)");
+  const char* p = message.data();
+  size_t left = message.size();
+  while (left > 0) {
+    ssize_t n = write(to_host_, p, left);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) fail(exit_description() + " while " + what);
+    p += n;
+    left -= size_t(n);
+  }
+  std::string got;
+  size_t need = 5;
+  char buffer[65536];
+  while (got.size() < need) {
+    double remaining = std::chrono::duration<double>(deadline - Clock::now()).count();
+    if (remaining <= 0)
+      fail(what + " took longer than " + format_number(limit_s) + " s" +
+           (what.rfind("step", 0) == 0 ? " (the per-step limit)" : ""));
+    pollfd in{from_host_, POLLIN, 0};
+    int ready = poll(&in, 1, int(std::min(remaining * 1000 + 1, 1e9)));
+    if (ready < 0 && errno == EINTR) continue;
+    if (ready <= 0) continue;
+    ssize_t n = read(from_host_, buffer, std::min(sizeof buffer, need - got.size()));
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) fail(exit_description() + " while " + what);
+    got.append(buffer, size_t(n));
+    if (got.size() == 5 && need == 5) {
+      uint32_t length;
+      std::memcpy(&length, got.data() + 1, 4);
+      if (length > host::kMaxMessage)
+        fail("it wrote something that is not an answer (a message of " + std::to_string(length) +
+             " bytes) while " + what);
+      need = 5 + length;
+    }
+  }
+  std::string payload = got.substr(5);
+  if (got[0] == 'E') {
+    std::string text;
+    try {
+      host::Reader r(payload);
+      text = r.str();
+    } catch (const std::exception&) {
+      text = "(a malformed error message)";
+    }
+    fail(text);
+  }
+  if (got[0] != expected) fail("it answered '" + std::string(1, got[0]) + "' while " + what);
+  return payload;
+}
+
+void PluginHost::end() {
+  if (to_host_ < 0) return;
+  host::Writer bye('X');
+  const std::string& message = bye.finish();
+  ssize_t ignored = write(to_host_, message.data(), message.size());
+  (void)ignored;
+  close(to_host_);
+  to_host_ = -1;
+  // A moment to destroy its state and exit on its own; then stop() kills what is left.
+  for (int i = 0; i < 20 && pid_ > 0; ++i) {
+    int status;
+    if (waitpid(pid_, &status, WNOHANG) == pid_) {
+      pid_ = -1;
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  stop();
+}
 
 PluginLibrary::PluginLibrary(const fs::path& path) : path_(path) {
   if (!fs::exists(path)) throw Error(path.string() + ": no such controller plug-in library");
-  handle_ = dlopen(fs::absolute(path).c_str(), RTLD_NOW | RTLD_LOCAL);
-  if (!handle_) throw Error(path.string() + ": cannot load the plug-in: " + dlerror());
-  using Entry = const autogdm_controller_api* (*)();
-  auto entry = reinterpret_cast<Entry>(dlsym(handle_, "autogdm_controller"));
-  if (!entry) {
-    dlclose(handle_);
-    throw Error(
-        path.string() +
-        ": exports no autogdm_controller() (see benchmark/include/autogdm/controller_abi.h)");
+  try {
+    PluginHost probe(path, {}, ProcessLimits{}, kProbeTimeout);
+    name_ = probe.name();
+    parameters_json_ = probe.parameters_json();
+    has_parameters_ = probe.has_parameters();
+    probe.end();
+  } catch (const ControllerFailure& e) {
+    throw Error(e.what());
   }
-  api_ = entry();
-  std::string problem;
-  if (!api_)
-    problem = "autogdm_controller() returned NULL";
-  else if (api_->abi_version != AUTOGDM_CONTROLLER_ABI_VERSION)
-    problem = "built for controller ABI version " + std::to_string(api_->abi_version) +
-              ", this autogdm speaks version " + std::to_string(AUTOGDM_CONTROLLER_ABI_VERSION);
-  else if (!api_->create || !api_->step || !api_->destroy)
-    problem = "its table lacks create, step or destroy";
-  if (!problem.empty()) {
-    dlclose(handle_);
-    throw Error(path.string() + ": " + problem);
-  }
-}
-
-PluginLibrary::~PluginLibrary() {
-  if (handle_) dlclose(handle_);
 }
 
 std::vector<ParamSpec> PluginLibrary::parameters() const {
-  if (!api_->parameters_json) return {};
+  if (!has_parameters_) return {};
   Json j;
   try {
-    j = Json::parse(api_->parameters_json);
+    j = Json::parse(parameters_json_);
   } catch (const Json::exception& e) {
     throw Error(path_.string() + ": parameters_json is not valid JSON: " + e.what());
   }
   return param_specs_from_json(j, path_.string() + " parameters_json");
 }
 
-namespace {
-
-void on_step_alarm(int) {
-  const char message[] = "autogdm: plug-in step exceeded its time limit\n";
-  ssize_t ignored = write(2, message, sizeof message - 1);
-  (void)ignored;
-  _exit(124);
-}
-
-void arm_alarm(double seconds) {
-  itimerval timer{};
-  timer.it_value.tv_sec = time_t(seconds);
-  timer.it_value.tv_usec = suseconds_t((seconds - std::floor(seconds)) * 1e6);
-  setitimer(ITIMER_REAL, &timer, nullptr);
-}
-
-}  // namespace
-
 LibController::LibController(std::shared_ptr<const PluginLibrary> library, std::string params_json,
-                             double step_timeout)
+                             fs::path log, double step_timeout, double run_timeout,
+                             double start_timeout, ProcessLimits limits)
     : library_(std::move(library)),
       params_json_(std::move(params_json)),
-      step_timeout_(step_timeout) {
-  if (step_timeout_ > 0) signal(SIGALRM, on_step_alarm);
-}
+      log_(std::move(log)),
+      step_timeout_(step_timeout),
+      run_timeout_(run_timeout),
+      start_timeout_(start_timeout),
+      limits_(limits) {}
 
-LibController::~LibController() {
-  release();
-}
-
-void LibController::release() {
-  if (state_) library_->api().destroy(state_);
-  state_ = nullptr;
-}
+LibController::~LibController() = default;
 
 void LibController::begin(const RunInfo& info) {
-  release();
-  autogdm_run_info c{};
-  c.agents = info.agents;
-  c.dt = info.dt;
-  c.speed = info.speed;
-  c.run_length = info.run_length;
-  c.laser_range = info.laser_range;
-  c.seed = info.seed;
-  c.has_wind = info.has_wind;
-  c.params_json = params_json_.c_str();
-  char error[512] = "";
-  if (step_timeout_ > 0) arm_alarm(step_timeout_);
-  state_ = library_->api().create(&c, error, sizeof error);
-  if (step_timeout_ > 0) arm_alarm(0);
-  if (!state_) {
-    throw ControllerFailure(library_->path().string() +
-                            ": create() failed: " + (error[0] ? std::string(error) : "no message"));
-  }
-  obs_.assign(size_t(info.agents), autogdm_observation{});
-  neighbours_.assign(size_t(info.agents), {});
-  commands_.assign(size_t(info.agents), autogdm_command{});
+  host_.reset();
+  run_deadline_ = after(run_timeout_);
+  host_ = std::make_unique<PluginHost>(library_->path(), log_, limits_, start_timeout_);
+  agents_ = info.agents;
+  host::Writer w('B');
+  w.i32(info.agents).f64(info.dt).f64(info.speed).f64(info.run_length).f64(info.laser_range);
+  w.u64(info.seed).i32(info.has_wind).str(params_json_);
+  host_->request(w.finish(), 'O', std::min(run_deadline_, after(step_timeout_)), "create()",
+                 step_timeout_);
 }
 
 void LibController::step(std::span<const Observation> observations, std::span<Command> commands) {
-  for (size_t a = 0; a < observations.size(); ++a) {
-    const Observation& o = observations[a];
-    autogdm_observation& c = obs_[a];
-    c.agent = o.agent;
-    c.crashed = o.crashed;
-    c.t = o.t;
-    c.x = o.position.x;
-    c.y = o.position.y;
-    c.vx = o.velocity.x;
-    c.vy = o.velocity.y;
-    for (int k = 0; k < 4; ++k) c.laser[k] = o.laser[k];
-    c.gas = o.gas;
-    c.has_wind = o.has_wind;
-    c.wind[0] = o.wind.x;
-    c.wind[1] = o.wind.y;
-    neighbours_[a].clear();
+  if (!host_) throw ControllerFailure(library_->path().string() + ": step before begin");
+  host::Writer w('S');
+  w.i32(int32_t(observations.size()));
+  for (const Observation& o : observations) {
+    w.i32(o.agent).i32(o.crashed).f64(o.t).f64(o.position.x).f64(o.position.y);
+    w.f64(o.velocity.x).f64(o.velocity.y);
+    for (double l : o.laser) w.f64(l);
+    w.f64(o.gas).i32(o.has_wind).f64(o.has_wind ? o.wind.x : 0).f64(o.has_wind ? o.wind.y : 0);
+    w.i32(int32_t(o.neighbours.size()));
     for (const Neighbour& n : o.neighbours)
-      neighbours_[a].push_back({n.id, n.position.x, n.position.y, n.gas});
-    c.neighbour_count = int32_t(neighbours_[a].size());
-    c.neighbours = neighbours_[a].data();
-    commands_[a] = {0, 0};
+      w.i32(n.id).f64(n.position.x).f64(n.position.y).f64(n.gas);
   }
-  char error[512] = "";
-  if (step_timeout_ > 0) arm_alarm(step_timeout_);
-  int rc = library_->api().step(state_, obs_.data(), int32_t(obs_.size()), commands_.data(), error,
-                                sizeof error);
-  if (step_timeout_ > 0) arm_alarm(0);
-  if (rc != 0) {
-    throw ControllerFailure(library_->path().string() + ": step() at t = " +
-                            format_number(observations.empty() ? 0 : observations[0].t) +
-                            " s returned " + std::to_string(rc) + ": " +
-                            (error[0] ? std::string(error) : "no message"));
+  double t = observations.empty() ? 0 : observations[0].t;
+  bool run_limit = run_deadline_ < after(step_timeout_);
+  std::string answer =
+      host_->request(w.finish(), 'C', std::min(run_deadline_, after(step_timeout_)),
+                     run_limit ? "the run" : "step() at t = " + format_number(t) + " s",
+                     run_limit ? run_timeout_ : step_timeout_);
+  try {
+    host::Reader r(answer);
+    if (r.i32() != int32_t(commands.size())) throw std::runtime_error("count");
+    for (Command& c : commands) {
+      c.velocity.x = r.f64();
+      c.velocity.y = r.f64();
+    }
+    if (!r.done()) throw std::runtime_error("extra");
+  } catch (const std::exception&) {
+    host_.reset();
+    throw ControllerFailure(library_->path().string() +
+                            ": its answer is not one command per agent");
   }
-  for (size_t a = 0; a < commands.size(); ++a)
-    commands[a].velocity = {commands_[a].vx, commands_[a].vy};
 }
 
-IsolatedOutcome run_isolated(const std::function<std::string()>& work, double timeout_s,
-                             double step_timeout_s) {
-  IsolatedOutcome out;
-  int fds[2];
-  if (pipe2(fds, O_CLOEXEC) != 0)
-    throw Error(std::string("cannot create a pipe: ") + std::strerror(errno));
-  pid_t pid = fork();
-  if (pid < 0) throw Error(std::string("cannot fork: ") + std::strerror(errno));
-  if (pid == 0) {
-    // Keep only the result pipe: a pipe end inherited from another thread's child or plug-in
-    // process would hold that one open (its reader would wait for this child to end).
-    if (fds[1] != 3) {
-      dup2(fds[1], 3);
-      fds[1] = 3;
-    }
-    close_range(4, ~0U, 0);
-    int status = 0;
-    std::string text;
-    try {
-      text = "R" + work();
-    } catch (const std::exception& e) {
-      text = std::string("E") + e.what();
-      status = 3;
-    }
-    const char* p = text.data();
-    size_t left = text.size();
-    while (left > 0) {
-      ssize_t n = write(fds[1], p, left);
-      if (n <= 0) _exit(4);
-      p += n;
-      left -= size_t(n);
-    }
-    _exit(status);
-  }
-  close(fds[1]);
-  auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-  std::string received;
-  bool timed_out = false;
-  char buffer[65536];
-  for (;;) {
-    auto left = std::chrono::duration<double>(deadline - std::chrono::steady_clock::now()).count();
-    if (left <= 0) {
-      timed_out = true;
-      break;
-    }
-    pollfd p{fds[0], POLLIN, 0};
-    int ready = poll(&p, 1, int(std::min(left * 1000 + 1, 1e9)));
-    if (ready < 0 && errno == EINTR) continue;
-    if (ready == 0) continue;
-    ssize_t n = read(fds[0], buffer, sizeof buffer);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) break;
-    received.append(buffer, size_t(n));
-  }
-  close(fds[0]);
-  if (timed_out) kill(pid, SIGKILL);
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
-  if (timed_out) {
-    out.failure = "the run outlived its limit of " + format_number(timeout_s) + " s and was killed";
-  } else if (WIFSIGNALED(status)) {
-    int sig = WTERMSIG(status);
-    out.failure = "the plug-in crashed: killed by signal " + std::to_string(sig) + " (" +
-                  strsignal(sig) + ")";
-  } else if (WIFEXITED(status) && WEXITSTATUS(status) == 124) {
-    out.failure =
-        "a step took longer than " + format_number(step_timeout_s) + " s (the per-step limit)";
-  } else if (!received.empty() && received[0] == 'E') {
-    out.failure = received.substr(1);
-  } else if (WIFEXITED(status) && WEXITSTATUS(status) == 0 && !received.empty() &&
-             received[0] == 'R') {
-    out.ok = true;
-    out.text = received.substr(1);
-  } else {
-    out.failure = "the plug-in's process exited with status " +
-                  std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : -1) +
-                  " before finishing the run";
-  }
-  return out;
+void LibController::end() {
+  if (host_) host_->end();
+  host_.reset();
 }
 
 }  // namespace autogdm

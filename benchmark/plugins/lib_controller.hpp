@@ -1,64 +1,89 @@
 #pragma once
 
+#include <chrono>
 #include <filesystem>
 #include <memory>
 #include <string>
 
 #include "../controller.hpp"
 #include "../controllers/params.hpp"
-#include "autogdm/controller_abi.h"
+#include "process_limits.hpp"
 
 namespace autogdm {
 
-// A dlopen'ed plug-in library (benchmark/include/autogdm/controller_abi.h), checked once: the
-// symbol exists, the ABI version matches, the table is complete.
+// One autogdm-plugin-host process holding a lib: plug-in (plugin_host.cpp). Talks over two pipes
+// with deadlines; the process and everything it forked (its process group) die with this object.
+class PluginHost {
+ public:
+  // Starts the host and waits up to start_timeout_s for its hello. Throws ControllerFailure.
+  PluginHost(const std::filesystem::path& library, const std::filesystem::path& log,
+             const ProcessLimits& limits, double start_timeout_s);
+  ~PluginHost();
+  PluginHost(const PluginHost&) = delete;
+  PluginHost& operator=(const PluginHost&) = delete;
+
+  const std::string& name() const { return name_; }
+  const std::string& parameters_json() const { return parameters_json_; }
+  bool has_parameters() const { return has_parameters_; }
+  // Sends a framed message and waits for one answer of tag `expected` until `deadline`; an 'E'
+  // answer, a time-out, an exit or anything malformed throws ControllerFailure saying which.
+  std::string request(const std::string& message, char expected,
+                      std::chrono::steady_clock::time_point deadline, const std::string& what,
+                      double limit_s);
+  void end();  // asks the host to destroy its state and exit
+
+ private:
+  [[noreturn]] void fail(const std::string& why);
+  std::string exit_description();
+  void stop();
+  std::filesystem::path library_, log_;
+  pid_t pid_ = -1, group_ = -1;
+  int to_host_ = -1, from_host_ = -1;
+  std::string name_, parameters_json_;
+  bool has_parameters_ = false;
+};
+
+// A lib: plug-in library (benchmark/include/autogdm/controller_abi.h), checked when the spec is
+// parsed by loading it in a host process (never in bench): the symbol exists, the ABI version
+// matches, the table is complete, and loading it neither crashes, exits nor hangs.
 class PluginLibrary {
  public:
   explicit PluginLibrary(const std::filesystem::path& path);
-  ~PluginLibrary();
-  PluginLibrary(const PluginLibrary&) = delete;
-  PluginLibrary& operator=(const PluginLibrary&) = delete;
-
-  const autogdm_controller_api& api() const { return *api_; }
   const std::filesystem::path& path() const { return path_; }
+  const std::string& name() const { return name_; }
   std::vector<ParamSpec> parameters() const;
 
  private:
   std::filesystem::path path_;
-  void* handle_ = nullptr;
-  const autogdm_controller_api* api_ = nullptr;
+  std::string name_, parameters_json_;
+  bool has_parameters_ = false;
 };
 
-// The Controller interface over a plug-in library. With step_timeout > 0 each step call is
-// guarded by SIGALRM, which ends the process: only for use inside an isolated child process.
+// The Controller interface over a plug-in in its own host process: each step's observations go
+// there and its commands come back, within step_timeout (the whole run within run_timeout). The
+// simulation and the scores stay in bench, out of the plug-in's reach.
 class LibController : public Controller {
  public:
   LibController(std::shared_ptr<const PluginLibrary> library, std::string params_json,
-                double step_timeout);
+                std::filesystem::path log, double step_timeout, double run_timeout,
+                double start_timeout, ProcessLimits limits);
   ~LibController() override;
   void begin(const RunInfo& info) override;
   void step(std::span<const Observation> observations, std::span<Command> commands) override;
+  void end() override;
 
  private:
-  void release();
   std::shared_ptr<const PluginLibrary> library_;
   std::string params_json_;
-  double step_timeout_;
-  void* state_ = nullptr;
-  std::vector<autogdm_observation> obs_;
-  std::vector<std::vector<autogdm_neighbour>> neighbours_;
-  std::vector<autogdm_command> commands_;
+  std::filesystem::path log_;
+  double step_timeout_, run_timeout_, start_timeout_;
+  ProcessLimits limits_;
+  std::unique_ptr<PluginHost> host_;
+  std::chrono::steady_clock::time_point run_deadline_;
+  int agents_ = 0;
 };
 
-// Runs `work` in a forked child process and returns what it returns; a child that dies (signal,
-// non-zero exit) or outlives `timeout_s` fails the run with the reason. Exit status 124 means a
-// step outlived its limit (LibController's alarm).
-struct IsolatedOutcome {
-  bool ok = false;
-  std::string text;     // work's result when ok
-  std::string failure;  // why not
-};
-IsolatedOutcome run_isolated(const std::function<std::string()>& work, double timeout_s,
-                             double step_timeout_s);
+// Where autogdm-plugin-host is: $AUTOGDM_PLUGIN_HOST, beside the running tool, or this build's.
+std::filesystem::path plugin_host_path();
 
 }  // namespace autogdm

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <fstream>
 
 #include "autogdm/formats/json_file.hpp"
@@ -117,6 +118,70 @@ TEST_F(BenchDataset, BuiltinsAndBothPluginKindsRunAndMisbehavingPluginsFailTheir
   EXPECT_TRUE(std::filesystem::exists(report + "/trajectories/exec_upwind_ecoli.py/env-b-r0.png"));
   // Nothing is left running: the hung plug-ins were killed.
   EXPECT_NE(run_command("pgrep -f 'misbehaving_controller[.]py hang'").exit_code, 0);
+}
+
+// Issue 18 items 1 and 6: a lib: plug-in runs in a process of its own (autogdm-plugin-host) and
+// only its commands come back, so it can neither forge a score nor take bench down, hang it or
+// leave processes behind.
+TEST_F(BenchDataset, HostilePluginsCannotForgeScoresOrTakeBenchDown) {
+  std::string report = out("hostile");
+  std::string args = "--out " + report + " --step-timeout 1 --run-timeout 30";
+  args += " --controller forge=lib:" + plugin("misbehaving_controller_5");
+  args += " --controller sigstop=lib:" + plugin("misbehaving_controller_7");
+  args += " --controller forks=lib:" + plugin("misbehaving_controller_8");
+  args += " --controller greedy=lib:" + plugin("misbehaving_controller_9");
+  args += " --controller no-nul=lib:" + plugin("misbehaving_controller_10");
+  args += " --controller twice=lib:" + plugin("misbehaving_controller_11");
+  auto started = std::chrono::steady_clock::now();
+  auto r = run_command(bench(args));
+  double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  ASSERT_EQ(r.exit_code, 3) << r.output;
+  // The forking plug-in's child held its pipes for 600 s; the runs did not wait for it.
+  EXPECT_LT(seconds, 60) << r.output;
+  Json summary = read_json_file(report + "/summary.json");
+  auto reason = [&](const std::string& label) {
+    const Json* c = controller(summary, label);
+    EXPECT_NE(c, nullptr) << label;
+    if (!c) return std::string();
+    EXPECT_EQ((*c)["failed"], 4) << label << ": " << (*c).dump();
+    EXPECT_EQ((*c)["completed"], 0) << label;
+    return (*c)["failures"][0]["reason"].get<std::string>();
+  };
+  // The forged result never counts: the runs fail, no success is recorded.
+  EXPECT_NE(reason("forge").find("wrote something that is not an answer"), std::string::npos)
+      << reason("forge");
+  EXPECT_EQ((*controller(summary, "forge"))["metrics"]["success_rate"]["n"], 0);
+  EXPECT_NE(reason("sigstop").find("took longer than 1 s (the per-step limit)"), std::string::npos)
+      << reason("sigstop");
+  EXPECT_NE(reason("greedy").find("returned 5: out of memory"), std::string::npos)
+      << reason("greedy");
+  std::string no_nul = reason("no-nul");
+  EXPECT_NE(no_nul.find("returned 1: " + std::string(511, 'x')), std::string::npos) << no_nul;
+  EXPECT_EQ(no_nul.find(std::string(512, 'x')), std::string::npos);
+  EXPECT_NE(reason("twice").find("without being asked (two answers to one step?)"),
+            std::string::npos)
+      << reason("twice");
+  const Json* forks = controller(summary, "forks");
+  ASSERT_NE(forks, nullptr);
+  EXPECT_EQ((*forks)["completed"], 4) << forks->dump();
+  // Its children went with their host's process group.
+  auto left = run_command("pgrep -f 'misbehaving_controlle[r]_8' || true");
+  EXPECT_EQ(left.output.find_first_of("0123456789"), std::string::npos) << left.output;
+
+  // Code that runs when the library is loaded runs in a host, not in bench: refused by name.
+  for (auto [mode, expected] :
+       {std::pair{"6", "the plug-in's process exited with status 0 while loading the library"},
+        std::pair{"12",
+                  "the plug-in crashed: killed by signal 11 (Segmentation fault) while "
+                  "loading the library"}}) {
+    auto refused =
+        run_command("autogdm bench --dataset " + data() + " --out " + out("load") +
+                    " --controller lib:" + plugin(std::string("misbehaving_controller_") + mode));
+    EXPECT_EQ(refused.exit_code, 1) << refused.output;
+    EXPECT_NE(refused.output.find(expected), std::string::npos) << refused.output;
+    EXPECT_FALSE(std::filesystem::exists(out("load") + "/summary.json"));
+  }
 }
 
 TEST_F(BenchDataset, ResultsDoNotDependOnTheThreadCount) {

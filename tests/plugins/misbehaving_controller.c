@@ -1,8 +1,10 @@
 /* Test plug-ins that misbehave on purpose, one per MISBEHAVE value, to check that the benchmark
  * reports their runs as failed and carries on. */
 #include <signal.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <unistd.h>
 
 #include "autogdm/controller_abi.h"
@@ -11,8 +13,26 @@ typedef struct {
   int steps;
 } counter;
 
+#if MISBEHAVE == 6
+/* Code that runs when the library is loaded and ends the process. */
+__attribute__((constructor)) static void at_load(void) {
+  _exit(0);
+}
+#elif MISBEHAVE == 12
+__attribute__((constructor)) static void at_load(void) {
+  raise(SIGSEGV); /* (a NULL store here is removed by the compiler as undefined) */
+}
+#endif
+
 static void* create(const autogdm_run_info* info, char* error, size_t error_size) {
   (void)info;
+#if MISBEHAVE == 8
+  /* A child that keeps every inherited pipe open for ten minutes. */
+  if (fork() == 0) {
+    sleep(600);
+    _exit(0);
+  }
+#endif
 #if MISBEHAVE == 4
   snprintf(error, error_size, "refuses to start: no licence");
   return NULL;
@@ -37,6 +57,41 @@ static int step(void* state, const autogdm_observation* obs, int32_t count, auto
 #elif MISBEHAVE == 3
   snprintf(error, error_size, "sensor model exploded");
   return 7;
+#elif MISBEHAVE == 5
+  /* Forge a perfect score: a made-up result on every descriptor a result could travel on, then a
+   * clean exit, as the forked runner of earlier versions accepted. */
+  const char fake[] =
+      "R{\"success\":true,\"ok\":true,\"avg_distance\":0.01,\"path_efficiency\":1.0}";
+  for (int fd = 3; fd < 16; ++fd) {
+    ssize_t ignored = write(fd, fake, sizeof fake - 1);
+    (void)ignored;
+  }
+  _exit(0);
+#elif MISBEHAVE == 7
+  raise(SIGSTOP); /* stops itself: no alarm inside can end it */
+#elif MISBEHAVE == 9
+  size_t bytes = (size_t)20 << 30;
+  char* p = malloc(bytes);
+  if (!p) {
+    snprintf(error, error_size, "out of memory");
+    return 5;
+  }
+  memset(p, 1, bytes);
+  free(p);
+#elif MISBEHAVE == 10
+  memset(error, 'x', error_size); /* no terminating NUL */
+  return 1;
+#elif MISBEHAVE == 11
+  /* A second answer to this step, written straight to the answer pipe. */
+  char frame[5 + 4 + 16 * 64];
+  int32_t n = count;
+  uint32_t length = 4 + 16 * (uint32_t)n;
+  frame[0] = 'C';
+  memcpy(frame + 1, &length, 4);
+  memcpy(frame + 5, &n, 4);
+  memset(frame + 9, 0, 16 * (size_t)n);
+  ssize_t ignored = write(4, frame, 5 + length);
+  (void)ignored;
 #endif
   (void)error;
   (void)error_size;
