@@ -190,6 +190,8 @@ std::unique_ptr<Controller> ControllerSpec::make(const RunContext& context) cons
     case Kind::kBuiltin:
       return find_builtin(builtin)->make(params);
     case Kind::kLib:
+      if (context.lib_in_process)
+        return std::make_unique<InProcessLibController>(library, params_json.dump());
       return std::make_unique<LibController>(library, params_json.dump(), context.log,
                                              context.step_timeout, context.run_timeout,
                                              context.start_timeout, context.limits);

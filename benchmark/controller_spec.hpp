@@ -21,7 +21,8 @@ struct RunContext {
   double step_timeout = 1;    // lib: and exec:, per answer
   double run_timeout = 600;
   double start_timeout = 20;
-  ProcessLimits limits;  // lib: and exec: processes
+  ProcessLimits limits;         // lib: and exec: processes
+  bool lib_in_process = false;  // --lib-isolation none
 };
 
 // One --controller argument, parsed and checked before any run starts:

@@ -91,6 +91,11 @@ void declare_sim_options(OptionSet& o) {
   o.declare({"plugin_memory",
              "plug-ins (lib: and exec:): address space limit of their processes, MiB; 0: none",
              4096.0});
+  o.declare({"lib_isolation",
+             "process (each lib: plug-in runs in a host process of its own, one per run; it can "
+             "return commands, nothing else) or none (loaded into bench: a function call per step, "
+             "but it runs unguarded, with no time limits: trusted plug-ins only)",
+             std::string("process")});
   o.declare({"plugin_log_limit",
              "plug-ins: largest stdout/stderr log a run keeps, MiB (the rest is dropped); 0: none",
              64.0});
@@ -201,6 +206,7 @@ RunContext run_limits(const OptionSet& o) {
   c.start_timeout = o.get<double>("start_timeout");
   if (!(c.step_timeout > 0) || !(c.run_timeout > 0) || !(c.start_timeout > 0))
     throw Error("--step-timeout, --run-timeout and --start-timeout must be positive");
+  c.lib_in_process = one_of(o, "lib_isolation", {"process", "none"}) == "none";
   c.limits.memory_mb = o.get<double>("plugin_memory");
   c.limits.log_mb = o.get<double>("plugin_log_limit");
   if (!(c.limits.memory_mb == 0 || (c.limits.memory_mb >= 64 && c.limits.memory_mb <= 1e7)))

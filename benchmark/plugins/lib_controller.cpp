@@ -1,5 +1,6 @@
 #include "lib_controller.hpp"
 
+#include <dlfcn.h>
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
@@ -241,6 +242,98 @@ PluginLibrary::PluginLibrary(const fs::path& path) : path_(path) {
   } catch (const ControllerFailure& e) {
     throw Error(e.what());
   }
+}
+
+PluginLibrary::~PluginLibrary() {
+  if (handle_) dlclose(handle_);
+}
+
+const autogdm_controller_api& PluginLibrary::in_process() const {
+  std::lock_guard lock(mutex_);
+  if (api_) return *api_;
+  // Checked by the host already; loaded here only when asked for.
+  handle_ = dlopen(fs::absolute(path_).c_str(), RTLD_NOW | RTLD_LOCAL);
+  if (!handle_) throw Error(path_.string() + ": cannot load the plug-in: " + dlerror());
+  using Entry = const autogdm_controller_api* (*)();
+  auto entry = reinterpret_cast<Entry>(dlsym(handle_, "autogdm_controller"));
+  const autogdm_controller_api* api = entry ? entry() : nullptr;
+  if (!api || api->abi_version != AUTOGDM_CONTROLLER_ABI_VERSION || !api->create || !api->step ||
+      !api->destroy)
+    throw Error(path_.string() + ": its controller table changed after it was checked");
+  api_ = api;
+  return *api_;
+}
+
+InProcessLibController::InProcessLibController(std::shared_ptr<const PluginLibrary> library,
+                                               std::string params_json)
+    : library_(std::move(library)), params_json_(std::move(params_json)) {}
+
+InProcessLibController::~InProcessLibController() {
+  release();
+}
+
+void InProcessLibController::release() {
+  if (state_) library_->in_process().destroy(state_);
+  state_ = nullptr;
+}
+
+void InProcessLibController::begin(const RunInfo& info) {
+  release();
+  autogdm_run_info c{};
+  c.agents = info.agents;
+  c.dt = info.dt;
+  c.speed = info.speed;
+  c.run_length = info.run_length;
+  c.laser_range = info.laser_range;
+  c.seed = info.seed;
+  c.has_wind = info.has_wind;
+  c.params_json = params_json_.c_str();
+  char error[512] = "";
+  state_ = library_->in_process().create(&c, error, sizeof error);
+  error[sizeof error - 1] = '\0';
+  if (!state_)
+    throw ControllerFailure(library_->path().string() +
+                            ": create() failed: " + (error[0] ? std::string(error) : "no message"));
+  obs_.assign(size_t(info.agents), autogdm_observation{});
+  neighbours_.assign(size_t(info.agents), {});
+  commands_.assign(size_t(info.agents), autogdm_command{});
+}
+
+void InProcessLibController::step(std::span<const Observation> observations,
+                                  std::span<Command> commands) {
+  for (size_t a = 0; a < observations.size(); ++a) {
+    const Observation& o = observations[a];
+    autogdm_observation& c = obs_[a];
+    c.agent = o.agent;
+    c.crashed = o.crashed;
+    c.t = o.t;
+    c.x = o.position.x;
+    c.y = o.position.y;
+    c.vx = o.velocity.x;
+    c.vy = o.velocity.y;
+    for (int k = 0; k < 4; ++k) c.laser[k] = o.laser[size_t(k)];
+    c.gas = o.gas;
+    c.has_wind = o.has_wind;
+    c.wind[0] = o.has_wind ? o.wind.x : 0;
+    c.wind[1] = o.has_wind ? o.wind.y : 0;
+    neighbours_[a].clear();
+    for (const Neighbour& n : o.neighbours)
+      neighbours_[a].push_back({n.id, n.position.x, n.position.y, n.gas});
+    c.neighbour_count = int32_t(neighbours_[a].size());
+    c.neighbours = neighbours_[a].data();
+    commands_[a] = {0, 0};
+  }
+  char error[512] = "";
+  int rc = library_->in_process().step(state_, obs_.data(), int32_t(obs_.size()), commands_.data(),
+                                       error, sizeof error);
+  error[sizeof error - 1] = '\0';
+  if (rc != 0)
+    throw ControllerFailure(library_->path().string() + ": step() at t = " +
+                            format_significant(observations.empty() ? 0 : observations[0].t, 6) +
+                            " s returned " + std::to_string(rc) + ": " +
+                            (error[0] ? std::string(error) : "no message"));
+  for (size_t a = 0; a < commands.size(); ++a)
+    commands[a].velocity = {commands_[a].vx, commands_[a].vy};
 }
 
 std::vector<ParamSpec> PluginLibrary::parameters() const {

@@ -3,10 +3,13 @@
 #include <chrono>
 #include <filesystem>
 #include <memory>
+#include <mutex>
 #include <string>
+#include <vector>
 
 #include "../controller.hpp"
 #include "../controllers/params.hpp"
+#include "autogdm/controller_abi.h"
 #include "process_limits.hpp"
 
 namespace autogdm {
@@ -49,14 +52,23 @@ class PluginHost {
 class PluginLibrary {
  public:
   explicit PluginLibrary(const std::filesystem::path& path);
+  ~PluginLibrary();
+  PluginLibrary(const PluginLibrary&) = delete;
+  PluginLibrary& operator=(const PluginLibrary&) = delete;
   const std::filesystem::path& path() const { return path_; }
   const std::string& name() const { return name_; }
   std::vector<ParamSpec> parameters() const;
+  // --lib-isolation none: the library loaded into this process (once, on first use), for a
+  // function call per step. Its code then runs inside bench: only for trusted plug-ins.
+  const autogdm_controller_api& in_process() const;
 
  private:
   std::filesystem::path path_;
   std::string name_, parameters_json_;
   bool has_parameters_ = false;
+  mutable std::mutex mutex_;
+  mutable void* handle_ = nullptr;
+  mutable const autogdm_controller_api* api_ = nullptr;
 };
 
 // The Controller interface over a plug-in in its own host process: each step's observations go
@@ -81,6 +93,24 @@ class LibController : public Controller {
   std::unique_ptr<PluginHost> host_;
   std::chrono::steady_clock::time_point run_deadline_;
   int agents_ = 0;
+};
+
+// --lib-isolation none: the plug-in's functions called in this process, no time limits.
+class InProcessLibController : public Controller {
+ public:
+  InProcessLibController(std::shared_ptr<const PluginLibrary> library, std::string params_json);
+  ~InProcessLibController() override;
+  void begin(const RunInfo& info) override;
+  void step(std::span<const Observation> observations, std::span<Command> commands) override;
+
+ private:
+  void release();
+  std::shared_ptr<const PluginLibrary> library_;
+  std::string params_json_;
+  void* state_ = nullptr;
+  std::vector<autogdm_observation> obs_;
+  std::vector<std::vector<autogdm_neighbour>> neighbours_;
+  std::vector<autogdm_command> commands_;
 };
 
 // Where autogdm-plugin-host is: $AUTOGDM_PLUGIN_HOST, beside the running tool, or this build's.

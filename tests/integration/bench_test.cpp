@@ -201,6 +201,24 @@ TEST_F(BenchDataset, ResultsDoNotDependOnTheThreadCount) {
   EXPECT_EQ(ja["comparisons"], jb["comparisons"]);
 }
 
+// --lib-isolation none (a function call per step, trusted plug-ins) flies exactly as the default
+// host process does; a misbehaving plug-in still fails its runs by its own error.
+TEST_F(BenchDataset, LibIsolationNoneGivesTheSameRunsInProcess) {
+  std::string a = out("isolated"), b = out("in-process");
+  std::string spec =
+      " --controller lib:" + std::string(AUTOGDM_EXAMPLE_PLUGINS) +
+      "/libspiral_controller.so --controller lib-error=lib:" + plugin("misbehaving_controller_3") +
+      " --quiet";
+  ASSERT_EQ(run_command(bench("--out " + a + spec)).exit_code, 3);
+  ASSERT_EQ(run_command(bench("--lib-isolation none --out " + b + spec)).exit_code, 3);
+  EXPECT_EQ(read_text(a + "/runs.csv"), read_text(b + "/runs.csv"));
+  EXPECT_NE(read_text(b + "/runs.csv").find("returned 7: sensor model exploded"),
+            std::string::npos);
+  auto r = run_command(bench("--lib-isolation nope --out " + out("x") + spec));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("--lib-isolation must be"), std::string::npos) << r.output;
+}
+
 TEST_F(BenchDataset, ControllersStartFromTheSameSpawns) {
   std::string report = out("spawns");
   ASSERT_EQ(run_command(bench("--out " + report + " --controller pso --controller ecoli --quiet"))
