@@ -24,11 +24,6 @@ def nearest_laser(x, y):
     return int(copysign(floor(abs(v) + 0.5), v)) % 4  # C's lround: halves away from zero
 
 
-def with_length(x, y, length):
-    n = norm(x, y)
-    return (x * (length / n), y * (length / n)) if n > 1e-12 else (0.0, 0.0)
-
-
 def random_free_direction(lasers, rng, clearance):
     for _ in range(12):
         a = rng.uniform(0, TWO_PI)
@@ -42,9 +37,9 @@ def random_free_direction(lasers, rng, clearance):
     return LASERS[best]
 
 
-def steer(position, lasers, neighbours, direction, speed):
-    """Head for `direction` at `speed`, pushed off walls nearer than 0.6 m and agents nearer
-    than 1 m (steering.hpp's steer)."""
+def steer(position, lasers, neighbours, heading, speed):
+    """Head along `heading` (the direction scaled to `speed`), pushed off walls nearer than 0.6 m
+    and agents nearer than 1 m, at `speed` (steering.hpp's steer)."""
     px = py = 0.0
     if min(lasers) < 0.6:
         for k in range(4):
@@ -59,12 +54,7 @@ def steer(position, lasers, neighbours, direction, speed):
             s = 5.0 * (1.0 - d) / d
             px += ax * s
             py += ay * s
-    x, y = direction
-    n = norm(x, y)
-    if n > 1e-12:
-        x, y = x * (speed / n) + px, y * (speed / n) + py
-    else:
-        x, y = px, py
+    x, y = heading[0] + px, heading[1] + py
     n = norm(x, y)
     return (x * (speed / n), y * (speed / n)) if n > 1e-12 else (0.0, 0.0)
 
@@ -75,6 +65,15 @@ class Bacterium:
         self.direction = (0.0, 0.0)
         self.run_start = 0.0
         self.last_reading = 0.0
+
+    def turn(self, direction, speed):
+        """A new direction, with what only depends on it worked out once: the laser that looks
+        that way and the direction scaled to the speed."""
+        self.direction = direction
+        self.laser = nearest_laser(*direction)
+        x, y = direction
+        n = norm(x, y)
+        self.heading = (x * (speed / n), y * (speed / n)) if n > 1e-12 else (0.0, 0.0)
 
 
 class Ecoli:
@@ -109,7 +108,7 @@ class Ecoli:
                 continue
             lasers = laser[a]
             if s.direction == (0.0, 0.0):
-                s.direction = random_free_direction(lasers, s.rng, self.clearance)
+                s.turn(random_free_direction(lasers, s.rng, self.clearance), self.speed)
             if t[a] - s.run_start >= self.run_time:
                 if not (gas[a] > self.threshold and gas[a] > s.last_reading):
                     # Tumble: a bounded random turn, or any direction without gas.
@@ -117,12 +116,12 @@ class Ecoli:
                     angle = s.rng.uniform(-spread, spread)
                     c, n = cos(angle), sin(angle)
                     x, y = s.direction
-                    s.direction = (c * x - n * y, n * x + c * y)
+                    s.turn((c * x - n * y, n * x + c * y), self.speed)
                 s.last_reading = gas[a]
                 s.run_start = t[a]
-            if lasers[nearest_laser(*s.direction)] < self.clearance:
-                s.direction = random_free_direction(lasers, s.rng, self.clearance + 0.3)
+            if lasers[s.laser] < self.clearance:
+                s.turn(random_free_direction(lasers, s.rng, self.clearance + 0.3), self.speed)
                 s.run_start = t[a]
-            self.commands[a] = steer(position[a], lasers, neighbours[a][:counts[a]], s.direction,
+            self.commands[a] = steer(position[a], lasers, neighbours[a][:counts[a]], s.heading,
                                      self.speed)
         return self.commands

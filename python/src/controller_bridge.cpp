@@ -73,21 +73,7 @@ class PyController : public Controller {
     guarded("begin", [&] {
       arrays_ = std::make_unique<ObservationArrays>(info.agents, info.has_wind);
       if (!begin_) return;
-      py::dict d;
-      d["protocol"] = 1;
-      d["agents"] = info.agents;
-      d["dt"] = info.dt;
-      d["speed"] = info.speed;
-      d["run_length"] = info.run_length;
-      d["laser_range"] = info.laser_range;
-      d["seed"] = py::int_(info.seed);
-      d["has_wind"] = info.has_wind;
-      d["arena_half_size"] = py::make_tuple(info.arena_half_size.x, info.arena_half_size.y);
-      py::list starts;
-      for (const ArenaPose& p : info.starts)
-        starts.append(py::make_tuple(p.position.x, p.position.y, p.yaw));
-      d["starts"] = starts;
-      begin_(d);
+      begin_(run_info_dict(info));
     });
   }
 

@@ -204,23 +204,10 @@ class SimulatorCore {
     repeat_ = repeat;
     reached_.assign(spawns.size(), false);
     const RunInfo& info = episode_->info();
-    py::dict d;
+    py::dict d = run_info_dict(info);
     d["environment"] = world_->name;
     d["environment_index"] = environment;
     d["repeat"] = repeat;
-    d["protocol"] = 1;
-    d["agents"] = info.agents;
-    d["dt"] = info.dt;
-    d["speed"] = info.speed;
-    d["run_length"] = info.run_length;
-    d["laser_range"] = info.laser_range;
-    d["seed"] = py::int_(info.seed);
-    d["has_wind"] = info.has_wind;
-    d["arena_half_size"] = py::make_tuple(info.arena_half_size.x, info.arena_half_size.y);
-    py::list starts;
-    for (const ArenaPose& p : info.starts)
-      starts.append(py::make_tuple(p.position.x, p.position.y, p.yaw));
-    d["starts"] = starts;
     d["steps"] = episode_->steps();
     d["bench_seed"] = py::int_(seed_);
     arrays_->fill(episode_->observations());

@@ -109,6 +109,26 @@ class ObservationArrays {
   py::dict dict_;
 };
 
+// What a controller's begin() gets: the exec: begin message's fields, and each agent's start in
+// the arena's frame (x, y, yaw).
+inline py::dict run_info_dict(const RunInfo& info) {
+  py::dict d;
+  d["protocol"] = 1;
+  d["agents"] = info.agents;
+  d["dt"] = info.dt;
+  d["speed"] = info.speed;
+  d["run_length"] = info.run_length;
+  d["laser_range"] = info.laser_range;
+  d["seed"] = py::int_(info.seed);
+  d["has_wind"] = info.has_wind;
+  d["arena_half_size"] = py::make_tuple(info.arena_half_size.x, info.arena_half_size.y);
+  py::list starts;
+  for (const ArenaPose& p : info.starts)
+    starts.append(py::make_tuple(p.position.x, p.position.y, p.yaw));
+  d["starts"] = starts;
+  return d;
+}
+
 // The shape of an answer, for messages: "(3, 2)", "a float", ...
 inline std::string describe_answer(py::handle answer) {
   if (py::isinstance<py::array>(answer)) {
