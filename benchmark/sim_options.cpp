@@ -88,9 +88,11 @@ void declare_sim_options(OptionSet& o) {
   o.declare({"run_timeout", "plug-ins: seconds a whole run may take", 600.0});
   o.declare({"start_timeout",
              "plug-ins: seconds to start (exec: and answer the begin message, lib: load)", 20.0});
-  o.declare({"plugin_memory",
-             "plug-ins (lib: and exec:): address space limit of their processes, MiB; 0: none",
-             4096.0});
+  o.declare(
+      {"plugin_memory",
+       "plug-ins (lib: and exec:): memory their processes may allocate (RLIMIT_DATA), MiB; 0: "
+       "none",
+       4096.0});
   o.declare({"lib_isolation",
              "process (each lib: plug-in runs in a host process of its own, one per run; it can "
              "return commands, nothing else) or none (loaded into bench: a function call per step, "

@@ -115,11 +115,12 @@ void ExecController::begin(const RunInfo& info) {
   posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP | POSIX_SPAWN_SETSIGDEF);
   ignore_plugin_signals();
   std::string sh = "/bin/sh", dash_c = "-c";
-  // The limits through the shell's ulimit (posix_spawn cannot set them): -v KiB, -f 512-byte
-  // blocks. SIGXFSZ is ignored in bench and so in the child: a log at its limit stops growing.
+  // The limits through the shell's ulimit (posix_spawn cannot set them): -d KiB, -f 512-byte
+  // blocks; -d is RLIMIT_DATA in KiB. SIGXFSZ is ignored in bench and so in the child: a log at its
+  // limit stops growing.
   std::string limited;
   if (limits_.process.memory_mb > 0)
-    limited += "ulimit -v " + std::to_string((long long)(limits_.process.memory_mb * 1024)) + "; ";
+    limited += "ulimit -d " + std::to_string((long long)(limits_.process.memory_mb * 1024)) + "; ";
   if (limits_.process.log_mb > 0)
     limited += "ulimit -f " + std::to_string((long long)(limits_.process.log_mb * 2048)) + "; ";
   limited += command_;

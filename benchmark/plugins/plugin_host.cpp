@@ -77,7 +77,9 @@ int main(int argc, char** argv) {
   signal(SIGXFSZ, SIG_IGN);  // a log at its size limit stops growing; the run goes on
   unsigned long long memory_mb = std::strtoull(argv[2], nullptr, 10);
   unsigned long long log_mb = std::strtoull(argv[3], nullptr, 10);
-  if (memory_mb > 0) limit(RLIMIT_AS, memory_mb << 20);
+  // Allocated memory, not address space: runtimes that reserve large ranges they never touch
+  // (JVMs, V8) still start.
+  if (memory_mb > 0) limit(RLIMIT_DATA, memory_mb << 20);
   if (log_mb > 0) limit(RLIMIT_FSIZE, log_mb << 20);
 
   void* handle = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);

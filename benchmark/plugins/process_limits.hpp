@@ -5,10 +5,10 @@
 
 namespace autogdm {
 
-// Limits of a plug-in's process (the lib: host, an exec: command): its address space and the
+// Limits of a plug-in's process (the lib: host, an exec: command): the memory it allocates and the
 // size of its stdout/stderr log. Options --plugin-memory and --plugin-log-limit.
 struct ProcessLimits {
-  double memory_mb = 4096;  // RLIMIT_AS; 0: none
+  double memory_mb = 4096;  // RLIMIT_DATA (heap and private mappings); 0: none
   double log_mb = 64;       // RLIMIT_FSIZE; writes past it are dropped; 0: none
 };
 

@@ -60,10 +60,10 @@ static int step(void* state, const autogdm_observation* obs, int32_t count, auto
 #elif MISBEHAVE == 5
   /* Forge a perfect score: a made-up result on every descriptor a result could travel on, then a
    * clean exit, as the forked runner of earlier versions accepted. */
-  const char fake[] =
+  const char forged[] =
       "R{\"success\":true,\"ok\":true,\"avg_distance\":0.01,\"path_efficiency\":1.0}";
   for (int fd = 3; fd < 16; ++fd) {
-    ssize_t ignored = write(fd, fake, sizeof fake - 1);
+    ssize_t ignored = write(fd, forged, sizeof forged - 1);
     (void)ignored;
   }
   _exit(0);
