@@ -138,6 +138,28 @@ TEST(Cli, StagesRefuseAnEnvironmentRecordTheyCannotTrust) {
   EXPECT_EQ(run_command("autogdm stl " + (dir / "e").string()).exit_code, 0);
 }
 
+// Issue 18 item 5: case refuses a flow_volume.stl that is not the one stl recorded writing.
+TEST(Cli, StagesRefuseInputsThatAreNotWhatTheirStageWrote) {
+  test::TempDir dir;
+  std::string e = (dir / "e").string();
+  ASSERT_EQ(run_command("autogdm envgen --out " + e +
+                        " --size 4x3 --rooms 1 --boxes 0 --short-walls 0 --seed 2")
+                .exit_code,
+            0);
+  ASSERT_EQ(run_command("autogdm stl " + e).exit_code, 0);
+  std::filesystem::path stl = dir / "e" / "flow_volume.stl";
+  std::string whole = test::read_text(stl);
+  std::ofstream(stl, std::ios::binary) << whole.substr(0, whole.size() / 2);  // truncated
+  auto r = run_command("autogdm case " + e + " --seed 1");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_TRUE(has(r.output, stl.string() + ": is not what stage stl wrote")) << r.output;
+  EXPECT_TRUE(has(r.output, "run `autogdm stl " + e + "`")) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "e" / "boundaries.json"));
+  ASSERT_EQ(run_command("autogdm stl " + e).exit_code, 0);
+  r = run_command("autogdm case " + e + " --seed 1");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+}
+
 TEST(Cli, ImportedPlanTouchingTheBorderIsClosedAndSaid) {
   test::TempDir dir;
   auto result = run_command("autogdm envgen --out " + (dir / "e").string() + " --image " +

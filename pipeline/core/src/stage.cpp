@@ -1,5 +1,6 @@
 #include "autogdm/pipeline/stage.hpp"
 
+#include <cstdlib>
 #include <functional>
 #include <iostream>
 
@@ -78,6 +79,39 @@ std::string input_fingerprint(const Stage& stage, const OptionSet& options, cons
 
 }  // namespace
 
+void check_inputs_against_record(const Stage& stage, const OptionSet& options) {
+  fs::path dir = stage_dir(stage, options);
+  if (!fs::exists(dir / kEnvFileName)) return;
+  if (const char* accept = std::getenv("AUTOGDM_ACCEPT_CHANGED_INPUTS"); accept && *accept == '1')
+    return;
+  Json env = load_env(dir);
+  if (!env.contains("stages") || !env["stages"].is_object()) return;
+  for (const fs::path& input : stage.inputs(options)) {
+    if (input.is_absolute()) continue;  // a user's file (an imported image): nobody recorded it
+    fs::path path = dir / input;
+    if (!fs::exists(path)) continue;  // the stage itself says what is missing
+    // The stages that recorded writing this file (normally one); it must be what one of them
+    // wrote. A stage's own earlier record does not count for its inputs.
+    std::vector<std::string> writers;
+    bool matches = false;
+    std::string actual;
+    for (const auto& [name, record] : env["stages"].items()) {
+      if (name == stage.name || !record.is_object() || !record.contains("outputs")) continue;
+      const Json& outputs = record["outputs"];
+      if (!outputs.is_object() || !outputs.contains(input.string())) continue;
+      writers.push_back(name);
+      if (actual.empty()) actual = sha256_file_hex(path);
+      if (outputs[input.string()] == actual) matches = true;
+    }
+    if (writers.empty() || matches) continue;
+    throw Error(path.string() + ": is not what stage " + writers.front() +
+                " wrote (its SHA-256 differs from the one in " + (dir / kEnvFileName).string() +
+                "): changed, damaged or copied from elsewhere since; run `autogdm " +
+                writers.front() + " " + dir.string() + "` (or `autogdm run " + dir.string() +
+                "`) to make it again, or set AUTOGDM_ACCEPT_CHANGED_INPUTS=1 to use it as it is");
+  }
+}
+
 fs::path stage_dir(const Stage& stage, const OptionSet& options) {
   return fs::path(options.get<std::string>(stage.dir_option));
 }
@@ -115,6 +149,7 @@ bool stage_up_to_date(const Stage& stage, const OptionSet& options, std::string*
 Json run_stage(const Stage& stage, const OptionSet& options, Log& log) {
   fs::path dir = stage_dir(stage, options);
   fs::create_directories(dir);
+  check_inputs_against_record(stage, options);
   log.open_file(dir / "logs" / (stage.name + ".log"));
   Json result = stage.run(dir, options, log);
 

@@ -32,7 +32,12 @@ inline constexpr const char* kEnvFileName = "env.json";
 inline constexpr int kEnvFormatVersion = 1;
 
 std::filesystem::path stage_dir(const Stage& stage, const OptionSet& options);
-// Runs the stage and records it in env.json. The folder is created if missing.
+// Throws Error naming the file and the stage that wrote it when an input that env.json records as
+// an earlier stage's output no longer has the recorded SHA-256 (truncated, edited, another
+// environment's). AUTOGDM_ACCEPT_CHANGED_INPUTS=1 in the environment skips the check.
+void check_inputs_against_record(const Stage& stage, const OptionSet& options);
+// Runs the stage (after check_inputs_against_record) and records it in env.json. The folder is
+// created if missing.
 Json run_stage(const Stage& stage, const OptionSet& options, Log& log);
 // True when env.json records this stage with the same options and inputs and every recorded
 // output is still present with its recorded checksum.
