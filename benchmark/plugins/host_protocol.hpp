@@ -3,9 +3,9 @@
 // The pipe protocol between autogdm bench and autogdm-plugin-host, the process a lib: plug-in
 // runs in (docs/controller-protocol.md, "lib:"). Each message: a tag byte, a little-endian u32
 // payload length (at most kMaxMessage), the payload. Host to bench: 'H' hello (abi u32, name,
-// parameters_json, has_parameters u8), 'O' created, 'C' commands (count i32, then vx, vy f64
-// each), 'E' error (text). Bench to host: 'B' begin (the run info, params_json), 'S' step (the
-// observations), 'X' end.
+// parameters_json, has_parameters u8), 'O' created, 'C' commands (the step's sequence number u32,
+// count i32, then vx, vy f64 each), 'E' error (text). Bench to host: 'B' begin (the run info,
+// params_json), 'S' step (a sequence number u32, the observations), 'X' end.
 
 #include <cstdint>
 #include <cstring>

@@ -364,6 +364,7 @@ void LibController::begin(const RunInfo& info) {
   host_.reset();
   run_deadline_ = after(run_timeout_);
   host_ = std::make_unique<PluginHost>(library_->path(), log_, limits_, start_timeout_);
+  sequence_ = 0;
   agents_ = info.agents;
   host::Writer w('B');
   w.i32(info.agents).f64(info.dt).f64(info.speed).f64(info.run_length).f64(info.laser_range);
@@ -375,7 +376,10 @@ void LibController::begin(const RunInfo& info) {
 void LibController::step(std::span<const Observation> observations, std::span<Command> commands) {
   if (!host_) throw ControllerFailure(library_->path().string() + ": step before begin");
   host::Writer w('S');
-  w.i32(int32_t(observations.size()));
+  // Numbered, so that an answer to another step (a plug-in writing to the answer pipe itself)
+  // cannot pass for this one.
+  const uint32_t sequence = ++sequence_;
+  w.u32(sequence).i32(int32_t(observations.size()));
   for (const Observation& o : observations) {
     w.i32(o.agent).i32(o.crashed).f64(o.t).f64(o.position.x).f64(o.position.y);
     w.f64(o.velocity.x).f64(o.velocity.y);
@@ -391,8 +395,11 @@ void LibController::step(std::span<const Observation> observations, std::span<Co
       host_->request(w.finish(), 'C', std::min(run_deadline_, after(step_timeout_)),
                      run_limit ? "the run" : "step() at t = " + format_number(t) + " s",
                      run_limit ? run_timeout_ : step_timeout_);
+  bool in_turn = true;
   try {
     host::Reader r(answer);
+    in_turn = r.u32() == sequence;
+    if (!in_turn) throw std::runtime_error("sequence");
     if (r.i32() != int32_t(commands.size())) throw std::runtime_error("count");
     for (Command& c : commands) {
       c.velocity.x = r.f64();
@@ -402,7 +409,8 @@ void LibController::step(std::span<const Observation> observations, std::span<Co
   } catch (const std::exception&) {
     host_.reset();
     throw ControllerFailure(library_->path().string() +
-                            ": its answer is not one command per agent");
+                            (in_turn ? ": its answer is not one command per agent"
+                                     : ": it answered out of turn (two answers to one step?)"));
   }
 }
 

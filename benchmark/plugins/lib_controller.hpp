@@ -93,6 +93,7 @@ class LibController : public Controller {
   std::unique_ptr<PluginHost> host_;
   std::chrono::steady_clock::time_point run_deadline_;
   int agents_ = 0;
+  uint32_t sequence_ = 0;
 };
 
 // --lib-isolation none: the plug-in's functions called in this process, no time limits.

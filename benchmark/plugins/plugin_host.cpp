@@ -139,6 +139,7 @@ int main(int argc, char** argv) {
         if (!state) fail(std::string("create() failed: ") + (error[0] ? error : "no message"));
         if (!write_all(Writer('O').finish())) break;
       } else if (header[0] == 'S') {
+        uint32_t sequence = r.u32();
         int32_t n = r.i32();
         if (!state || n != int32_t(obs.size())) return 3;
         double t = 0;
@@ -179,7 +180,7 @@ int main(int argc, char** argv) {
                (error[0] ? error : "no message"));
         }
         Writer w('C');
-        w.i32(n);
+        w.u32(sequence).i32(n);
         for (const autogdm_command& c : commands) w.f64(c.vx).f64(c.vy);
         if (!write_all(w.finish())) break;
       } else if (header[0] == 'X') {

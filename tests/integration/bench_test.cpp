@@ -159,8 +159,7 @@ TEST_F(BenchDataset, HostilePluginsCannotForgeScoresOrTakeBenchDown) {
   std::string no_nul = reason("no-nul");
   EXPECT_NE(no_nul.find("returned 1: " + std::string(511, 'x')), std::string::npos) << no_nul;
   EXPECT_EQ(no_nul.find(std::string(512, 'x')), std::string::npos);
-  EXPECT_NE(reason("twice").find("without being asked (two answers to one step?)"),
-            std::string::npos)
+  EXPECT_NE(reason("twice").find("(two answers to one step?)"), std::string::npos)
       << reason("twice");
   const Json* forks = controller(summary, "forks");
   ASSERT_NE(forks, nullptr);

@@ -251,7 +251,13 @@ TEST(Cli, RunDispersesThroughABroughtWindField) {
     writer.append_frame(0, frame);
     writer.finish();
   }
-  auto result = run_command("autogdm disperse " + e + " --config " + (dir / "c.yaml").string());
+  // The run solved the flow; a wind.h5 brought over it is not the one solve recorded: refused
+  // (issue 18 item 5) unless the user says to take it as it is.
+  auto refused = run_command("autogdm disperse " + e + " --config " + (dir / "c.yaml").string());
+  EXPECT_NE(refused.exit_code, 0);
+  EXPECT_TRUE(has(refused.output, "wind.h5: is not what stage solve wrote")) << refused.output;
+  auto result = run_command("AUTOGDM_ACCEPT_CHANGED_INPUTS=1 autogdm disperse " + e + " --config " +
+                            (dir / "c.yaml").string());
   ASSERT_EQ(result.exit_code, 0) << result.output;
   FieldFile gas(dir / "e" / "gas.h5");
   EXPECT_EQ(gas.frame_count(), 6u);
