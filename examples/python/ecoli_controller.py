@@ -47,8 +47,9 @@ def steer(position, lasers, neighbours, heading, speed):
                 s = 5.0 * (0.6 - lasers[k])
                 px -= LASERS[k][0] * s
                 py -= LASERS[k][1] * s
+    x0, y0 = position
     for _, nx, ny, _ in neighbours:
-        ax, ay = position[0] - nx, position[1] - ny
+        ax, ay = x0 - nx, y0 - ny
         d = norm(ax, ay)
         if 1e-9 < d < 1.0:
             s = 5.0 * (1.0 - d) / d
@@ -102,26 +103,27 @@ class Ecoli:
         t, crashed, gas = obs["t"].tolist(), obs["crashed"].tolist(), obs["gas"].tolist()
         laser, position = obs["laser"].tolist(), obs["position"].tolist()
         neighbours, counts = obs["neighbours"].tolist(), obs["neighbour_count"].tolist()
+        speed, clearance, threshold = self.speed, self.clearance, self.threshold
+        commands = self.commands
         for a, s in enumerate(self.agents):
             if crashed[a]:
-                self.commands[a] = (0.0, 0.0)
+                commands[a] = (0.0, 0.0)
                 continue
-            lasers = laser[a]
+            lasers, now, reading = laser[a], t[a], gas[a]
             if s.direction == (0.0, 0.0):
-                s.turn(random_free_direction(lasers, s.rng, self.clearance), self.speed)
-            if t[a] - s.run_start >= self.run_time:
-                if not (gas[a] > self.threshold and gas[a] > s.last_reading):
+                s.turn(random_free_direction(lasers, s.rng, clearance), speed)
+            if now - s.run_start >= self.run_time:
+                if not (reading > threshold and reading > s.last_reading):
                     # Tumble: a bounded random turn, or any direction without gas.
-                    spread = self.max_tumble if gas[a] > self.threshold else math.pi
+                    spread = self.max_tumble if reading > threshold else pi
                     angle = s.rng.uniform(-spread, spread)
                     c, n = cos(angle), sin(angle)
                     x, y = s.direction
-                    s.turn((c * x - n * y, n * x + c * y), self.speed)
-                s.last_reading = gas[a]
-                s.run_start = t[a]
-            if lasers[s.laser] < self.clearance:
-                s.turn(random_free_direction(lasers, s.rng, self.clearance + 0.3), self.speed)
-                s.run_start = t[a]
-            self.commands[a] = steer(position[a], lasers, neighbours[a][:counts[a]], s.heading,
-                                     self.speed)
-        return self.commands
+                    s.turn((c * x - n * y, n * x + c * y), speed)
+                s.last_reading = reading
+                s.run_start = now
+            if lasers[s.laser] < clearance:
+                s.turn(random_free_direction(lasers, s.rng, clearance + 0.3), speed)
+                s.run_start = now
+            commands[a] = steer(position[a], lasers, neighbours[a][:counts[a]], s.heading, speed)
+        return commands
