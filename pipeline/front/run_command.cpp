@@ -50,6 +50,8 @@ int run_command(int argc, char** argv) {
             "on it, or give an empty folder");
       }
     }
+    fs::create_directories(dir);
+    FolderLock lock(dir);  // for the whole run, not stage by stage
     const auto& stages = pipeline_stages();
     for (size_t k = 0; k < stages.size(); ++k) {
       const Stage& stage = *stages[k];

@@ -1,5 +1,8 @@
 // Issue 18 item 5: a stage refuses an input that is not what the earlier stage recorded writing.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/file.h>
+#include <unistd.h>
 
 #include <cstdlib>
 #include <fstream>
@@ -76,6 +79,31 @@ TEST(StageInputs, AnInputThatIsNotWhatItsStageWroteIsRefusedNamingBoth) {
   Stage importer = toy("importer", {"own.txt"}, "imported.txt");
   write(dir / "own.txt", "a user's file\n");
   EXPECT_NO_THROW(run(importer, dir));
+}
+
+// Issue 18: two autogdm processes on one folder would interleave their writes; the second stops.
+TEST(StageInputs, ASecondProcessOnTheSameFolderStopsAtOnce) {
+  test::TempDir tmp;
+  fs::path dir = tmp.path() / "env";
+  Stage maker = toy("maker", {}, "part.txt");
+  run(maker, dir);
+  // Another process's lock: the same flock from another open file description.
+  int other = open(dir.c_str(), O_RDONLY | O_DIRECTORY);
+  ASSERT_GE(other, 0);
+  ASSERT_EQ(flock(other, LOCK_EX | LOCK_NB), 0);
+  try {
+    run(maker, dir);
+    ADD_FAILURE() << "ran while another process held the folder";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("another autogdm process is working on this folder"),
+              std::string::npos)
+        << e.what();
+  }
+  close(other);  // the other process ended
+  EXPECT_NO_THROW(run(maker, dir));
+  // Re-entrant within one process: `autogdm run` holds it while its stages take it again.
+  FolderLock outer(dir);
+  EXPECT_NO_THROW(run(maker, dir));
 }
 
 }  // namespace

@@ -1,8 +1,16 @@
 #include "autogdm/pipeline/stage.hpp"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cstdlib>
+#include <cstring>
 #include <functional>
 #include <iostream>
+#include <map>
+#include <mutex>
 
 #include "autogdm/formats/error.hpp"
 #include "autogdm/formats/number_format.hpp"
@@ -79,6 +87,45 @@ std::string input_fingerprint(const Stage& stage, const OptionSet& options, cons
 
 }  // namespace
 
+namespace {
+std::mutex lock_mutex;
+std::map<std::string, std::pair<int, int>> held_locks;  // folder -> (fd, holders)
+}  // namespace
+
+FolderLock::FolderLock(const fs::path& dir) {
+  std::error_code ec;
+  fs::path canonical = fs::canonical(dir, ec);
+  key_ = ec ? fs::absolute(dir).lexically_normal().string() : canonical.string();
+  std::lock_guard guard(lock_mutex);
+  auto it = held_locks.find(key_);
+  if (it != held_locks.end()) {
+    ++it->second.second;
+    return;
+  }
+  int fd = open(key_.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) throw Error(dir.string() + ": cannot open the folder: " + std::strerror(errno));
+  if (flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    int error = errno;
+    close(fd);
+    if (error == EWOULDBLOCK)
+      throw Error(dir.string() +
+                  ": another autogdm process is working on this folder; wait for it to end (two "
+                  "at once would interleave their writes)");
+    throw Error(dir.string() + ": cannot lock the folder: " + std::strerror(error));
+  }
+  held_locks[key_] = {fd, 1};
+}
+
+FolderLock::~FolderLock() {
+  std::lock_guard guard(lock_mutex);
+  auto it = held_locks.find(key_);
+  if (it == held_locks.end()) return;
+  if (--it->second.second == 0) {
+    close(it->second.first);  // releases the flock
+    held_locks.erase(it);
+  }
+}
+
 void check_inputs_against_record(const Stage& stage, const OptionSet& options) {
   fs::path dir = stage_dir(stage, options);
   if (!fs::exists(dir / kEnvFileName)) return;
@@ -149,6 +196,7 @@ bool stage_up_to_date(const Stage& stage, const OptionSet& options, std::string*
 Json run_stage(const Stage& stage, const OptionSet& options, Log& log) {
   fs::path dir = stage_dir(stage, options);
   fs::create_directories(dir);
+  FolderLock lock(dir);
   check_inputs_against_record(stage, options);
   log.open_file(dir / "logs" / (stage.name + ".log"));
   Json result = stage.run(dir, options, log);

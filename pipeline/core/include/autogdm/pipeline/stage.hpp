@@ -32,6 +32,21 @@ inline constexpr const char* kEnvFileName = "env.json";
 inline constexpr int kEnvFormatVersion = 1;
 
 std::filesystem::path stage_dir(const Stage& stage, const OptionSet& options);
+// An exclusive lock on an environment folder (flock on the folder itself, so nothing is added to
+// it), held while a stage or `autogdm run` works there: a second autogdm process on the same
+// folder stops at once with a message instead of interleaving writes. Re-entrant within a
+// process; released when the holder ends, however it ends. The folder must exist.
+class FolderLock {
+ public:
+  explicit FolderLock(const std::filesystem::path& dir);
+  ~FolderLock();
+  FolderLock(const FolderLock&) = delete;
+  FolderLock& operator=(const FolderLock&) = delete;
+
+ private:
+  std::string key_;
+};
+
 // Throws Error naming the file and the stage that wrote it when an input that env.json records as
 // an earlier stage's output no longer has the recorded SHA-256 (truncated, edited, another
 // environment's). AUTOGDM_ACCEPT_CHANGED_INPUTS=1 in the environment skips the check.
