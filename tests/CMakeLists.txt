@@ -98,3 +98,11 @@ if(TARGET autogdm_python_core)
   set_tests_properties(Python.Examples PROPERTIES TIMEOUT 300 ENVIRONMENT
                        "PYTHONPATH=${CMAKE_BINARY_DIR}/python;MPLBACKEND=Agg")
 endif()
+# Disk full during disperse (a small tmpfs; skipped without root).
+if(TARGET autogdm_python_core)
+  add_test(NAME Cli.DiskFullDuringDisperseFailsCleanly
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/disk_full_test.sh
+                   ${AUTOGDM_RUNTIME_DIR} ${CMAKE_BINARY_DIR}/python)
+  set_tests_properties(Cli.DiskFullDuringDisperseFailsCleanly PROPERTIES TIMEOUT 120
+                       SKIP_RETURN_CODE 77)
+endif()

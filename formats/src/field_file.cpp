@@ -6,11 +6,14 @@
 #include <sys/syscall.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cmath>
 #include <condition_variable>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <exception>
+#include <iostream>
 #include <mutex>
 #include <thread>
 
@@ -317,9 +320,30 @@ FieldWriter::FieldWriter(fs::path path, FieldMetadata metadata, int zstd_level)
   write_string_attr(h_->time.get(), "units", "s");
 }
 
+namespace {
+std::atomic<bool> writer_left_open{false};
+}  // namespace
+
+bool hdf5_writer_left_open() {
+  return writer_left_open.load();
+}
+
+void exit_without_hdf5_shutdown(int status) {
+  std::cout.flush();
+  std::cerr.flush();
+  std::fflush(nullptr);
+  std::_Exit(status);
+}
+
 FieldWriter::~FieldWriter() {
   if (!finished_) {
+    // A file whose writes failed can stay open inside HDF5 although its handle was closed (its
+    // state is then unusable: even H5Fget_name crashes on it); seen as a file count that does not
+    // drop when the handles go.
+    ssize_t before = H5Fget_obj_count(H5F_OBJ_ALL, H5F_OBJ_FILE);
     h_.reset();
+    ssize_t after = H5Fget_obj_count(H5F_OBJ_ALL, H5F_OBJ_FILE);
+    if (before > 0 && after >= before) writer_left_open = true;
     std::error_code ignored;
     fs::remove(temp_, ignored);
   }

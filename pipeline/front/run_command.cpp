@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "autogdm/formats/error.hpp"
+#include "autogdm/formats/field_file.hpp"
 #include "autogdm/formats/json_file.hpp"
 #include "autogdm/pipeline/stage.hpp"
 #include "autogdm/pipeline/version.hpp"
@@ -92,6 +93,7 @@ int run_command(int argc, char** argv) {
     return 0;
   } catch (const std::exception& e) {
     std::cerr << "autogdm run: error: " << e.what() << '\n';
+    if (hdf5_writer_left_open()) exit_without_hdf5_shutdown(1);
     return 1;
   }
 }

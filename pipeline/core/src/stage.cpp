@@ -13,6 +13,7 @@
 #include <mutex>
 
 #include "autogdm/formats/error.hpp"
+#include "autogdm/formats/field_file.hpp"
 #include "autogdm/formats/number_format.hpp"
 #include "autogdm/formats/sha256.hpp"
 #include "autogdm/pipeline/version.hpp"
@@ -234,11 +235,9 @@ int stage_main(const Stage& stage, int argc, char** argv) {
     Log log(stage.name);
     run_stage(stage, options, log);
     return 0;
-  } catch (const Error& e) {
-    std::cerr << program << ": error: " << e.what() << '\n';
-    return 1;
   } catch (const std::exception& e) {
     std::cerr << program << ": error: " << e.what() << '\n';
+    if (hdf5_writer_left_open()) exit_without_hdf5_shutdown(1);
     return 1;
   }
 }

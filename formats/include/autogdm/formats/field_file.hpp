@@ -66,6 +66,14 @@ struct FieldMetadata {
   size_t frame_values() const { return grid.cells() * size_t(components()); }
 };
 
+// True once a FieldWriter could not close its file (a write failed: disk full, I/O error). HDF5
+// then still holds the file and its own shutdown at exit would crash on it (seen with ENOSPC:
+// SIGSEGV in H5F__close_cb), so a tool that ends after such an error leaves through
+// exit_without_hdf5_shutdown() instead of returning from main.
+bool hdf5_writer_left_open();
+// Flushes stdio and ends the process with `status` without running exit handlers (HDF5's).
+[[noreturn]] void exit_without_hdf5_shutdown(int status);
+
 // Registers the zstd filter with HDF5 from libzstd (once per process); no plugin path needed.
 void register_zstd_filter();
 
