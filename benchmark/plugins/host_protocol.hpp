@@ -18,7 +18,13 @@ inline constexpr uint32_t kMaxMessage = 16u << 20;
 
 class Writer {
  public:
-  explicit Writer(char tag) { buffer_.assign(5, '\0'), buffer_[0] = tag; }
+  explicit Writer(char tag) { restart(tag); }
+  // Starts a new message, keeping the buffer's memory (one allocation for a whole run's steps).
+  Writer& restart(char tag) {
+    buffer_.assign(5, '\0');
+    buffer_[0] = tag;
+    return *this;
+  }
   Writer& u8(uint8_t v) { return raw(&v, 1); }
   Writer& i32(int32_t v) { return raw(&v, 4); }
   Writer& u32(uint32_t v) { return raw(&v, 4); }

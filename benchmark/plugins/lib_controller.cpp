@@ -365,7 +365,6 @@ void LibController::begin(const RunInfo& info) {
   run_deadline_ = after(run_timeout_);
   host_ = std::make_unique<PluginHost>(library_->path(), log_, limits_, start_timeout_);
   sequence_ = 0;
-  agents_ = info.agents;
   host::Writer w('B');
   w.i32(info.agents).f64(info.dt).f64(info.speed).f64(info.run_length).f64(info.laser_range);
   w.u64(info.seed).i32(info.has_wind).str(params_json_);
@@ -375,7 +374,7 @@ void LibController::begin(const RunInfo& info) {
 
 void LibController::step(std::span<const Observation> observations, std::span<Command> commands) {
   if (!host_) throw ControllerFailure(library_->path().string() + ": step before begin");
-  host::Writer w('S');
+  host::Writer& w = step_message_.restart('S');
   // Numbered, so that an answer to another step (a plug-in writing to the answer pipe itself)
   // cannot pass for this one.
   const uint32_t sequence = ++sequence_;

@@ -10,6 +10,7 @@
 #include "../controller.hpp"
 #include "../controllers/params.hpp"
 #include "autogdm/controller_abi.h"
+#include "host_protocol.hpp"
 #include "process_limits.hpp"
 
 namespace autogdm {
@@ -92,8 +93,8 @@ class LibController : public Controller {
   ProcessLimits limits_;
   std::unique_ptr<PluginHost> host_;
   std::chrono::steady_clock::time_point run_deadline_;
-  int agents_ = 0;
   uint32_t sequence_ = 0;
+  host::Writer step_message_{'S'};
 };
 
 // --lib-isolation none: the plug-in's functions called in this process, no time limits.

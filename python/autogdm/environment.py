@@ -4,6 +4,8 @@ import builtins
 import json
 import os
 
+import numpy as np
+
 from . import _core
 
 
@@ -40,9 +42,7 @@ class Field:
 
     def frame_at(self, t):
         """The frame held at time t (the last one at or before t, clamped to the first)."""
-        import bisect
-
-        k = max(0, bisect.bisect_right(list(self.times), t) - 1)
+        k = max(0, int(np.searchsorted(self.times, t, side="right")) - 1)
         return self._reader.frame(k)
 
     def sample(self, points, t, time="hold"):

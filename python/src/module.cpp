@@ -200,7 +200,6 @@ class SimulatorCore {
     episode_ = std::make_unique<Episode>(*world_, sim_, spawns, controller_seed);
     arrays_ = std::make_unique<ObservationArrays>(int(spawns.size()), !world_->wind.empty());
     commands_.assign(spawns.size(), Command{});
-    environment_ = environment;
     repeat_ = repeat;
     reached_.assign(spawns.size(), false);
     const RunInfo& info = episode_->info();
@@ -297,7 +296,7 @@ class SimulatorCore {
   WorldOptions world_options_;
   std::vector<fs::path> environments_;
   std::unique_ptr<World> world_;
-  size_t loaded_ = 0, environment_ = 0;
+  size_t loaded_ = 0;
   int repeat_ = 0;
   std::unique_ptr<Episode> episode_;
   std::unique_ptr<ObservationArrays> arrays_;
