@@ -22,23 +22,31 @@ int main(int argc, char** argv) {
                "the best parameters (JSON); -history.csv/.png, -doping.csv/.png and "
                ".checkpoint.json beside it",
                std::string(), false, true, false});
-    o.declare({"population", "genomes per generation", 50LL});
-    o.declare({"generations", "generations (the paper: 400)", 400LL});
-    o.declare({"environments", "environments drawn per generation", 10LL});
+    o.declare({"population", "genomes per generation", 50LL}, Bounds::at_least(2).at_most(100000));
+    o.declare({"generations", "generations (the paper: 400)", 400LL},
+              Bounds::at_least(1).at_most(1000000));
+    o.declare({"environments", "environments drawn per generation", 10LL},
+              Bounds::at_least(1).at_most(100000));
     o.declare({"doping", "draw hard environments more often (Eq. 7); else uniformly", false});
     o.declare({"collision_penalty",
                "cost added per agent that collided (the paper's prose: 1.0; its code: 0, "
                "commented out; --rules swarmulator sets 0, autogdm-1 1)",
-               0.0});
-    o.declare({"crossover", "exponential crossover probability", 0.9});
-    o.declare({"mutation", "polynomial mutation probability", 0.1});
+               0.0},
+              Bounds::at_least(0).at_most(1000000));
+    o.declare({"crossover", "exponential crossover probability", 0.9},
+              Bounds::at_least(0).at_most(1));
+    o.declare({"mutation", "polynomial mutation probability", 0.1}, Bounds::at_least(0).at_most(1));
     o.declare({"mutation_index",
-               "polynomial mutation distribution index (pagmo's param_m, 1 .. 100)", 1.0});
-    o.declare({"tournament", "tournament size of the selection", 2LL});
-    o.declare({"seed", "seed of the initial population, draws, spawns and the algorithm", 1LL});
+               "polynomial mutation distribution index (pagmo's param_m, 1 .. 100)", 1.0},
+              Bounds::at_least(1).at_most(100));
+    o.declare({"tournament", "tournament size of the selection", 2LL},
+              Bounds::at_least(1).at_most(1000));
+    o.declare({"seed", "seed of the initial population, draws, spawns and the algorithm", 1LL},
+              Bounds::any());
     declare_sim_options(o);
     o.declare({"threads", "worker threads; 0 = all cores (results are the same for any count)", 0LL,
-               false, false, false});
+               false, false, false},
+              Bounds::at_least(0).at_most(1024));
     o.declare({"quiet", "no progress on stderr", false, false, false, false});
     if (!o.parse_command_line(
             argc, argv,
@@ -65,12 +73,7 @@ int main(int argc, char** argv) {
     c.sim = sim_options(o);
     c.world = world_options(o);
     c.limits = run_limits(o);
-    if (!(c.crossover >= 0 && c.crossover <= 1) || !(c.mutation >= 0 && c.mutation <= 1))
-      throw Error("--crossover and --mutation are probabilities (0 .. 1)");
-    if (!(c.mutation_index >= 1 && c.mutation_index <= 100))
-      throw Error("--mutation-index must be 1 .. 100");
-    if (c.tournament < 1 || c.tournament > c.population)
-      throw Error("--tournament must be 1 .. --population");
+    if (c.tournament > c.population) throw Error("--tournament must be 1 .. --population");
     c.options = o.to_json();
     EvolveResult r = evolve(c);
     std::cout << "best cost " << format_significant(r.best_cost, 4) << " after " << c.generations

@@ -33,19 +33,29 @@ void declare(OptionSet& o) {
   o.declare({"suite_dir",
              "where suites' datasets are built and kept; empty: ~/.cache/autogdm/suites",
              std::string()});
+  o.declare({"suite_jobs",
+             "environments built at once when a suite's dataset is built (autogdm dataset build "
+             "--jobs; each solve gets cores / jobs); the dataset is the same for any count",
+             1LL, false, false, false},
+            Bounds::at_least(1).at_most(256));
   o.declare({"list_suites", "list the benchmark suites, then exit", false, false, false, false});
-  o.declare({"repeats", "runs per environment and controller (fresh spawns each)", 10LL});
+  o.declare({"repeats", "runs per environment and controller (fresh spawns each)", 10LL},
+            Bounds::at_least(1).at_most(1000000));
   declare_sim_options(o);
-  o.declare({"seed", "seed of spawns, headings and controllers' random draws", 1LL});
+  o.declare({"seed", "seed of spawns, headings and controllers' random draws", 1LL}, Bounds::any());
   o.declare(
-      {"bootstrap", "bootstrap resamples for intervals and p-values (the paper: 100000)", 10000LL});
-  o.declare({"plot_runs", "trajectory plots of repeat 0 for this many environments", 3LL});
+      {"bootstrap", "bootstrap resamples for intervals and p-values (the paper: 100000)", 10000LL},
+      Bounds::at_least(10).at_most(10000000));
+  o.declare({"plot_runs", "trajectory plots of repeat 0 for this many environments", 3LL},
+            Bounds::at_least(0).at_most(10000));
   o.declare({"tracks",
              "plots (tracks of the plotted runs only) or all (every run's, in tracks.csv)",
              std::string("plots")});
-  o.declare({"track_dt", "seconds between recorded track points", 0.2});
+  o.declare({"track_dt", "seconds between recorded track points", 0.2},
+            Bounds::above(0).at_most(10000));
   o.declare({"threads", "worker threads; 0 = all cores (results are the same for any count)", 0LL,
-             false, false, false});
+             false, false, false},
+            Bounds::at_least(0).at_most(1024));
   o.declare({"quiet", "no progress on stderr", false, false, false, false});
 }
 
@@ -138,7 +148,8 @@ int main(int argc, char** argv) {
       std::filesystem::path root = o.get<std::string>("suite_dir").empty()
                                        ? default_suite_root()
                                        : std::filesystem::path(o.get<std::string>("suite_dir"));
-      std::filesystem::path dir = ensure_suite_dataset(suite, root, o.get<bool>("quiet"));
+      std::filesystem::path dir = ensure_suite_dataset(suite, root, o.get<bool>("quiet"),
+                                                       int(o.get<long long>("suite_jobs")));
       o.set("dataset", dir.string(), OptionSource::kConfig);
       suite_record = {{"name", suite.name},
                       {"version", suite.version},
@@ -162,18 +173,16 @@ int main(int argc, char** argv) {
     c.track_dt = o.get<double>("track_dt");
     if (c.tracks != "plots" && c.tracks != "all")
       throw Error("--tracks must be plots or all, not '" + c.tracks + "'");
-    if (!(c.track_dt > 0)) throw Error("--track-dt must be positive");
+    if (o.get<double>("run_length") / c.track_dt > 1e6)
+      throw Error("--track-dt " + format_number(c.track_dt) + " s records " +
+                  format_significant(o.get<double>("run_length") / c.track_dt, 3) +
+                  " points per agent and run; at most 1e6 (a larger --track-dt)");
     c.quiet = o.get<bool>("quiet");
     apply_rules(o);
     c.sim = sim_options(o);
     c.world = world_options(o);
     c.limits = run_limits(o);
-    if (c.repeats < 1) throw Error("--repeats must be at least 1");
-    long long bootstrap = o.get<long long>("bootstrap");
-    if (bootstrap < 10 || bootstrap > 10'000'000)
-      throw Error("--bootstrap must be within 10..10000000 resamples, not " +
-                  std::to_string(bootstrap));
-    int resamples = int(bootstrap);
+    int resamples = int(o.get<long long>("bootstrap"));
 
     BenchResults results = run_benchmark(c, [&](const World& w, size_t e, const BenchResults& r) {
       if (int(e) < c.plot_runs) write_trajectory_plots(c.out, w, e, r);

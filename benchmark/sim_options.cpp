@@ -11,22 +11,28 @@ void declare_sim_options(OptionSet& o) {
              "world rule set: swarmulator (the Sniffy Bug paper's simulator code) or autogdm-1 "
              "(autogdm's earlier rules); each rule option below still overrides",
              std::string("swarmulator")});
-  o.declare({"agents", "agents per run", 3LL});
-  o.declare({"run_length", "seconds per run", 100.0});
-  o.declare({"dt", "seconds per control step", 0.1});
-  o.declare({"speed", "desired (and largest) speed, m/s", 0.5});
+  o.declare({"agents", "agents per run", 3LL}, Bounds::at_least(1).at_most(100));
+  o.declare({"run_length", "seconds per run", 100.0}, Bounds::above(0).at_most(100000));
+  o.declare({"dt", "seconds per control step", 0.1}, Bounds::at_least(0.001).at_most(10));
+  o.declare({"speed", "desired (and largest) speed, m/s", 0.5}, Bounds::above(0).at_most(50));
   o.declare(
-      {"success_radius", "an agent this close to the source (horizontally) has found it, m", 1.5});
-  o.declare({"flight_height", "metres; negative: the source's height", -1.0});
-  o.declare({"laser_range", "laser ranger reach, m; 0: the arena's diagonal", 0.0});
+      {"success_radius", "an agent this close to the source (horizontally) has found it, m", 1.5},
+      Bounds::above(0).at_most(1000));
+  o.declare({"flight_height", "metres; negative: the source's height", -1.0},
+            Bounds::at_least(-1000).at_most(100));
+  o.declare({"laser_range", "laser ranger reach, m; 0: the arena's diagonal", 0.0},
+            Bounds::at_least(0).at_most(10000));
   o.declare({"laser_offset",
              "added to every laser reading, m; negative: half a cell on cell walls (a 1-cell wall "
              "read from its centre line, like the line wall it stands for), 0 on line walls",
-             -1.0});
+             -1.0},
+            Bounds::at_least(-10).at_most(10));
   o.declare({"walls", "auto (line_walls.csv when the environment has one), cells or lines",
              std::string("auto")});
-  o.declare({"crash_laser", "a laser reading at or below this is a crash, m", 0.1});
-  o.declare({"crash_agents", "two agents this close crash, m", 0.5});
+  o.declare({"crash_laser", "a laser reading at or below this is a crash, m", 0.1},
+            Bounds::at_least(0).at_most(10));
+  o.declare({"crash_agents", "two agents this close crash, m", 0.5},
+            Bounds::at_least(0).at_most(100));
   o.declare({"crash_check",
              "before-move (the agent does not move while a reading or gap is under its limit) or "
              "after-move (checked at the new position)",
@@ -42,65 +48,89 @@ void declare_sim_options(OptionSet& o) {
              "after-agent-0 (agents 1.. see the time after agent 0's step, as Swarmulator's "
              "sequential clock) or shared",
              std::string("after-agent-0")});
-  o.declare({"velocity_gain", "gain of the velocity response, 1/s", 1.0});
-  o.declare({"gas_update", "seconds between gas (and wind) reading updates; 0: every step", 0.0});
+  o.declare({"velocity_gain", "gain of the velocity response, 1/s", 1.0},
+            Bounds::above(0).at_most(1e9));
+  o.declare({"gas_update", "seconds between gas (and wind) reading updates; 0: every step", 0.0},
+            Bounds::at_least(0).at_most(10000));
   o.declare({"gas_sampling", "cell (the value of the cell holding the agent) or bilinear",
              std::string("cell")});
-  o.declare({"gas_quantum",
-             "readings truncated to multiples of this, ppm (GADEN's integer 1e-3 ppm); 0: none",
-             0.001});
+  o.declare(
+      {"gas_quantum",
+       "readings truncated to multiples of this, ppm (GADEN's integer 1e-3 ppm); 0: none", 0.001},
+      Bounds::at_least(0).at_most(1000000));
   o.declare({"gas_time", "hold (the frame at or before t) or linear (between frames)",
              std::string("hold")});
   o.declare(
-      {"gas_start", "gas time at the start of a run, s (later than the last frame holds it)", 0.0});
+      {"gas_start", "gas time at the start of a run, s (later than the last frame holds it)", 0.0},
+      Bounds::at_least(0).at_most(1000000));
   o.declare({"anemometer", "give controllers the wind at their position (from wind.h5)", true});
-  o.declare({"range_noise", "standard deviation of relative positions between agents, m", 0.0});
+  o.declare({"range_noise", "standard deviation of relative positions between agents, m", 0.0},
+            Bounds::at_least(0).at_most(100));
   o.declare({"gas_sensor",
              "ideal (the concentration, ppm), mox (metal oxide: lagged, log-log sensitivity, "
              "noise; reading R_air/R_s - 1) or pid (fast lag, offset, noise; ppm); "
              "docs/benchmark.md",
              std::string("ideal")});
-  o.declare({"sensor_rate", "gas readings per second, held between; 0: every step", 0.0});
-  o.declare({"mox_rise_s", "mox: time constant while the gas rises, s (TGS2620, GADEN)", 2.96});
-  o.declare({"mox_decay_s", "mox: time constant while it falls, s (TGS2620, GADEN)", 15.71});
-  o.declare({"mox_a", "mox: Rs/R0 = A c^B, A (TGS2620 to ethanol)", 62.32});
-  o.declare({"mox_b", "mox: Rs/R0 = A c^B, B (negative)", -0.7155});
-  o.declare({"mox_air", "mox: Rs/R0 in clean air", 21.0});
-  o.declare({"mox_noise", "mox: relative standard deviation of Rs/R0", 0.01});
-  o.declare({"pid_tau_s", "pid: time constant, s", 0.2});
-  o.declare({"pid_offset", "pid: offset added to readings, ppm", 0.0});
-  o.declare({"pid_noise", "pid: standard deviation of readings, ppm", 0.05});
-  o.declare({"anemometer_noise", "standard deviation of each wind component read, m/s", 0.0});
-  o.declare({"anemometer_threshold", "wind read slower than this reads calm, m/s", 0.0});
-  o.declare({"spawn_clearance", "least distance from a spawn to a wall, m", 0.5});
-  o.declare({"spawn_min_source", "least distance from a spawn to the source, m", 3.0});
+  o.declare({"sensor_rate", "gas readings per second, held between; 0: every step", 0.0},
+            Bounds::at_least(0).at_most(10000));
+  o.declare({"mox_rise_s", "mox: time constant while the gas rises, s (TGS2620, GADEN)", 2.96},
+            Bounds::above(0).at_most(10000));
+  o.declare({"mox_decay_s", "mox: time constant while it falls, s (TGS2620, GADEN)", 15.71},
+            Bounds::above(0).at_most(10000));
+  o.declare({"mox_a", "mox: Rs/R0 = A c^B, A (TGS2620 to ethanol)", 62.32},
+            Bounds::above(0).at_most(1000000));
+  o.declare({"mox_b", "mox: Rs/R0 = A c^B, B (negative)", -0.7155},
+            Bounds::at_least(-100).below(0));
+  o.declare({"mox_air", "mox: Rs/R0 in clean air", 21.0}, Bounds::above(0).at_most(1000000));
+  o.declare({"mox_noise", "mox: relative standard deviation of Rs/R0", 0.01},
+            Bounds::at_least(0).at_most(10));
+  o.declare({"pid_tau_s", "pid: time constant, s", 0.2}, Bounds::at_least(0).at_most(10000));
+  o.declare({"pid_offset", "pid: offset added to readings, ppm", 0.0},
+            Bounds::at_least(-1000000).at_most(1000000));
+  o.declare({"pid_noise", "pid: standard deviation of readings, ppm", 0.05},
+            Bounds::at_least(0).at_most(1000000));
+  o.declare({"anemometer_noise", "standard deviation of each wind component read, m/s", 0.0},
+            Bounds::at_least(0).at_most(100));
+  o.declare({"anemometer_threshold", "wind read slower than this reads calm, m/s", 0.0},
+            Bounds::at_least(0).at_most(100));
+  o.declare({"spawn_clearance", "least distance from a spawn to a wall, m", 0.5},
+            Bounds::at_least(0).at_most(100));
+  o.declare({"spawn_min_source", "least distance from a spawn to the source, m", 3.0},
+            Bounds::at_least(0).at_most(10000));
   o.declare({"never_time",
              "seconds an agent that never reaches the source counts in the mean time to source; "
              "0: the run length (the paper's analysis: 100)",
-             100.0});
+             100.0},
+            Bounds::at_least(0).at_most(1000000));
   o.declare(
-      {"spawn_min_gap", "least distance between two spawns, m (more than --crash-agents)", 0.8});
+      {"spawn_min_gap", "least distance between two spawns, m (more than --crash-agents)", 0.8},
+      Bounds::at_least(0).at_most(100));
   o.declare({"spawns",
              "auto (an imported environment's free points drawn as Swarmulator's in_area start, "
              "else random), random, or env (the environment's fixed spawn_pnts, every repeat)",
              std::string("auto")});
-  o.declare({"step_timeout", "plug-ins: seconds a step may take", 1.0});
-  o.declare({"run_timeout", "plug-ins: seconds a whole run may take", 600.0});
+  o.declare({"step_timeout", "plug-ins: seconds a step may take", 1.0},
+            Bounds::above(0).at_most(3600));
+  o.declare({"run_timeout", "plug-ins: seconds a whole run may take", 600.0},
+            Bounds::above(0).at_most(1000000));
   o.declare({"start_timeout",
-             "plug-ins: seconds to start (exec: and answer the begin message, lib: load)", 20.0});
+             "plug-ins: seconds to start (exec: and answer the begin message, lib: load)", 20.0},
+            Bounds::above(0).at_most(3600));
   o.declare(
       {"plugin_memory",
        "plug-ins (lib: and exec:): memory their processes may allocate (RLIMIT_DATA), MiB; 0: "
        "none",
-       4096.0});
+       4096.0},
+      Bounds::at_least(64).at_most(10000000).or_value(0));
   o.declare({"lib_isolation",
              "process (each lib: plug-in runs in a host process of its own, one per run; it can "
              "return commands, nothing else) or none (loaded into bench: a function call per step, "
              "but it runs unguarded, with no time limits: trusted plug-ins only)",
              std::string("process")});
-  o.declare({"plugin_log_limit",
-             "plug-ins: largest stdout/stderr log a run keeps, MiB (the rest is dropped); 0: none",
-             64.0});
+  o.declare(
+      {"plugin_log_limit",
+       "plug-ins: largest stdout/stderr log a run keeps, MiB (the rest is dropped); 0: none", 64.0},
+      Bounds::at_least(0).at_most(1000000));
 }
 
 void apply_rules(OptionSet& o) {
@@ -172,24 +202,18 @@ SimOptions sim_options(const OptionSet& o) {
   s.anemometer.noise = o.get<double>("anemometer_noise");
   s.anemometer.threshold = o.get<double>("anemometer_threshold");
   validate(s.anemometer);
-  if (s.gas_quantum < 0) throw Error("--gas-quantum must not be negative");
   if (!(s.spawn_min_gap > s.crash_agents))
     throw Error("--spawn-min-gap (" + format_number(s.spawn_min_gap) +
                 " m) must exceed --crash-agents (" + format_number(s.crash_agents) +
                 " m), or agents could start crashed");
-  if (s.agents < 1) throw Error("--agents must be at least 1");
-  if (!(s.dt > 0) || !(s.run_length >= s.dt) || !(s.speed > 0) || !(s.success_radius > 0))
-    throw Error(
-        "--dt, --run-length, --speed and --success-radius must be positive (run length >= dt)");
-  // Ranges beyond which a run is meaningless or would not end (a 1e12 s run, a 1e30 m/s agent).
-  if (s.agents > 100) throw Error("--agents must be at most 100");
-  if (!(s.speed <= 50)) throw Error("--speed must be at most 50 m/s");
-  if (!(s.dt >= 1e-3)) throw Error("--dt must be at least 0.001 s");
-  if (!(s.run_length <= 1e5)) throw Error("--run-length must be at most 100000 s");
-  if (s.laser_range < 0 || !(s.velocity_gain > 0) || s.gas_update < 0 || s.range_noise < 0)
-    throw Error(
-        "--velocity-gain must be positive, --laser-range, --gas-update and --range-noise not "
-        "negative");
+  if (!(s.run_length >= s.dt))
+    throw Error("--run-length " + format_number(s.run_length) + " s is shorter than one --dt " +
+                format_number(s.dt) + " s step");
+  // Steps a run takes, before any: each is a controller call per agent.
+  if (s.run_length / s.dt > 1e7)
+    throw Error("--run-length " + format_number(s.run_length) + " s at --dt " +
+                format_number(s.dt) + " s is " + format_significant(s.run_length / s.dt, 3) +
+                " steps per run; at most 1e7 (a larger --dt or a shorter run)");
   return s;
 }
 
@@ -206,17 +230,9 @@ RunContext run_limits(const OptionSet& o) {
   c.step_timeout = o.get<double>("step_timeout");
   c.run_timeout = o.get<double>("run_timeout");
   c.start_timeout = o.get<double>("start_timeout");
-  if (!(c.step_timeout > 0) || !(c.run_timeout > 0) || !(c.start_timeout > 0))
-    throw Error("--step-timeout, --run-timeout and --start-timeout must be positive");
   c.lib_in_process = one_of(o, "lib_isolation", {"process", "none"}) == "none";
   c.limits.memory_mb = o.get<double>("plugin_memory");
   c.limits.log_mb = o.get<double>("plugin_log_limit");
-  if (!(c.limits.memory_mb == 0 || (c.limits.memory_mb >= 64 && c.limits.memory_mb <= 1e7)))
-    throw Error("--plugin-memory must be 0 (no limit) or 64 .. 10000000 MiB, not " +
-                format_number(c.limits.memory_mb));
-  if (!(c.limits.log_mb >= 0 && c.limits.log_mb <= 1e6))
-    throw Error("--plugin-log-limit must be 0 (no limit) or up to 1000000 MiB, not " +
-                format_number(c.limits.log_mb));
   return c;
 }
 

@@ -19,40 +19,52 @@ namespace {
 void declare(OptionSet& o) {
   o.declare(
       {"dir", "environment folder holding flow_volume.stl", std::string(), true, true, false});
-  o.declare({"seed", "random seed of the boundary choice and inlet speed", 1LL});
+  o.declare({"seed", "random seed of the boundary choice and inlet speed", 1LL}, Bounds::any());
   o.declare(
-      {"candidates", "inlet/outlet candidates: the n largest vertical surfaces by area", 10LL});
+      {"candidates", "inlet/outlet candidates: the n largest vertical surfaces by area", 10LL},
+      Bounds::at_least(2).at_most(1000));
   o.declare({"inlet", "surface to use as inlet (e.g. wall_3); empty = drawn", std::string()});
   o.declare({"outlet", "surface to use as outlet; empty = drawn", std::string()});
   o.declare({"inlet_speed", "inlet speed in m/s, or MIN:MAX drawn per environment",
-             DoubleRange{1.0, 1.0}});
+             DoubleRange{1.0, 1.0}},
+            Bounds::above(0).at_most(100));
   o.declare({"inlet_flow",
              "inlet volumetric flow in m^3/s instead of --inlet-speed (speed = flow / inlet area); "
              "0 = use --inlet-speed",
-             0.0});
+             0.0},
+            Bounds::at_least(0).at_most(10000));
   o.declare({"air_changes",
              "air changes per hour instead of --inlet-speed (flow = ACH x volume / 3600); 0 = use "
              "--inlet-speed",
-             0.0});
+             0.0},
+            Bounds::at_least(0).at_most(1000));
   o.declare({"max_speed_ratio",
              "refuse pairs whose narrowest passage would carry more than this x the inlet speed "
              "(inlet area / passage area); another pair is drawn",
-             5.0});
-  o.declare({"min_opening_width", "inlet/outlet candidates are at least this long in m", 1.0});
+             5.0},
+            Bounds::at_least(1).at_most(1000));
+  o.declare({"min_opening_width", "inlet/outlet candidates are at least this long in m", 1.0},
+            Bounds::at_least(0).at_most(1000));
   o.declare({"boundary_pool",
              "inlet/outlet candidates: all (every vertical surface) or envelope (the building's "
              "outer walls only)",
              std::string("all")});
-  o.declare({"turbulence_intensity", "inlet turbulence intensity I (k = 1.5 (U I)^2)", 0.05});
+  o.declare({"turbulence_intensity", "inlet turbulence intensity I (k = 1.5 (U I)^2)", 0.05},
+            Bounds::above(0).at_most(1));
   o.declare(
-      {"length_scale", "inlet turbulence length scale L in m (epsilon = Cmu^0.75 k^1.5 / L)", 0.1});
-  o.declare({"background_cell", "blockMesh cell size in m", 0.2});
-  o.declare({"surface_level", "snappyHexMesh refinement level at the vertical surfaces", 1LL});
+      {"length_scale", "inlet turbulence length scale L in m (epsilon = Cmu^0.75 k^1.5 / L)", 0.1},
+      Bounds::above(0).at_most(10));
+  o.declare({"background_cell", "blockMesh cell size in m", 0.2},
+            Bounds::at_least(0.02).at_most(2));
+  o.declare({"surface_level", "snappyHexMesh refinement level at the vertical surfaces", 1LL},
+            Bounds::at_least(0).at_most(4));
   o.declare({"floor_level",
              "snappyHexMesh refinement level at the floor and ceiling; -1 = --surface-level "
              "(0 is 35 % cheaper but less steady and less mesh-independent: docs/solve.md)",
-             -1LL});
-  o.declare({"cells_between_levels", "snappyHexMesh nCellsBetweenLevels", 2LL});
+             -1LL},
+            Bounds::at_least(0).at_most(4).or_value(-1));
+  o.declare({"cells_between_levels", "snappyHexMesh nCellsBetweenLevels", 2LL},
+            Bounds::at_least(1).at_most(8));
 }
 
 void resolve(OptionSet& o) {
@@ -67,26 +79,12 @@ void resolve(OptionSet& o) {
       o.source("inlet_speed") != OptionSource::kDefault)
     throw Error("--inlet-speed and --inlet-flow/--air-changes both set the inlet speed; give one");
   if (!(o.get<double>("max_speed_ratio") >= 1)) throw Error("--max-speed-ratio must be at least 1");
-  if (!(o.get<double>("min_opening_width") >= 0))
-    throw Error("--min-opening-width must not be negative");
   const std::string& pool = o.get<std::string>("boundary_pool");
   if (pool != "all" && pool != "envelope")
     throw Error("--boundary-pool must be all or envelope, not '" + pool + "'");
-  if (!(o.get<double>("background_cell") >= 0.02 && o.get<double>("background_cell") <= 2))
-    throw Error("--background-cell must be within 0.02..2 m, not " +
-                format_number(o.get<double>("background_cell")));
-  if (!(o.get<double>("length_scale") > 0 && o.get<double>("length_scale") <= 10))
-    throw Error("--length-scale must be within (0, 10] m (epsilon divides by it), not " +
-                format_number(o.get<double>("length_scale")));
-  if (o.get<long long>("surface_level") < 0 || o.get<long long>("surface_level") > 4) {
-    throw Error("--surface-level must be within 0..4");
-  }
-  if (o.get<long long>("floor_level") < -1 ||
-      o.get<long long>("floor_level") > o.get<long long>("surface_level")) {
+  if (o.get<long long>("floor_level") > o.get<long long>("surface_level")) {
     throw Error("--floor-level must be -1 (as --surface-level) or within 0..--surface-level");
   }
-  if (o.get<long long>("cells_between_levels") < 1 || o.get<long long>("cells_between_levels") > 8)
-    throw Error("--cells-between-levels must be within 1..8");
   if (!o.get<std::string>("inlet").empty() &&
       o.get<std::string>("inlet") == o.get<std::string>("outlet")) {
     throw Error("--inlet and --outlet name the same surface '" + o.get<std::string>("inlet") + "'");

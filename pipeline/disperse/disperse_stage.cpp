@@ -26,24 +26,32 @@ const std::map<std::string, double>& gases() {
 
 void declare(OptionSet& o) {
   o.declare({"dir", "environment folder holding wind.h5", std::string(), true, true, false});
-  o.declare({"seed", "random seed (release, noise, random sources)", 1LL});
-  o.declare({"dt", "time step in seconds (sub-stepped when a move would pass half a cell)", 0.1});
-  o.declare({"sim_time", "simulated seconds", 70.0});
-  o.declare({"save_dt", "seconds between concentration frames (a whole number of steps)", 1.0});
+  o.declare({"seed", "random seed (release, noise, random sources)", 1LL}, Bounds::any());
+  o.declare(
+      {"dt", "time step in seconds (sub-stepped so an advective move stays within one cell)", 0.1},
+      Bounds::above(0).at_most(10));
+  o.declare({"sim_time", "simulated seconds", 70.0}, Bounds::above(0).at_most(100000));
+  o.declare({"save_dt", "seconds between concentration frames (a whole number of steps)", 1.0},
+            Bounds::above(0).at_most(100000));
   o.declare({"filaments_per_s", "release rate; MIN:MAX draws one rate per run (AutoGDM)",
-             DoubleRange{100, 100}});
+             DoubleRange{100, 100}},
+            Bounds::above(0).at_most(100000));
   o.declare({"poisson_release", "random filament count per step (Poisson) instead of a steady rate",
              false});
-  o.declare({"ppm0", "concentration at a new filament's centre, ppm", 100.0});
-  o.declare({"sigma0_cm", "initial filament width in cm", 10.0});
-  o.declare({"gamma_cm2_per_s", "growth of sigma^2 in cm^2 per second", 10.0});
+  o.declare({"ppm0", "concentration at a new filament's centre, ppm", 100.0},
+            Bounds::above(0).at_most(1000000));
+  o.declare({"sigma0_cm", "initial filament width in cm", 10.0}, Bounds::above(0).at_most(1000));
+  o.declare({"gamma_cm2_per_s", "growth of sigma^2 in cm^2 per second", 10.0},
+            Bounds::at_least(0).at_most(10000));
   o.declare({"diffusivity",
              "turbulent diffusivity K in m^2/s: random walk of std sqrt(2 K dt) per axis; "
              "GADEN's noise_std s at its dt d maps to K = (10 s)^2 d / 2 (0.002 for 0.02, 0.1 s)",
-             0.002});
-  o.declare({"cutoff_sigmas", "a filament adds only within this many sigma per axis", 3.0});
-  o.declare({"temperature_k", "air temperature", 298.0});
-  o.declare({"pressure_atm", "air pressure", 1.0});
+             0.002},
+            Bounds::at_least(0).at_most(10));
+  o.declare({"cutoff_sigmas", "a filament adds only within this many sigma per axis", 3.0},
+            Bounds::above(0).at_most(10));
+  o.declare({"temperature_k", "air temperature", 298.0}, Bounds::above(0).at_most(1000));
+  o.declare({"pressure_atm", "air pressure", 1.0}, Bounds::above(0).at_most(100));
   o.declare({"gas",
              "ethanol, methane, acetone, ammonia, hydrogen, carbon_dioxide, propane, nitrogen",
              std::string("ethanol")});
@@ -51,19 +59,23 @@ void declare(OptionSet& o) {
              "vertical drift from the gas's density (off, as the GADEN 2.x runs of AutoGDM)",
              false});
   o.declare(
-      {"buoyancy_time_s", "buoyancy: time over which reduced gravity accelerates a filament", 1.0});
+      {"buoyancy_time_s", "buoyancy: time over which reduced gravity accelerates a filament", 1.0},
+      Bounds::above(0).at_most(10000));
   o.declare(
       {"wind_interpolation", "trilinear, or nearest (GADEN's lookup)", std::string("trilinear")});
   o.declare({"wind_loop", "a time-varying wind loops (else holds its last frame)", true});
   o.declare({"sources",
              "random, random:N, or ;-separated point:x,y,z sphere:x,y,z,r box:x,y,z,sx,sy,sz",
              std::string("random")});
-  o.declare({"source_height", "random sources: height in metres", 0.5});
+  o.declare({"source_height", "random sources: height in metres", 0.5},
+            Bounds::at_least(0).at_most(50));
   o.declare(
-      {"source_clearance", "random sources: least horizontal distance to a wall, metres", 0.3});
+      {"source_clearance", "random sources: least horizontal distance to a wall, metres", 0.3},
+      Bounds::at_least(0).at_most(100));
   o.declare({"threads", "worker threads; 0 = all cores (results are the same for any count)", 0LL,
-             false, false, false});
-  o.declare({"zstd_level", "compression level of gas.h5", 3LL});
+             false, false, false},
+            Bounds::at_least(0).at_most(1024));
+  o.declare({"zstd_level", "compression level of gas.h5", 3LL}, Bounds::at_least(1).at_most(22));
 }
 
 void resolve(OptionSet& o) {
@@ -77,27 +89,17 @@ void resolve(OptionSet& o) {
     throw Error("--wind-interpolation must be trilinear or nearest, not '" + interpolation + "'");
   }
   double dt = o.get<double>("dt"), save = o.get<double>("save_dt"), sim = o.get<double>("sim_time");
-  if (!(dt > 0) || !(save > 0) || !(sim > 0))
-    throw Error("--dt, --save-dt and --sim-time must be positive");
   double ratio = save / dt;
   if (std::abs(ratio - std::round(ratio)) > 1e-6 || ratio < 1) {
     throw Error("--save-dt " + format_number(save) + " s must be a whole number of --dt " +
                 format_number(dt) + " s");
   }
-  if (o.get<DoubleRange>("filaments_per_s").min <= 0)
-    throw Error("--filaments-per-s must be positive");
   // Filaments are held in memory (about 40 bytes each) and rendered every frame.
   double most = o.get<DoubleRange>("filaments_per_s").max;
-  if (!(most <= 1e5))
-    throw Error("--filaments-per-s must be at most 100000 (GADEN's scenarios use 10-1000), not " +
-                format_number(most));
   if (!(most * sim <= 5e7))
     throw Error("--filaments-per-s " + format_number(most) + " for --sim-time " +
                 format_number(sim) + " s would release " + format_significant(most * sim, 3) +
                 " filaments; at most 5e7 fit a run");
-  if (o.get<double>("sigma0_cm") <= 0) throw Error("--sigma0-cm must be positive");
-  if (o.get<double>("gamma_cm2_per_s") < 0) throw Error("--gamma-cm2-per-s cannot be negative");
-  if (o.get<double>("ppm0") <= 0) throw Error("--ppm0 must be positive");
 }
 
 // The wind grid must be the environment's grid when env.json describes one.
@@ -175,7 +177,7 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
     log.info("dt " + format_number(p.dt_s) + " s moves up to " +
              format_significant(max_speed * p.dt_s, 3) + " m at the largest wind speed " +
              format_significant(max_speed, 3) + " m/s: each step is split into " +
-             std::to_string(engine.substeps()) + " substeps so no move passes half a cell");
+             std::to_string(engine.substeps()) + " substeps so no advective move passes one cell");
   }
 
   FieldMetadata meta = wind.meta();

@@ -74,7 +74,8 @@ class FilamentEngine {
   const std::vector<Filament>& filaments() const { return filaments_; }
   double moles_per_filament() const { return moles_per_filament_; }
   double sigma_m(const Filament& f) const;
-  // Sets how many substeps a step takes so no move exceeds half a cell at this wind speed.
+  // Sets how many substeps a step takes so no advective move exceeds one cell at this wind
+  // speed (the move itself then checks every cell boundary it crosses, corners included).
   void plan_substeps(double max_wind_speed);
 
  private:

@@ -1,5 +1,6 @@
 #include "envgen_stage.hpp"
 
+#include <cmath>
 #include <map>
 
 #include "autogdm/formats/atomic_file.hpp"
@@ -52,41 +53,59 @@ const std::map<std::string, Preset>& presets() {
 void declare(OptionSet& o) {
   o.declare({"out", "environment folder to write (created if missing)", std::string(), false, true,
              false});
-  o.declare({"seed", "random seed; the same seed and options give byte-identical files", 1LL});
+  o.declare({"seed", "random seed; the same seed and options give byte-identical files", 1LL},
+            Bounds::any());
   o.declare({"preset", "classic, cluttered or office", std::string("classic")});
-  o.declare({"size", "floor size in metres, WxH", Size2{10, 10}});
-  o.declare({"cell", "cell size in metres (1 px of occupancy.png)", 0.1});
-  o.declare({"height", "room height in metres (extrusion)", 2.0});
-  o.declare({"rooms", "number of rooms, N or MIN:MAX (preset default)", IntRange{1, 5}});
-  o.declare({"min_room", "smallest room side in metres", 2.0});
-  o.declare({"door_width", "door width range in metres (>= 0.8)", DoubleRange{0.8, 1.2}});
+  o.declare({"size", "floor size in metres, WxH", Size2{10, 10}}, Bounds::above(0).at_most(1000));
+  o.declare({"cell", "cell size in metres (1 px of occupancy.png)", 0.1},
+            Bounds::above(0).at_most(2));
+  o.declare({"height", "room height in metres (extrusion)", 2.0}, Bounds::above(0).at_most(50));
+  o.declare({"rooms", "number of rooms, N or MIN:MAX (preset default)", IntRange{1, 5}},
+            Bounds::at_least(1).at_most(100));
+  o.declare({"min_room", "smallest room side in metres", 2.0}, Bounds::above(0).at_most(1000));
+  o.declare({"door_width", "door width range in metres (>= 0.8)", DoubleRange{0.8, 1.2}},
+            Bounds::at_least(0.8).at_most(100));
   o.declare({"wall_fraction",
              "share of each partition wall that stands: 1 = whole walls with a door; below 1 a "
              "spur from one end, the rest open (AutoGDM's look)",
-             DoubleRange{1, 1}});
+             DoubleRange{1, 1}},
+            Bounds::above(0).at_most(1));
   o.declare(
-      {"corridor_width", "office corridor width range in metres (>= 0.8)", DoubleRange{1.2, 1.8}});
-  o.declare({"wall_thickness", "wall thickness in metres (a whole number of cells, >= 1)", 0.1});
+      {"corridor_width", "office corridor width range in metres (>= 0.8)", DoubleRange{1.2, 1.8}},
+      Bounds::at_least(0.8).at_most(100));
+  o.declare({"wall_thickness", "wall thickness in metres (a whole number of cells, >= 1)", 0.1},
+            Bounds::above(0).at_most(2));
   o.declare(
-      {"extra_connections", "extra doors between rooms beyond a spanning tree", IntRange{0, 2}});
-  o.declare({"boxes", "number of free-standing boxes", IntRange{0, 2}});
-  o.declare({"box_size", "box side range in metres", DoubleRange{0.4, 1.0}});
-  o.declare({"short_walls", "number of free-standing short walls", IntRange{0, 2}});
-  o.declare({"short_wall_length", "short wall length range in metres", DoubleRange{1.0, 2.0}});
-  o.declare({"min_gap", "least free space around an obstacle in metres (>= 0.8)", 0.8});
-  o.declare({"min_free_fraction", "least fraction of the floor the flow region must cover", 0.4});
-  o.declare({"max_attempts", "generator attempts before giving up", 50LL});
+      {"extra_connections", "extra doors between rooms beyond a spanning tree", IntRange{0, 2}},
+      Bounds::at_least(0).at_most(100));
+  o.declare({"boxes", "number of free-standing boxes", IntRange{0, 2}},
+            Bounds::at_least(0).at_most(1000));
+  o.declare({"box_size", "box side range in metres", DoubleRange{0.4, 1.0}},
+            Bounds::above(0).at_most(100));
+  o.declare({"short_walls", "number of free-standing short walls", IntRange{0, 2}},
+            Bounds::at_least(0).at_most(1000));
+  o.declare({"short_wall_length", "short wall length range in metres", DoubleRange{1.0, 2.0}},
+            Bounds::above(0).at_most(1000));
+  o.declare({"min_gap", "least free space around an obstacle in metres (>= 0.8)", 0.8},
+            Bounds::at_least(0.8).at_most(10));
+  o.declare({"min_free_fraction", "least fraction of the floor the flow region must cover", 0.4},
+            Bounds::at_least(0).at_most(1));
+  o.declare({"max_attempts", "generator attempts before giving up", 50LL},
+            Bounds::at_least(1).at_most(100000));
   o.declare(
       {"image", "import this floor plan (PNG, JPEG, PGM) instead of generating", std::string()});
-  o.declare({"threshold", "image: gray level 0-255 between solid and free; -1 = Otsu", -1LL});
+  o.declare({"threshold", "image: gray level 0-255 between solid and free; -1 = Otsu", -1LL},
+            Bounds::at_least(0).at_most(255).or_value(-1));
   o.declare({"invert", "image: dark pixels are free (the same as --floor dark)", false});
   o.declare({"floor",
              "image: light (free is lighter), dark, or auto (the majority inside the border is "
              "the floor)",
              std::string("auto")});
-  o.declare({"scale", "image: metres per pixel; 0 = one pixel per cell", 0.0});
+  o.declare({"scale", "image: metres per pixel; 0 = one pixel per cell", 0.0},
+            Bounds::at_least(0).at_most(100));
   o.declare(
-      {"speck_area", "image: free or solid islands smaller than this (m^2) are removed", 0.05});
+      {"speck_area", "image: free or solid islands smaller than this (m^2) are removed", 0.05},
+      Bounds::at_least(0).at_most(10000));
 }
 
 void resolve(OptionSet& o) {
@@ -96,15 +115,19 @@ void resolve(OptionSet& o) {
     throw Error("--preset '" + preset + "' is unknown; choose classic, cluttered or office");
   }
   for (const auto& [name, value] : it->second.defaults) o.set_preset_default(name, value);
+  // The raster's size before any work (each later stage holds grids of it in memory).
+  const Size2& size = o.get<Size2>("size");
+  double cells =
+      std::ceil(size.x / o.get<double>("cell")) * std::ceil(size.y / o.get<double>("cell"));
+  if (o.get<std::string>("image").empty() && cells > 1e8) {
+    throw Error("--size " + option_to_text(size) + " at --cell " +
+                format_number(o.get<double>("cell")) + " m is " + format_significant(cells, 3) +
+                " cells; at most 1e8 fit (a larger --cell, or a smaller floor)");
+  }
   if (!o.get<std::string>("image").empty()) {
     o.set("image", fs::absolute(o.get<std::string>("image")).lexically_normal().string(),
           o.source("image"));
   }
-  double fraction = o.get<double>("min_free_fraction");
-  if (fraction < 0 || fraction > 1) throw Error("--min-free-fraction must be within 0..1");
-  if (o.get<double>("height") <= 0) throw Error("--height must be positive");
-  if (o.get<long long>("max_attempts") < 1) throw Error("--max-attempts must be at least 1");
-  if (o.get<double>("cell") <= 0) throw Error("--cell must be positive");
 }
 
 LayoutParams layout_params(const OptionSet& o) {
@@ -117,8 +140,6 @@ LayoutParams layout_params(const OptionSet& o) {
   p.min_room = o.get<double>("min_room");
   p.door_width = o.get<DoubleRange>("door_width");
   p.wall_fraction = o.get<DoubleRange>("wall_fraction");
-  if (!(p.wall_fraction.min > 0) || p.wall_fraction.max > 1)
-    throw Error("--wall-fraction must lie in (0, 1]");
   p.corridor_width = o.get<DoubleRange>("corridor_width");
   p.extra_connections = o.get<IntRange>("extra_connections");
   p.boxes = o.get<IntRange>("boxes");

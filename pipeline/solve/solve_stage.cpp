@@ -68,36 +68,46 @@ namespace {
 
 void declare(OptionSet& o) {
   o.declare({"dir", "environment folder holding case/", std::string(), true, true, false});
-  o.declare({"np",
-             "processes (decomposePar + mpirun -np N + reconstructPar when > 1); 0 = one per core",
-             0LL});
+  o.declare(
+      {"np", "processes (decomposePar + mpirun -np N + reconstructPar when > 1); 0 = one per core",
+       0LL},
+      Bounds::at_least(0).at_most(1024));
   o.declare({"solver", "simpleFoam (steady, default) or pimpleFoam (time-resolved)",
              std::string("simpleFoam")});
-  o.declare({"iterations", "simpleFoam: most iterations (then recorded capped)", 1000LL});
-  o.declare({"check_every", "simpleFoam: iterations between convergence checks (U written)", 25LL});
+  o.declare({"iterations", "simpleFoam: most iterations (then recorded capped)", 1000LL},
+            Bounds::at_least(1).at_most(1000000));
+  o.declare({"check_every", "simpleFoam: iterations between convergence checks (U written)", 25LL},
+            Bounds::at_least(1).at_most(100000));
   o.declare(
-      {"field_window", "simpleFoam: the field change is measured over this many iterations", 50LL});
+      {"field_window", "simpleFoam: the field change is measured over this many iterations", 50LL},
+      Bounds::at_least(1).at_most(100000));
   o.declare({"field_tolerance",
              "simpleFoam: converged when the exported wind is within this relative RMS change of "
              "every field of the last --field-window iterations and the gated residuals (p, Ux, "
              "Uy, k, epsilon) are below --residual",
-             0.005});
+             0.005},
+            Bounds::above(0).below(1));
   o.declare(
       {"unsteady_after",
        "simpleFoam: from this iteration on, a field change that stops shrinking (above 0.85 x "
        "its value --field-window iterations before, two checks in a row) marks the flow "
        "unsteady",
-       100LL});
+       100LL},
+      Bounds::at_least(0).at_most(1000000));
   o.declare({"unsteady",
              "simpleFoam, unsteady flow: average (the mean field over "
              "--average-iterations) or stop (keep the last field)",
              std::string("average")});
-  o.declare({"average_iterations", "simpleFoam: iterations averaged for an unsteady flow", 100LL});
+  o.declare({"average_iterations", "simpleFoam: iterations averaged for an unsteady flow", 100LL},
+            Bounds::at_least(1).at_most(1000000));
   o.declare({"initial_field", "simpleFoam: uniform (the case's 0/) or potential (potentialFoam)",
              std::string("uniform")});
-  o.declare({"relax_u", "simpleFoam (SIMPLEC): under-relaxation of U", 0.9});
-  o.declare({"relax_turbulence", "simpleFoam (SIMPLEC): under-relaxation of k and epsilon", 0.7});
-  o.declare({"p_rel_tol", "relative tolerance of the GAMG pressure solve per iteration", 0.2});
+  o.declare({"relax_u", "simpleFoam (SIMPLEC): under-relaxation of U", 0.9},
+            Bounds::above(0).at_most(1));
+  o.declare({"relax_turbulence", "simpleFoam (SIMPLEC): under-relaxation of k and epsilon", 0.7},
+            Bounds::above(0).at_most(1));
+  o.declare({"p_rel_tol", "relative tolerance of the GAMG pressure solve per iteration", 0.2},
+            Bounds::at_least(0).below(1));
   o.declare({"convection",
              "momentum convection scheme: upwind (first order; converges in these room flows) or "
              "linearUpwind (second order; often stalls above 1e-3 at the default mesh)",
@@ -105,20 +115,27 @@ void declare(OptionSet& o) {
   o.declare({"residual",
              "simpleFoam: gate for the initial residuals of p, Ux, Uy, k and epsilon (Uz is "
              "reported, not a gate); case/ as written by the case stage stops on all of them",
-             1e-3});
-  o.declare({"end_time", "pimpleFoam: simulated seconds", 10.0});
-  o.declare({"wind_dt", "pimpleFoam: seconds between exported wind frames", 1.0});
-  o.declare({"delta_t", "pimpleFoam: first time step in seconds", 0.01});
-  o.declare({"max_courant", "pimpleFoam: largest Courant number of the adjustable time step", 5.0});
+             1e-3},
+            Bounds::above(0).below(1));
+  o.declare({"end_time", "pimpleFoam: simulated seconds", 10.0}, Bounds::above(0).at_most(100000));
+  o.declare({"wind_dt", "pimpleFoam: seconds between exported wind frames", 1.0},
+            Bounds::above(0).at_most(100000));
+  o.declare({"delta_t", "pimpleFoam: first time step in seconds", 0.01},
+            Bounds::above(0).at_most(100));
+  o.declare({"max_courant", "pimpleFoam: largest Courant number of the adjustable time step", 5.0},
+            Bounds::above(0).at_most(100));
   o.declare({"adjust_time_step", "pimpleFoam: adjust the time step to max_courant", true});
-  o.declare({"step_budget_s", "wall-time limit of each OpenFOAM step; the step is killed past it",
-             600.0});
-  o.declare({"attempts", "boundary pairs to try when the solve diverges", 3LL});
+  o.declare(
+      {"step_budget_s", "wall-time limit of each OpenFOAM step; the step is killed past it", 600.0},
+      Bounds::above(0).at_most(1000000));
+  o.declare({"attempts", "boundary pairs to try when the solve diverges", 3LL},
+            Bounds::at_least(1).at_most(100));
   o.declare({"export_only", "only export an existing, finished case (see --case)", false});
   o.declare({"case",
              "with --export-only: the OpenFOAM case folder (default DIR/cfd, else DIR/case)",
              std::string(), false, false, false});
-  o.declare({"cell", "export grid cell in m; 0 = the environment's cell", 0.0});
+  o.declare({"cell", "export grid cell in m; 0 = the environment's cell", 0.0},
+            Bounds::at_least(0).at_most(2));
 }
 
 void resolve(OptionSet& o) {
@@ -126,7 +143,6 @@ void resolve(OptionSet& o) {
   if (solver != "simpleFoam" && solver != "pimpleFoam") {
     throw Error("--solver must be simpleFoam or pimpleFoam, not '" + solver + "'");
   }
-  if (o.get<long long>("np") < 0) throw Error("--np must be 0 (one per core) or more");
   const std::string& unsteady = o.get<std::string>("unsteady");
   if (unsteady != "average" && unsteady != "stop")
     throw Error("--unsteady must be average or stop, not '" + unsteady + "'");
@@ -134,27 +150,14 @@ void resolve(OptionSet& o) {
   if (init != "uniform" && init != "potential")
     throw Error("--initial-field must be uniform or potential, not '" + init + "'");
   long long every = o.get<long long>("check_every"), window = o.get<long long>("field_window");
-  if (every < 1) throw Error("--check-every must be at least 1");
   if (window < every || window % every != 0)
     throw Error("--field-window must be a multiple of --check-every");
-  if (o.get<long long>("iterations") < 1) throw Error("--iterations must be at least 1");
-  if (!(o.get<double>("field_tolerance") > 0)) throw Error("--field-tolerance must be positive");
-  if (!(o.get<double>("residual") > 0)) throw Error("--residual must be positive");
   if (o.get<long long>("average_iterations") < every)
     throw Error("--average-iterations must be at least --check-every");
-  for (const auto& [name, flag] : {std::pair<const char*, const char*>{"relax_u", "--relax-u"},
-                                   {"relax_turbulence", "--relax-turbulence"}}) {
-    double v = o.get<double>(name);
-    if (!(v > 0 && v <= 1)) throw Error(std::string(flag) + " must be within (0, 1]");
-  }
-  double tol = o.get<double>("p_rel_tol");
-  if (!(tol >= 0 && tol < 1)) throw Error("--p-rel-tol must be within [0, 1)");
   const std::string& convection = o.get<std::string>("convection");
   if (convection != "upwind" && convection != "linearUpwind") {
     throw Error("--convection must be upwind or linearUpwind, not '" + convection + "'");
   }
-  if (o.get<long long>("attempts") < 1) throw Error("--attempts must be at least 1");
-  if (o.get<double>("step_budget_s") <= 0) throw Error("--step-budget-s must be positive");
 }
 
 const std::map<std::string, std::string>& foam_env() {

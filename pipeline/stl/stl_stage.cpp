@@ -46,8 +46,10 @@ namespace {
 void declare(OptionSet& o) {
   o.declare({"dir", "environment folder holding occupancy.png", std::string(), true, true, false});
   o.declare({"binary", "write binary STL through assimp (loses the solid names)", false});
-  o.declare({"cell", "cell size in metres; 0 = from env.json", 0.0});
-  o.declare({"height", "extrusion height in metres; 0 = from env.json", 0.0});
+  o.declare({"cell", "cell size in metres; 0 = from env.json", 0.0},
+            Bounds::at_least(0).at_most(2));
+  o.declare({"height", "extrusion height in metres; 0 = from env.json", 0.0},
+            Bounds::at_least(0).at_most(50));
 }
 
 void resolve(OptionSet& o) {

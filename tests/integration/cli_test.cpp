@@ -70,10 +70,11 @@ TEST(Cli, BadInputsFailWithAMessageAndWriteNothing) {
                 "all_black.png: the image has no free pixels"},
            Case{"--rooms 60", "do not fit"},
            Case{"--door-width 2.5", "does not fit in the wall of a room"},
-           Case{"--door-width 0.5", "narrower than the minimum passage"},
+           Case{"--door-width 0.5", "--door-width 0.5 is out of range: allowed is 0.8 to 100"},
            Case{"--romos 3", "--romos"},
            Case{"--cell 0,1", "'0,1' is not a number"},
-           Case{"--min-gap 1e9", "--min-gap must be at most 10 m"},
+           Case{"--size 1000x1000 --cell 0.05", "is 4e+08 cells; at most 1e8 fit"},
+           Case{"--min-gap 1e9", "--min-gap 1e+09 is out of range: allowed is 0.8 to 10"},
            Case{"--config " + (dir / "typo.yaml").string(),
                 "typo.yaml:2: 'sead' is not an option of stage envgen (did you mean 'seed'?)"},
        }) {

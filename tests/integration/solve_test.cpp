@@ -129,7 +129,7 @@ TEST(BoundarySelection, PlausibleVentilation) {
   EXPECT_TRUE(has(error_of([&] {
                     run(case_stage(), dir.path(), {{"max_speed_ratio", "0.5"}});
                   }),
-                  "--max-speed-ratio must be at least 1"));
+                  "--max-speed-ratio 0.5 is out of range: allowed is 1 to 1000"));
   EXPECT_TRUE(has(error_of([&] {
                     run(case_stage(), dir.path(), {{"floor_level", "3"}});
                   }),
@@ -137,15 +137,15 @@ TEST(BoundarySelection, PlausibleVentilation) {
   EXPECT_TRUE(has(error_of([&] {
                     run(case_stage(), dir.path(), {{"cells_between_levels", "0"}});
                   }),
-                  "--cells-between-levels must be within 1..8"));
+                  "--cells-between-levels 0 is out of range: allowed is 1 to 8"));
   EXPECT_TRUE(has(error_of([&] {
                     run(case_stage(), dir.path(), {{"length_scale", "0"}});
                   }),
-                  "--length-scale must be within (0, 10] m"));
+                  "--length-scale 0 is out of range: allowed is > 0 and <= 10"));
   EXPECT_TRUE(has(error_of([&] {
                     run(case_stage(), dir.path(), {{"background_cell", "1e-4"}});
                   }),
-                  "--background-cell must be within 0.02..2 m, not 1e-04"));
+                  "--background-cell 1e-04 is out of range: allowed is 0.02 to 2"));
   // A fine background cell on a large floor: refused from the estimate, before blockMesh.
   test::TempDir large;
   run(envgen_stage(), large.path(), {{"size", "40x40"}, {"rooms", "1"}, {"seed", "3"}});
@@ -307,15 +307,15 @@ TEST(Solve, AFieldThatKeepsChangingIsNeverCalledConverged) {
   EXPECT_TRUE(has(error_of([&] {
                     run(solve_stage(), dir.path(), {{"relax_u", "1.5"}});
                   }),
-                  "--relax-u must be within (0, 1]"));
+                  "--relax-u 1.5 is out of range: allowed is > 0 and <= 1"));
   EXPECT_TRUE(has(error_of([&] {
                     run(solve_stage(), dir.path(), {{"p_rel_tol", "-1"}});
                   }),
-                  "--p-rel-tol must be within [0, 1)"));
+                  "--p-rel-tol -1 is out of range: allowed is >= 0 and < 1"));
   EXPECT_TRUE(has(error_of([&] {
                     run(solve_stage(), dir.path(), {{"np", "-2"}});
                   }),
-                  "--np must be 0 (one per core) or more"));
+                  "--np -2 is out of range: allowed is 0 to 1024"));
 }
 
 TEST(Solve, DivergenceAndTimeoutsEndAsFailuresKeepingThePreviousFlow) {

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 
 #include "autogdm/formats/error.hpp"
@@ -15,10 +16,11 @@ using test::has;
 OptionSet sample() {
   OptionSet o("envgen");
   o.declare({"out", "folder", std::string(), false, true, false});
-  o.declare({"seed", "seed", 1LL});
-  o.declare({"cell", "cell", 0.1});
-  o.declare({"rooms", "rooms", IntRange{1, 5}});
-  o.declare({"size", "size", Size2{10, 10}});
+  o.declare({"seed", "seed", 1LL}, Bounds::any());
+  o.declare({"cell", "cell", 0.1}, Bounds::above(0).at_most(2));
+  o.declare({"rooms", "rooms", IntRange{1, 5}}, Bounds::at_least(1).at_most(100));
+  o.declare({"size", "size", Size2{10, 10}}, Bounds::above(0).at_most(1000));
+  o.declare({"threshold", "gray level", -1LL}, Bounds::at_least(0).at_most(255).or_value(-1));
   o.declare({"binary", "flag", false});
   return o;
 }
@@ -42,6 +44,86 @@ TEST(OptionValues, ParseEachType) {
   EXPECT_THROW(parse_option_text("maybe", false, "b"), Error);
   EXPECT_EQ(option_to_text(IntRange{1, 5}), "1:5");
   EXPECT_EQ(option_to_text(Size2{10, 10}), "10x10");
+}
+
+TEST(OptionBounds, TextAndMembership) {
+  EXPECT_EQ(Bounds::above(0).at_most(60).text(), "> 0 and <= 60");
+  EXPECT_EQ(Bounds::at_least(1).at_most(64).text(), "1 to 64");
+  EXPECT_EQ(Bounds::at_least(0).at_most(255).or_value(-1).text(), "-1, or 0 to 255");
+  EXPECT_EQ(Bounds::at_least(-100).below(0).text(), ">= -100 and < 0");
+  EXPECT_EQ(Bounds::any().text(), "any finite number");
+  EXPECT_TRUE(Bounds::above(0).contains(1e-9));
+  EXPECT_FALSE(Bounds::above(0).contains(0));
+  EXPECT_FALSE(Bounds::at_least(0).below(1).contains(1));
+  EXPECT_TRUE(Bounds::at_least(0).or_value(-1).contains(-1));
+  EXPECT_FALSE(Bounds::at_least(0).or_value(-1).contains(-2));
+  EXPECT_FALSE(Bounds::any().contains(std::nan("")));
+}
+
+TEST(OptionBounds, EveryNumericOptionMustDeclareThem) {
+  OptionSet o("envgen");
+  EXPECT_TRUE(has(error_of([&] { o.declare({"cell", "cell", 0.1}); }), "declares no bounds"));
+  EXPECT_TRUE(has(error_of([&] { o.declare({"n", "n", IntRange{1, 2}}); }), "declares no bounds"));
+  EXPECT_TRUE(has(error_of([&] {
+                    o.declare({"x", "x", 5.0}, Bounds::at_least(0).at_most(1));
+                  }),
+                  "default of option x of envgen is outside its bounds 0 to 1"));
+  o.declare({"name", "text needs none", std::string("a")});
+  o.declare({"flag", "nor does a flag", false});
+}
+
+TEST(OptionBounds, OutOfRangeValuesAreRefusedFromEverySource) {
+  // Command line, each end of a range, each side of a size, NaN and infinity.
+  for (const std::vector<std::string>& args :
+       std::vector<std::vector<std::string>>{{"--cell", "0"},
+                                             {"--cell", "3"},
+                                             {"--rooms", "0:3"},
+                                             {"--rooms", "2:101"},
+                                             {"--size", "10x0"},
+                                             {"--size", "2000x10"},
+                                             {"--threshold", "-2"},
+                                             {"--threshold", "256"}}) {
+    OptionSet o = sample();
+    std::vector<std::string> full = {"--out", "x"};
+    full.insert(full.end(), args.begin(), args.end());
+    std::string message = error_of([&] { parse(o, full); });
+    EXPECT_TRUE(has(message, args[0] + " ")) << message;
+    EXPECT_TRUE(has(message, "is out of range: allowed is")) << message;
+  }
+  for (const char* text : {"nan", "inf", "-inf"}) {
+    OptionSet o = sample();
+    EXPECT_TRUE(has(error_of([&] { parse(o, {"--out", "x", "--cell", text}); }), "not a number"));
+  }
+  {
+    OptionSet o = sample();
+    std::string message = error_of([&] { parse(o, {"--out", "x", "--cell", "0"}); });
+    EXPECT_TRUE(has(message, "--cell 0 is out of range: allowed is > 0 and <= 2 (cell)"))
+        << message;
+    OptionSet ok = sample();
+    EXPECT_TRUE(parse(ok, {"--out", "x", "--threshold", "-1", "--cell", "2", "--rooms", "1:100"}));
+  }
+  // A config file names its line.
+  test::TempDir dir;
+  std::ofstream(dir / "c.yaml") << "seed: 2\nenvgen:\n  cell: -0.1\n";
+  OptionSet from_config = sample();
+  std::string message = error_of([&] {
+    parse(from_config, {"--out", "x", "--config", (dir / "c.yaml").string()});
+  });
+  EXPECT_TRUE(has(message, "c.yaml:3: option 'cell' -0.1 is out of range")) << message;
+  // A record in env.json names itself.
+  OptionSet from_record = sample();
+  Json record = {{"options", {{"cell", -1.0}}}, {"explicit", {"cell"}}};
+  message = error_of([&] { from_record.apply_record(record); });
+  EXPECT_TRUE(has(message, "option cell recorded in env.json -1 is out of range")) << message;
+}
+
+TEST(OptionBounds, HelpShowsThem) {
+  OptionSet o = sample();
+  testing::internal::CaptureStdout();
+  EXPECT_FALSE(parse(o, {"--help"}));
+  std::string help = testing::internal::GetCapturedStdout();
+  EXPECT_TRUE(has(help, "[> 0 and <= 2]")) << help;
+  EXPECT_TRUE(has(help, "[-1, or 0 to 255]")) << help;
 }
 
 TEST(OptionSet, CommandLineOverridesConfigOverridesDefault) {

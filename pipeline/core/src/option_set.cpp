@@ -4,6 +4,8 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <iostream>
 
 #include "autogdm/formats/error.hpp"
@@ -38,7 +40,88 @@ size_t edit_distance(const std::string& a, const std::string& b) {
   return row[b.size()];
 }
 
+std::string bound_number(double v) {
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  char text[32];
+  if (v == std::floor(v) && std::fabs(v) < 1e15) {
+    std::snprintf(text, sizeof text, "%.0f", v);
+  } else {
+    std::snprintf(text, sizeof text, "%.6g", v);
+  }
+  return text;
+}
+
+// The numbers a value holds (none for strings and flags).
+std::vector<double> numbers_of(const OptionValue& value) {
+  if (const auto* v = std::get_if<long long>(&value)) return {double(*v)};
+  if (const auto* v = std::get_if<double>(&value)) return {*v};
+  if (const auto* v = std::get_if<IntRange>(&value)) return {double(v->min), double(v->max)};
+  if (const auto* v = std::get_if<DoubleRange>(&value)) return {v->min, v->max};
+  if (const auto* v = std::get_if<Size2>(&value)) return {v->x, v->y};
+  return {};
+}
+
+bool is_numeric(const OptionValue& value) {
+  return !std::holds_alternative<bool>(value) && !std::holds_alternative<std::string>(value) &&
+         !std::holds_alternative<StringList>(value);
+}
+
 }  // namespace
+
+Bounds Bounds::any() {
+  Bounds b;
+  b.declared = true;
+  return b;
+}
+Bounds Bounds::at_least(double v) {
+  Bounds b = any();
+  b.min = v;
+  return b;
+}
+Bounds Bounds::above(double v) {
+  Bounds b = at_least(v);
+  b.min_open = true;
+  return b;
+}
+Bounds Bounds::at_most(double v) const {
+  Bounds b = *this;
+  b.declared = true;
+  b.max = v;
+  b.max_open = false;
+  return b;
+}
+Bounds Bounds::below(double v) const {
+  Bounds b = at_most(v);
+  b.max_open = true;
+  return b;
+}
+Bounds Bounds::or_value(double v) const {
+  Bounds b = *this;
+  b.special = v;
+  return b;
+}
+
+bool Bounds::contains(double v) const {
+  if (special && v == *special) return true;
+  bool low = min_open ? v > min : v >= min;
+  bool high = max_open ? v < max : v <= max;
+  return low && high;  // false for NaN
+}
+
+std::string Bounds::text() const {
+  std::string out;
+  bool has_min = !std::isinf(min), has_max = !std::isinf(max);
+  if (has_min && has_max && !min_open && !max_open) {
+    out = bound_number(min) + " to " + bound_number(max);
+  } else {
+    if (has_min) out = (min_open ? "> " : ">= ") + bound_number(min);
+    if (has_max)
+      out += (has_min ? " and " : "") + std::string(max_open ? "< " : "<= ") + bound_number(max);
+    if (out.empty()) out = "any finite number";
+  }
+  if (special) out = bound_number(*special) + ", or " + out;
+  return out;
+}
 
 const std::vector<std::string>& pipeline_stage_names() {
   static const std::vector<std::string> names = {"envgen",   "stl",   "case",   "solve",
@@ -46,11 +129,23 @@ const std::vector<std::string>& pipeline_stage_names() {
   return names;
 }
 
-void OptionSet::declare(OptionSpec spec) {
+void OptionSet::declare(OptionSpec spec, Bounds bounds) {
   std::string name = spec.name;
   OptionValue value = spec.default_value;
+  if (is_numeric(value)) {
+    if (!bounds.declared) {
+      throw Error("internal: numeric option " + name + " of " + stage_ +
+                  " declares no bounds (Bounds::any() if every finite value is valid)");
+    }
+    for (double v : numbers_of(value)) {
+      if (!bounds.contains(v)) {
+        throw Error("internal: the default of option " + name + " of " + stage_ +
+                    " is outside its bounds " + bounds.text());
+      }
+    }
+  }
   order_.push_back(name);
-  entries_[name] = Entry{std::move(spec), std::move(value), OptionSource::kDefault};
+  entries_[name] = Entry{std::move(spec), bounds, std::move(value), OptionSource::kDefault};
 }
 
 const OptionSet::Entry& OptionSet::entry(const std::string& name) const {
@@ -59,12 +154,22 @@ const OptionSet::Entry& OptionSet::entry(const std::string& name) const {
   return it->second;
 }
 
-void OptionSet::set(const std::string& name, OptionValue value, OptionSource source) {
+void OptionSet::set(const std::string& name, OptionValue value, OptionSource source,
+                    const std::string& what) {
   auto it = entries_.find(name);
   if (it == entries_.end()) throw Error("internal: stage " + stage_ + " has no option " + name);
   if (value.index() != it->second.value.index()) {
     throw Error("option " + name + " of " + stage_ + " must be a " +
                 option_type_name(it->second.value));
+  }
+  const Bounds& bounds = it->second.bounds;
+  for (double v : numbers_of(value)) {
+    if (std::isfinite(v) && (!bounds.declared || bounds.contains(v))) continue;
+    std::string shown = option_to_text(value);
+    throw Error((what.empty() ? "--" + dashed(name) : what) + " " +
+                (shown.empty() ? bound_number(v) : shown) + " is out of range: allowed is " +
+                (bounds.declared ? bounds.text() : std::string("a finite number")) + " (" +
+                it->second.spec.help + ")");
   }
   it->second.value = std::move(value);
   it->second.source = source;
@@ -109,6 +214,10 @@ bool OptionSet::parse_command_line(int argc, const char* const* argv,
   for (const std::string& name : order_) {
     Entry& e = entries_[name];
     std::string help = e.spec.help;
+    if (e.bounds.declared && is_numeric(e.value) &&
+        (!std::isinf(e.bounds.min) || !std::isinf(e.bounds.max))) {
+      help += " [" + e.bounds.text() + "]";
+    }
     if (std::holds_alternative<bool>(e.value)) {
       flags[name] = std::get<bool>(e.value);
       std::string flag_names = "--" + dashed(name) + ",!--no-" + dashed(name);
@@ -199,11 +308,17 @@ void OptionSet::apply_config_file(const fs::path& path) {
       if (it->second.source == OptionSource::kCommandLine) continue;
       OptionValue value = parse_option_text(item.second.Scalar(), it->second.value,
                                             where + ": option '" + key + "'");
-      set(key, std::move(value), OptionSource::kConfig);
+      set(key, std::move(value), OptionSource::kConfig, where + ": option '" + key + "'");
     }
   };
-  apply_map(root, "");
-  if (root[stage_] && root[stage_].IsMap()) apply_map(root[stage_], stage_);
+  try {
+    apply_map(root, "");
+    if (root[stage_] && root[stage_].IsMap()) apply_map(root[stage_], stage_);
+  } catch (const YAML::Exception& e) {
+    // e.g. a key that is itself a map or a list ("? a: 1"): yaml-cpp cannot make it a string
+    throw Error(path.string() + ":" + std::to_string(e.mark.line + 1) +
+                ": not a config entry (keys are option names, values single values): " + e.msg);
+  }
 }
 
 void OptionSet::apply_record(const Json& record) {
@@ -214,7 +329,7 @@ void OptionSet::apply_record(const Json& record) {
     if (it == entries_.end() || !record.at("options").contains(name)) continue;
     if (it->second.source >= OptionSource::kRecorded) continue;
     set(name, option_from_json(record.at("options").at(name), it->second.value, name),
-        OptionSource::kRecorded);
+        OptionSource::kRecorded, "option " + name + " recorded in env.json");
   }
 }
 

@@ -1,7 +1,9 @@
 #pragma once
 
 #include <filesystem>
+#include <limits>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -11,6 +13,27 @@ namespace autogdm {
 
 // Where an option's value came from; later sources win.
 enum class OptionSource { kDefault, kPreset, kRecorded, kConfig, kCommandLine };
+
+// The valid values of a numeric option: both ends of a MIN:MAX range and both sides of a size
+// must lie within them. `special` is one value outside them that still means something ("0 =
+// from env.json", "-1 = Otsu"). Every numeric option declares its bounds (Bounds::any() says so
+// on purpose); a value outside them is an error naming the option and where it came from.
+struct Bounds {
+  double min = -std::numeric_limits<double>::infinity();
+  double max = std::numeric_limits<double>::infinity();
+  bool min_open = false, max_open = false;
+  std::optional<double> special;
+  bool declared = false;
+
+  static Bounds any();
+  static Bounds at_least(double v);  // [v, inf)
+  static Bounds above(double v);     // (v, inf)
+  Bounds at_most(double v) const;    // ... , v]
+  Bounds below(double v) const;      // ... , v)
+  Bounds or_value(double v) const;   // and v itself
+  bool contains(double v) const;
+  std::string text() const;  // "> 0 and <= 60", "1 to 64", "0, or 0.01 to 10"
+};
 
 struct OptionSpec {
   std::string
@@ -28,7 +51,8 @@ class OptionSet {
  public:
   explicit OptionSet(std::string stage) : stage_(std::move(stage)) {}
 
-  void declare(OptionSpec spec);
+  // Numeric options (integers, numbers, ranges, sizes) need bounds; see Bounds.
+  void declare(OptionSpec spec, Bounds bounds = {});
 
   template <class T>
   const T& get(const std::string& name) const {
@@ -38,7 +62,9 @@ class OptionSet {
   bool has(const std::string& name) const { return entries_.count(name) > 0; }
   const std::string& stage() const { return stage_; }
 
-  void set(const std::string& name, OptionValue value, OptionSource source);
+  // Checks the value's type and bounds; errors name the option as `what` (default "--name").
+  void set(const std::string& name, OptionValue value, OptionSource source,
+           const std::string& what = {});
   // Parses `text` as the option's type, as the command line does.
   void set_text(const std::string& name, const std::string& text, OptionSource source);
   // Sets only if the value is still the declared default: for preset-dependent defaults.
@@ -56,10 +82,12 @@ class OptionSet {
   Json to_json() const;         // provenance options, every one resolved
   Json explicit_names() const;  // those not left at their default
   std::vector<const OptionSpec*> specs() const;
+  const Bounds& bounds(const std::string& name) const { return entry(name).bounds; }
 
  private:
   struct Entry {
     OptionSpec spec;
+    Bounds bounds;
     OptionValue value;
     OptionSource source = OptionSource::kDefault;
   };
