@@ -12,7 +12,7 @@ add_library(autogdm_formats
   src/zstd_filter.cpp)
 target_include_directories(autogdm_formats PUBLIC include)
 target_link_libraries(autogdm_formats PUBLIC nlohmann_json::nlohmann_json autogdm_opencv
-                      PRIVATE assimp::assimp autogdm_hdf5 autogdm_zstd)
+                      PRIVATE assimp::assimp autogdm_hdf5 autogdm_zstd ZLIB::ZLIB)
 
 # The same filter as an HDF5 plugin for other programs (h5py, h5dump, ParaView).
 add_library(h5zstd MODULE src/h5zstd_plugin.cpp src/zstd_filter.cpp)

@@ -106,3 +106,11 @@ if(TARGET autogdm_python_core)
   set_tests_properties(Cli.DiskFullDuringDisperseFailsCleanly PROPERTIES TIMEOUT 120
                        SKIP_RETURN_CODE 77)
 endif()
+# Seeded mutation fuzzing of the readers of user input (floor plans, YAML, field files), bounded
+# in time: each mutant must be read or refused with autogdm::Error, never crash (tests/fuzz).
+add_executable(fuzz-inputs fuzz/fuzz_inputs.cpp)
+target_link_libraries(fuzz-inputs PRIVATE autogdm_stages autogdm_bench autogdm_opencv autogdm_hdf5
+                      ZLIB::ZLIB)
+add_test(NAME Fuzz.ReadersReadOrRefuseMutatedInputsWithoutCrashing
+         COMMAND fuzz-inputs --seconds 8 --seed 1)
+set_tests_properties(Fuzz.ReadersReadOrRefuseMutatedInputsWithoutCrashing PROPERTIES TIMEOUT 200)

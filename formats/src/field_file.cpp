@@ -1,10 +1,12 @@
 #include "autogdm/formats/field_file.hpp"
 
+#include <fcntl.h>
 #include <hdf5.h>
 #include <malloc.h>
 #include <sys/resource.h>
 #include <sys/syscall.h>
 #include <unistd.h>
+#include <zlib.h>
 
 #include <atomic>
 #include <cmath>
@@ -220,6 +222,97 @@ struct FieldWriter::Handles {
   int level = 3;
 };
 
+namespace {
+// The check header in the file's HDF5 user block (the first kCheckHeaderBytes, which HDF5 leaves
+// to the application): the file's length and the CRC-32 of everything after the header. HDF5
+// itself checks only some of its metadata, and damaged metadata can make it loop forever (the
+// fuzzer found a flipped byte in a string attribute's global heap that did), so a reader checks
+// the whole file before HDF5 parses any of it. Files of earlier versions start with the HDF5
+// signature instead and are read unchecked.
+constexpr size_t kCheckHeaderBytes = 512;
+constexpr char kCheckMagic[] = "autogdm-field-check 1\n";
+constexpr unsigned char kHdf5Signature[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
+
+// CRC-32 of the file from `offset` to its end, and the file's length.
+std::pair<uint32_t, uint64_t> file_crc(int fd, uint64_t offset, const std::string& where) {
+  std::vector<unsigned char> buffer(1 << 20);
+  uLong crc = crc32(0, nullptr, 0);
+  uint64_t at = offset;
+  for (;;) {
+    ssize_t n = pread(fd, buffer.data(), buffer.size(), off_t(at));
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) throw Error(where + ": cannot read: " + std::strerror(errno));
+    if (n == 0) break;
+    crc = crc32(crc, buffer.data(), uInt(n));
+    at += uint64_t(n);
+  }
+  return {uint32_t(crc), at};
+}
+
+void write_check_header(const fs::path& path, const std::string& where) {
+  int fd = open(path.c_str(), O_RDWR | O_CLOEXEC);
+  if (fd < 0)
+    throw Error(where + ": cannot reopen to write its check header: " + std::strerror(errno));
+  auto [crc, length] = file_crc(fd, kCheckHeaderBytes, where);
+  char header[kCheckHeaderBytes] = {};
+  std::snprintf(header, sizeof header, "%scrc32 %08x\nbytes %llu\n", kCheckMagic, crc,
+                (unsigned long long)length);
+  ssize_t n = pwrite(fd, header, sizeof header, 0);
+  int saved = errno;
+  if (close(fd) != 0 && n == ssize_t(sizeof header)) n = -1, saved = errno;
+  if (n != ssize_t(sizeof header))
+    throw Error(where + ": cannot write its check header: " + std::strerror(saved));
+}
+
+// Throws naming the file unless it is whole: its check header matches its length and CRC-32 (or
+// it is an earlier version's file, which has none).
+void verify_check_header(const fs::path& path, const std::string& where) {
+  int fd = open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw Error(where + ": cannot open: " + std::strerror(errno));
+  struct Closer {
+    int fd;
+    ~Closer() { close(fd); }
+  } closer{fd};
+  char header[kCheckHeaderBytes + 1] = {};
+  ssize_t n = pread(fd, header, kCheckHeaderBytes, 0);
+  if (n >= 8 && std::memcmp(header, kHdf5Signature, 8) == 0) return;  // an earlier version's file
+  const char* accept = std::getenv("AUTOGDM_ACCEPT_CHANGED_INPUTS");
+  bool unchecked = accept && std::string(accept) == "1";
+  if (n < ssize_t(kCheckHeaderBytes) ||
+      std::memcmp(header, kCheckMagic, sizeof kCheckMagic - 1) != 0) {
+    throw Error(where + ": not an HDF5 file, nor an autogdm field file with a check header " +
+                "(damaged, or another kind of file)");
+  }
+  if (unchecked) return;  // edited on purpose: read as it is
+  unsigned crc = 0;
+  unsigned long long length = 0;
+  if (std::sscanf(header + sizeof kCheckMagic - 1, "crc32 %8x\nbytes %llu\n", &crc, &length) != 2)
+    throw Error(where + ": its check header is damaged");
+  auto [actual_crc, actual_length] = file_crc(fd, kCheckHeaderBytes, where);
+  if (actual_length != length) {
+    throw Error(where + ": the file is " + std::to_string(actual_length) +
+                " bytes, its header says " + std::to_string(length) +
+                (actual_length < length ? " (truncated)" : " (damaged)"));
+  }
+  if (actual_crc != crc)
+    throw Error(where + ": checksum error: the file is damaged or was changed after autogdm " +
+                "wrote it (its CRC-32 does not match its check header; a file edited on purpose " +
+                "reads with AUTOGDM_ACCEPT_CHANGED_INPUTS=1)");
+}
+}  // namespace
+
+void restamp_field_check(const fs::path& path) {
+  const std::string where = path.string();
+  char first[8] = {};
+  int fd = open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw Error(where + ": cannot open: " + std::strerror(errno));
+  ssize_t n = pread(fd, first, sizeof first, 0);
+  close(fd);
+  if (n == 8 && std::memcmp(first, kHdf5Signature, 8) == 0)
+    throw Error(where + ": has no check header to rewrite (an earlier version's file)");
+  write_check_header(path, where);
+}
+
 FieldWriter::FieldWriter(fs::path path, FieldMetadata metadata, int zstd_level)
     : path_(std::move(path)), meta_(std::move(metadata)), h_(std::make_unique<Handles>()) {
   register_zstd_filter();
@@ -229,7 +322,9 @@ FieldWriter::FieldWriter(fs::path path, FieldMetadata metadata, int zstd_level)
   temp_ += ".tmp-" + std::to_string(::getpid());
   const Grid3& g = meta_.grid;
   const std::string where = path_.string();
-  h_->file = check(H5Fcreate(temp_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose,
+  Hid fcpl = check(H5Pcreate(H5P_FILE_CREATE), H5Pclose, "file creation properties");
+  check_status(H5Pset_userblock(fcpl.get(), kCheckHeaderBytes), "user block");
+  h_->file = check(H5Fcreate(temp_.c_str(), H5F_ACC_TRUNC, fcpl.get(), H5P_DEFAULT), H5Fclose,
                    temp_.string() + ": cannot create HDF5 file");
   hid_t root = h_->file.get();
   write_string_attr(root, "format", field_format_name(meta_.kind));
@@ -322,6 +417,7 @@ FieldWriter::FieldWriter(fs::path path, FieldMetadata metadata, int zstd_level)
 
 namespace {
 std::atomic<bool> writer_left_open{false};
+
 }  // namespace
 
 bool hdf5_writer_left_open() {
@@ -417,6 +513,7 @@ void FieldWriter::finish() {
   h_->field.reset();
   check_status(H5Fflush(h_->file.get(), H5F_SCOPE_GLOBAL), path_.string() + ": flush");
   h_->file.reset();
+  write_check_header(temp_, path_.string());
   std::error_code ec;
   fs::rename(temp_, path_, ec);
   if (ec)
@@ -434,6 +531,7 @@ FieldFile::FieldFile(const fs::path& path) : path_(path), h_(std::make_unique<Ha
   register_zstd_filter();
   const std::string where = path.string();
   if (!fs::exists(path)) throw Error(where + ": file does not exist");
+  verify_check_header(path, where);
   htri_t is_hdf5 = H5Fis_hdf5(path.c_str());
   if (is_hdf5 <= 0) {
     H5Eclear2(H5E_DEFAULT);

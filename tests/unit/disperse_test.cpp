@@ -442,7 +442,7 @@ TEST(Dispersion, BadInputsAreRefused) {
   EXPECT_TRUE(has(error_of([&] {
                     disperse(dir.path(), {{"filaments_per_s", "1e12"}});
                   }),
-                  "--filaments-per-s must be at most 100000"));
+                  "--filaments-per-s 1e+12 is out of range: allowed is > 0 and <= 100000"));
   EXPECT_TRUE(has(error_of([&] {
                     disperse(dir.path(), {{"filaments_per_s", "50000"}, {"sim_time", "5000"}});
                   }),
@@ -475,6 +475,7 @@ TEST(Dispersion, BadInputsAreRefused) {
   H5Sclose(space);
   H5Dclose(data);
   H5Fclose(file);
+  restamp_field_check(dir / "wind.h5");  // as another writer would have left it: whole, with NaN
   std::string message = error_of([&] { disperse(dir.path(), {}); });
   EXPECT_TRUE(has(message, "non-finite velocity at cell (x 5, y 4, z 3)")) << message;
   EXPECT_FALSE(std::filesystem::exists(dir / "gas.h5"));

@@ -63,6 +63,7 @@ void edit(const std::filesystem::path& path, const std::function<void(hid_t)>& c
   ASSERT_GE(file, 0);
   change(file);
   H5Fclose(file);
+  restamp_field_check(path);  // edited on purpose: the deeper checks below are what is tested
 }
 
 void set_int_attr(hid_t object, const char* name, std::vector<int32_t> values) {
@@ -248,6 +249,12 @@ TEST(FieldFile, FlippedByteInAChunkIsAChecksumErrorNamingTheFrame) {
     hsize_t chunk_offset[4];
     ASSERT_GE(H5Dget_chunk_info(data, space, 3, chunk_offset, &mask, &offset, &size), 0);
     EXPECT_EQ(chunk_offset[0], 3u);
+    hid_t fcpl = H5Fget_create_plist(file);
+    hsize_t user_block = 0;
+    H5Pget_userblock(fcpl, &user_block);  // HDF5's addresses start after it
+    EXPECT_EQ(user_block, 512u);
+    offset += user_block;
+    H5Pclose(fcpl);
     H5Sclose(space);
     H5Dclose(data);
     H5Fclose(file);
@@ -260,6 +267,12 @@ TEST(FieldFile, FlippedByteInAChunkIsAChecksumErrorNamingTheFrame) {
   f.seekp(std::streamoff(offset + size / 2));
   f.write(&c, 1);
   f.close();
+  // The check header catches it before HDF5 reads anything...
+  std::string whole = error_of([&] { FieldFile damaged(dir / "gas.h5"); });
+  EXPECT_TRUE(has(whole, "gas.h5: checksum error: the file is damaged or was changed")) << whole;
+  // ...and with the header rewritten (or AUTOGDM_ACCEPT_CHANGED_INPUTS=1), the frame's own
+  // checksum still names the frame.
+  restamp_field_check(dir / "gas.h5");
   FieldFile file(dir / "gas.h5");
   EXPECT_EQ(file.read_frame(2), pattern_frame(2));  // other frames are still fine
   std::string message = error_of([&] { file.read_frame(3); });

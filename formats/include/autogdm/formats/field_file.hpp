@@ -164,6 +164,11 @@ class FieldFile {
   std::unique_ptr<Handles> h_;
 };
 
+// Field files start with a check header (in HDF5's user block): their length and a CRC-32 of the
+// rest, verified before HDF5 reads anything. After editing a file in place on purpose (h5py,
+// h5repack -u), this rewrites the header to match; the reader then accepts it again.
+void restamp_field_check(const std::filesystem::path& path);
+
 // Writes `path` with .xdmf: a temporal collection ParaView opens as a time series.
 void write_xdmf_sidecar(const std::filesystem::path& h5_path, const FieldMetadata& meta,
                         const std::vector<double>& times);
