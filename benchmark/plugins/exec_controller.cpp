@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "autogdm/formats/number_format.hpp"
+#include "lib_controller.hpp"
 
 extern char** environ;
 
@@ -55,17 +56,11 @@ ExecController::~ExecController() {
 
 std::string ExecController::exit_description() {
   if (pid_ <= 0) return "it is not running";
-  int status = 0;
-  pid_t done = 0;
   // It closed its stdout; give it a moment to finish dying.
-  for (int i = 0; i < 50 && (done = waitpid(pid_, &status, WNOHANG)) == 0; ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  if (done != pid_) return "it closed its output";
-  pid_ = -1;
-  if (WIFSIGNALED(status))
-    return "it was killed by signal " + std::to_string(WTERMSIG(status)) + " (" +
-           strsignal(WTERMSIG(status)) + ")";
-  return "it exited with status " + std::to_string(WEXITSTATUS(status));
+  ProcessEnd end = wait_for_end(pid_, 0.5);
+  if (!end.ended) return "it closed its output";
+  if (end.signaled) return "it was killed by signal " + signal_text(end.code);
+  return "it exited with status " + std::to_string(end.code);
 }
 
 void ExecController::fail(const std::string& why) {
@@ -81,13 +76,8 @@ void ExecController::stop() {
   if (to_child_ >= 0) close(to_child_);
   if (from_child_ >= 0) close(from_child_);
   to_child_ = from_child_ = -1;
-  if (pid_ > 0) {
-    kill(-pid_, SIGKILL);
-    int status;
-    while (waitpid(pid_, &status, 0) < 0 && errno == EINTR) {
-    }
-    pid_ = -1;
-  }
+  end_plugin_process(pid_);
+  pid_ = -1;
 }
 
 void ExecController::begin(const RunInfo& info) {
@@ -114,18 +104,14 @@ void ExecController::begin(const RunInfo& info) {
   posix_spawnattr_setpgroup(&attr, 0);
   posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP | POSIX_SPAWN_SETSIGDEF);
   ignore_plugin_signals();
-  std::string sh = "/bin/sh", dash_c = "-c";
-  // The limits through the shell's ulimit (posix_spawn cannot set them): -d KiB, -f 512-byte
-  // blocks; -d is RLIMIT_DATA in KiB. SIGXFSZ is ignored in bench and so in the child: a log at its
-  // limit stops growing.
-  std::string limited;
-  if (limits_.process.memory_mb > 0)
-    limited += "ulimit -d " + std::to_string((long long)(limits_.process.memory_mb * 1024)) + "; ";
-  if (limits_.process.log_mb > 0)
-    limited += "ulimit -f " + std::to_string((long long)(limits_.process.log_mb * 2048)) + "; ";
-  limited += command_;
-  char* argv[] = {sh.data(), dash_c.data(), limited.data(), nullptr};
-  int rc = posix_spawn(&pid_, "/bin/sh", &actions, &attr, argv, environ);
+  // Through autogdm-plugin-host --exec: it sets the limits (-d as RLIMIT_DATA, the log as
+  // RLIMIT_FSIZE; SIGXFSZ is ignored in bench and so in the child: a log at its limit stops
+  // growing), runs /bin/sh -c COMMAND and, as a reaper, ends every process the command leaves.
+  std::string host = plugin_host_path().string(), mode = "--exec",
+              memory = std::to_string((long long)limits_.process.memory_mb),
+              log_mb = std::to_string((long long)limits_.process.log_mb);
+  char* argv[] = {host.data(), mode.data(), memory.data(), log_mb.data(), command_.data(), nullptr};
+  int rc = posix_spawn(&pid_, host.c_str(), &actions, &attr, argv, environ);
   posix_spawn_file_actions_destroy(&actions);
   posix_spawnattr_destroy(&attr);
   close(in_pipe[0]);
@@ -135,7 +121,7 @@ void ExecController::begin(const RunInfo& info) {
   from_child_ = out_pipe[0];
   if (rc != 0) {
     pid_ = -1;
-    fail(std::string("cannot start /bin/sh: ") + std::strerror(rc));
+    fail("cannot start " + host + ": " + std::strerror(rc));
   }
   run_deadline_ = std::chrono::steady_clock::now() +
                   std::chrono::duration_cast<std::chrono::steady_clock::duration>(
@@ -297,14 +283,7 @@ void ExecController::end() {
     to_child_ = -1;
   }
   // A well-behaved controller exits on end of input; give it a moment, then stop it.
-  for (int i = 0; i < 100 && pid_ > 0; ++i) {
-    int status;
-    if (waitpid(pid_, &status, WNOHANG) == pid_) {
-      pid_ = -1;
-      break;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
+  if (pid_ > 0) wait_for_end(pid_, 1.0);
   stop();
 }
 

@@ -94,7 +94,6 @@ PluginHost::PluginHost(const fs::path& library, const fs::path& log, const Proce
   close(log_fd);
   to_host_ = requests[1];
   from_host_ = answers[0];
-  group_ = rc == 0 ? pid_ : -1;
   if (rc != 0) {
     pid_ = -1;
     stop();
@@ -121,32 +120,16 @@ void PluginHost::stop() {
   if (to_host_ >= 0) close(to_host_);
   if (from_host_ >= 0) close(from_host_);
   to_host_ = from_host_ = -1;
-  // The host's process group: the host and anything it forked, even once the host itself has
-  // exited (a group id is not reused while the group has members).
-  if (group_ > 0) kill(-group_, SIGKILL);
-  group_ = -1;
-  if (pid_ > 0) {
-    int status;
-    while (waitpid(pid_, &status, 0) < 0 && errno == EINTR) {
-    }
-    pid_ = -1;
-  }
+  end_plugin_process(pid_);
+  pid_ = -1;
 }
 
 std::string PluginHost::exit_description() {
   if (pid_ <= 0) return "it is not running";
-  int status = 0;
-  pid_t done = 0;
-  for (int i = 0; i < 100 && (done = waitpid(pid_, &status, WNOHANG)) == 0; ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  if (done != pid_) return "it closed its answer pipe";
-  pid_ = -1;
-  if (WIFSIGNALED(status)) {
-    int sig = WTERMSIG(status);
-    return "the plug-in crashed: killed by signal " + std::to_string(sig) + " (" + strsignal(sig) +
-           ")";
-  }
-  return "the plug-in's process exited with status " + std::to_string(WEXITSTATUS(status));
+  ProcessEnd end = wait_for_end(pid_, 1.0);
+  if (!end.ended) return "it closed its answer pipe";
+  if (end.signaled) return "the plug-in crashed: killed by signal " + signal_text(end.code);
+  return "the plug-in's process exited with status " + std::to_string(end.code);
 }
 
 void PluginHost::fail(const std::string& why) {
@@ -220,14 +203,7 @@ void PluginHost::end() {
   close(to_host_);
   to_host_ = -1;
   // A moment to destroy its state and exit on its own; then stop() kills what is left.
-  for (int i = 0; i < 20 && pid_ > 0; ++i) {
-    int status;
-    if (waitpid(pid_, &status, WNOHANG) == pid_) {
-      pid_ = -1;
-      break;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
+  if (pid_ > 0) wait_for_end(pid_, 0.1);
   stop();
 }
 

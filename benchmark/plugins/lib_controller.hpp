@@ -41,7 +41,7 @@ class PluginHost {
   std::string exit_description();
   void stop();
   std::filesystem::path library_, log_;
-  pid_t pid_ = -1, group_ = -1;
+  pid_t pid_ = -1;  // the host (a reaper leading its own process group)
   int to_host_ = -1, from_host_ = -1;
   std::string name_, parameters_json_;
   bool has_parameters_ = false;

@@ -4,10 +4,23 @@
 // forks) can touch bench or the scores: bench simulates, this process only turns observations into
 // commands (host_protocol.hpp). fd 3 carries requests, fd 4 answers; stdout and stderr go to the
 // run's log.
+//
+// autogdm-plugin-host --exec MEMORY_MB LOG_MB COMMAND: runs an exec: controller's command
+// (/bin/sh -c COMMAND) with the same limits, its stdin, stdout and stderr those of this process.
+//
+// Either way the process first becomes a reaper: it forks the worker (the library's host, or the
+// shell) and runs no plug-in code itself. As a child subreaper (PR_SET_CHILD_SUBREAPER) it
+// inherits every descendant whose parent dies, so processes that leave the process group or the
+// session (setsid, double forks) are still found; when the worker ends, or bench sends SIGTERM,
+// or bench dies, it kills every descendant level by level, then exits as the worker did (the same
+// status or signal), so bench reads the worker's fate from it.
+#include <dirent.h>
 #include <dlfcn.h>
+#include <fcntl.h>
 #include <signal.h>
 #include <sys/prctl.h>
 #include <sys/resource.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -61,27 +74,153 @@ void limit(int resource, unsigned long long bytes) {
   setrlimit(resource, &r);
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  if (argc != 4) {
-    const char usage[] =
-        "usage: autogdm-plugin-host LIB.so MEMORY_MB LOG_MB (run by autogdm bench)\n";
-    ssize_t ignored = write(2, usage, sizeof usage - 1);
-    (void)ignored;
-    return 2;
+// The pids of this process's children, from /proc (every process's stat names its parent).
+std::vector<pid_t> children() {
+  std::vector<pid_t> out;
+  DIR* proc = opendir("/proc");
+  if (!proc) return out;
+  const pid_t self = getpid();
+  while (dirent* entry = readdir(proc)) {
+    if (entry->d_name[0] < '1' || entry->d_name[0] > '9') continue;
+    char path[300], text[512];
+    snprintf(path, sizeof path, "/proc/%s/stat", entry->d_name);
+    int fd = open(path, O_RDONLY | O_CLOEXEC);
+    if (fd < 0) continue;
+    ssize_t n = read(fd, text, sizeof text - 1);
+    close(fd);
+    if (n <= 0) continue;
+    text[n] = '\0';
+    // "pid (comm) state ppid ...": comm may hold spaces and parentheses; the last ')' ends it.
+    const char* close_paren = strrchr(text, ')');
+    if (!close_paren) continue;
+    char state = 0;
+    int parent = 0;
+    if (sscanf(close_paren + 1, " %c %d", &state, &parent) == 2 && parent == self)
+      out.push_back(pid_t(atoi(entry->d_name)));
   }
-  prctl(PR_SET_PDEATHSIG, SIGKILL);  // never outlive bench
-  if (getppid() == 1) return 1;
-  signal(SIGPIPE, SIG_IGN);
-  signal(SIGXFSZ, SIG_IGN);  // a log at its size limit stops growing; the run goes on
-  unsigned long long memory_mb = std::strtoull(argv[2], nullptr, 10);
-  unsigned long long log_mb = std::strtoull(argv[3], nullptr, 10);
+  closedir(proc);
+  return out;
+}
+
+// Kills every descendant: the children, then the orphans they leave (which become ours), until
+// none is left. Reaps them all; returns the worker's wait status if it was among them.
+void kill_descendants(pid_t worker, int* worker_status, bool* worker_done) {
+  for (int round = 0; round < 10000; ++round) {
+    std::vector<pid_t> found = children();
+    if (found.empty()) return;
+    for (pid_t pid : found) kill(pid, SIGKILL);
+    for (pid_t pid : found) {
+      int status = 0;
+      while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+      }
+      if (pid == worker && !*worker_done) {
+        *worker_status = status;
+        *worker_done = true;
+      }
+    }
+  }
+}
+
+// Runs `work` in a child and reaps, as described at the top. Never returns.
+template <class Work>
+[[noreturn]] void reap(Work work) {
+  prctl(PR_SET_CHILD_SUBREAPER, 1);
+  signal(SIGCHLD, SIG_DFL);  // (an ignored SIGCHLD, if inherited, would reap behind our back)
+  prctl(PR_SET_PDEATHSIG, SIGTERM);  // bench died: clean up all the same
+  if (getppid() == 1) _exit(1);
+  sigset_t handled, previous;
+  sigemptyset(&handled);
+  for (int sig : {SIGCHLD, SIGTERM, SIGINT, SIGHUP}) sigaddset(&handled, sig);
+  sigprocmask(SIG_BLOCK, &handled, &previous);
+  pid_t worker = fork();
+  if (worker < 0) _exit(1);
+  if (worker == 0) {
+    sigprocmask(SIG_SETMASK, &previous, nullptr);
+    prctl(PR_SET_PDEATHSIG, SIGKILL);  // the reaper gone (killed by bench): go too
+    if (getppid() == 1) _exit(1);
+    work();
+    _exit(1);
+  }
+  // The reaper keeps no end of the worker's pipes: the worker's exit closes them.
+  int null_fd = open("/dev/null", O_RDWR | O_CLOEXEC);
+  for (int fd = 0; fd < 3; ++fd) dup2(null_fd, fd);
+  for (int fd = 3; fd < 1024; ++fd) close(fd);
+  int status = 0;
+  bool done = false;
+  for (;;) {
+    siginfo_t info;
+    int sig = sigwaitinfo(&handled, &info);
+    if (sig < 0) continue;
+    if (sig == SIGCHLD) {
+      // Reap what ended (the worker, or orphans that finished on their own).
+      for (;;) {
+        int s = 0;
+        pid_t pid = waitpid(-1, &s, WNOHANG);
+        if (pid <= 0) break;
+        if (pid == worker) {
+          status = s;
+          done = true;
+        }
+      }
+      if (!done) continue;
+    }
+    break;  // the worker ended, or bench asked us to stop
+  }
+  kill_descendants(worker, &status, &done);
+  if (done && WIFSIGNALED(status)) {
+    signal(WTERMSIG(status), SIG_DFL);
+    sigset_t all;
+    sigfillset(&all);
+    sigprocmask(SIG_UNBLOCK, &all, nullptr);
+    prctl(PR_SET_PDEATHSIG, 0);
+    raise(WTERMSIG(status));
+  }
+  _exit(done && WIFEXITED(status) ? WEXITSTATUS(status) : 1);
+}
+
+void apply_limits(const char* memory_text, const char* log_text) {
+  unsigned long long memory_mb = std::strtoull(memory_text, nullptr, 10);
+  unsigned long long log_mb = std::strtoull(log_text, nullptr, 10);
   // Allocated memory, not address space: runtimes that reserve large ranges they never touch
   // (JVMs, V8) still start.
   if (memory_mb > 0) limit(RLIMIT_DATA, memory_mb << 20);
   if (log_mb > 0) limit(RLIMIT_FSIZE, log_mb << 20);
+}
 
+int host_library(char** argv);
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  bool exec_mode = argc == 5 && std::strcmp(argv[1], "--exec") == 0;
+  if (argc != 4 && !exec_mode) {
+    const char usage[] =
+        "usage: autogdm-plugin-host LIB.so MEMORY_MB LOG_MB, or autogdm-plugin-host --exec "
+        "MEMORY_MB LOG_MB COMMAND (run by autogdm bench)\n";
+    ssize_t ignored = write(2, usage, sizeof usage - 1);
+    (void)ignored;
+    return 2;
+  }
+  signal(SIGPIPE, SIG_IGN);
+  signal(SIGXFSZ, SIG_IGN);  // a log at its size limit stops growing; the run goes on
+  if (exec_mode) {
+    reap([&] {
+      apply_limits(argv[2], argv[3]);
+      signal(SIGPIPE, SIG_DFL);  // a shell pipeline behaves as it would anywhere
+      execl("/bin/sh", "sh", "-c", argv[4], static_cast<char*>(nullptr));
+      dprintf(2, "autogdm-plugin-host: cannot run /bin/sh: %s\n", strerror(errno));
+      _exit(127);
+    });
+  }
+  reap([&] {
+    apply_limits(argv[2], argv[3]);
+    _exit(host_library(argv));
+  });
+}
+
+namespace {
+
+int host_library(char** argv) {
   void* handle = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
   if (!handle) fail(std::string("cannot load the plug-in: ") + dlerror());
   using Entry = const autogdm_controller_api* (*)();
@@ -195,3 +334,5 @@ int main(int argc, char** argv) {
   if (state) api->destroy(state);
   return 0;
 }
+
+}  // namespace

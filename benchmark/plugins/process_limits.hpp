@@ -1,7 +1,15 @@
 #pragma once
 
+#include <sys/types.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
 #include <csignal>
 #include <mutex>
+#include <string>
+#include <thread>
 
 namespace autogdm {
 
@@ -21,6 +29,51 @@ inline void ignore_plugin_signals() {
     std::signal(SIGPIPE, SIG_IGN);
     std::signal(SIGXFSZ, SIG_IGN);
   });
+}
+
+// How a plug-in's process ended, read without reaping it: until it is reaped its pid stays taken,
+// so its process group id cannot be reused by another process and the group can still be killed.
+struct ProcessEnd {
+  bool ended = false;
+  bool signaled = false;
+  int code = 0;  // exit status, or the signal
+};
+
+inline ProcessEnd process_end(pid_t pid) {
+  siginfo_t info{};
+  if (waitid(P_PID, id_t(pid), &info, WEXITED | WNOHANG | WNOWAIT) != 0) return {true, false, 0};
+  if (info.si_pid != pid) return {};
+  bool signaled = info.si_code == CLD_KILLED || info.si_code == CLD_DUMPED;
+  return {true, signaled, info.si_status};
+}
+
+// Waits up to `seconds` for the process to end (not reaping it).
+inline ProcessEnd wait_for_end(pid_t pid, double seconds) {
+  auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  for (;;) {
+    ProcessEnd end = process_end(pid);
+    if (end.ended || std::chrono::steady_clock::now() >= until) return end;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+}
+
+// Ends a plug-in's process started as autogdm-plugin-host (a reaper leading its own process
+// group): SIGTERM makes the reaper kill every descendant, those that left the group or the session
+// included; if it has not ended within two seconds the group is killed. Then reaps it.
+inline void end_plugin_process(pid_t pid) {
+  if (pid <= 0) return;
+  if (!process_end(pid).ended) {
+    kill(pid, SIGTERM);
+    wait_for_end(pid, 2.0);
+  }
+  kill(-pid, SIGKILL);  // before reaping: the group id is still the reaper's
+  int status;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+}
+
+inline std::string signal_text(int sig) {
+  return std::to_string(sig) + " (" + strsignal(sig) + ")";
 }
 
 }  // namespace autogdm

@@ -132,6 +132,8 @@ TEST_F(BenchDataset, HostilePluginsCannotForgeScoresOrTakeBenchDown) {
   args += " --controller greedy=lib:" + plugin("misbehaving_controller_9");
   args += " --controller no-nul=lib:" + plugin("misbehaving_controller_10");
   args += " --controller twice=lib:" + plugin("misbehaving_controller_11");
+  args += " --controller 'exec-escape=exec:python3 " +
+          source_path("tests/plugins/misbehaving_controller.py") + " escape'";
   auto started = std::chrono::steady_clock::now();
   auto r = run_command(bench(args));
   double seconds =
@@ -164,8 +166,14 @@ TEST_F(BenchDataset, HostilePluginsCannotForgeScoresOrTakeBenchDown) {
   const Json* forks = controller(summary, "forks");
   ASSERT_NE(forks, nullptr);
   EXPECT_EQ((*forks)["completed"], 4) << forks->dump();
-  // Its children went with their host's process group.
+  // Its children went with their host, the one that left the process group and the session
+  // (setsid) too; so did the exec: controller's that did the same.
   auto left = run_command("pgrep -f 'misbehaving_controlle[r]_8' || true");
+  EXPECT_EQ(left.output.find_first_of("0123456789"), std::string::npos) << left.output;
+  const Json* escape = controller(summary, "exec-escape");
+  ASSERT_NE(escape, nullptr);
+  EXPECT_EQ((*escape)["completed"], 4) << escape->dump();
+  left = run_command("pgrep -f 'escaped-sleepe[r]' || true");
   EXPECT_EQ(left.output.find_first_of("0123456789"), std::string::npos) << left.output;
 
   // Code that runs when the library is loaded runs in a host, not in bench: refused by name.
@@ -261,11 +269,16 @@ TEST_F(BenchDataset, BadInputStopsWithAClearMessageAndNoReport) {
   fails("--dataset " + data() + " --controller pso", "--out is required");
   // Values that would make a run meaningless or endless are refused before any run.
   fails("--dataset " + data() + " --out " + report + " --controller pso --bootstrap -5",
-        "--bootstrap must be within 10..10000000 resamples, not -5");
+        "--bootstrap -5 is out of range: allowed is 10 to 10000000");
   fails("--dataset " + data() + " --out " + report + " --controller pso --speed 1e30",
-        "--speed must be at most 50 m/s");
+        "--speed 1e+30 is out of range: allowed is > 0 and <= 50");
+  fails("--dataset " + data() + " --out " + report +
+            " --controller pso --run-length 100000 --dt 0.001",
+        "is 1e+08 steps per run; at most 1e7");
+  fails("--dataset " + data() + " --out " + report + " --controller pso --track-dt 1e-5",
+        "points per agent and run; at most 1e6");
   fails("--dataset " + data() + " --out " + report + " --controller pso --run-length 1e12",
-        "--run-length must be at most 100000 s");
+        "--run-length 1e+12 is out of range: allowed is > 0 and <= 100000");
   {
     std::ofstream params(out("params.json"));
     params << R"({"w": 0.3, "phi": 1})";

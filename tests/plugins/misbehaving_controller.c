@@ -27,8 +27,14 @@ __attribute__((constructor)) static void at_load(void) {
 static void* create(const autogdm_run_info* info, char* error, size_t error_size) {
   (void)info;
 #if MISBEHAVE == 8
-  /* A child that keeps every inherited pipe open for ten minutes. */
+  /* A child that keeps every inherited pipe open for ten minutes, and a grandchild that leaves
+   * the process group and the session (setsid) and sleeps as long: neither may outlive the run. */
   if (fork() == 0) {
+    if (fork() == 0) {
+      setsid();
+      sleep(600);
+      _exit(0);
+    }
     sleep(600);
     _exit(0);
   }
