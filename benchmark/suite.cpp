@@ -202,7 +202,7 @@ fs::path default_suite_root() {
   return fs::path(home && *home ? home : "/tmp") / ".cache" / "autogdm" / "suites";
 }
 
-fs::path ensure_suite_dataset(const Suite& s, const fs::path& root, bool quiet) {
+fs::path ensure_suite_dataset(const Suite& s, const fs::path& root, bool quiet, int jobs) {
   fs::path dir = root / s.folder_name();
   if (done_environments(dir) == s.count) {
     if (!quiet)
@@ -219,7 +219,9 @@ fs::path ensure_suite_dataset(const Suite& s, const fs::path& root, bool quiet) 
                                    "--count",
                                    std::to_string(s.count),
                                    "--seed",
-                                   std::to_string(s.seed)};
+                                   std::to_string(s.seed),
+                                   "--jobs",
+                                   std::to_string(jobs)};
   if (!fs::exists(args[0])) args[0] = "autogdm";
   if (!s.preset.empty()) args.insert(args.end(), {"--preset", s.preset});
   if (!s.config.is_null()) {

@@ -41,7 +41,7 @@ void apply_suite_protocol(const Suite& suite, OptionSet& options);
 // The suite's dataset in root/NAME-vVERSION: used as it is when complete, else built (or
 // resumed) with `autogdm dataset build` first. Throws when it cannot be built.
 std::filesystem::path ensure_suite_dataset(const Suite& suite, const std::filesystem::path& root,
-                                           bool quiet);
+                                           bool quiet, int jobs = 1);
 // $XDG_CACHE_HOME/autogdm/suites, else ~/.cache/autogdm/suites.
 std::filesystem::path default_suite_root();
 

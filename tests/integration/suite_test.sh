@@ -12,7 +12,7 @@ bench() { "$bin/autogdm" bench --suite-dir "$work/suites" --quiet "$@"; }
 fail() { echo "FAIL: $*" >&2; exit 1; }
 
 start=$(date +%s)
-bench --suite "$suite" --controller random-walker --out "$work/r1" > /dev/null
+bench --suite "$suite" --suite-jobs 2 --controller random-walker --out "$work/r1" > /dev/null
 grep -q "Suite: tiny-test version 1" "$work/r1/summary.md" || fail "the report does not name the suite"
 grep -q "gas sensor mox" "$work/r1/summary.md" || fail "the report does not name the sensor"
 python3 - "$work" <<'PY'
