@@ -70,6 +70,10 @@ bool probe_netpbm(const std::vector<unsigned char>& b, ImageHeader& header) {
 ImageHeader probe_image(const fs::path& path) {
   if (!fs::exists(path)) throw Error(path.string() + ": image file does not exist");
   if (fs::is_directory(path)) throw Error(path.string() + ": is a directory, not an image file");
+  // A FIFO, socket or device would block the read or never end: only regular files are images.
+  if (!fs::is_regular_file(path))
+    throw Error(path.string() +
+                ": not a regular file (a pipe, socket or device), not an image file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(path.string() + ": cannot open image file");
   // JPEG files may carry large EXIF blocks before the frame header; 1 MiB is plenty.

@@ -51,9 +51,18 @@ int run_command(int argc, char** argv) {
             "on it, or give an empty folder");
       }
     }
+    const auto& stages = pipeline_stages();
+    // Every stage's section of the config is checked before the first stage runs: a typo under
+    // disperse: stops the run now, not after the CFD.
+    if (!config.empty()) {
+      for (const Stage* stage : stages) {
+        OptionSet options(stage->name);
+        stage->declare(options);
+        options.apply_config_file(config);
+      }
+    }
     fs::create_directories(dir);
     FolderLock lock(dir);  // for the whole run, not stage by stage
-    const auto& stages = pipeline_stages();
     for (size_t k = 0; k < stages.size(); ++k) {
       const Stage& stage = *stages[k];
       std::string label =

@@ -1,5 +1,6 @@
 // The executables as a user runs them: help, version, bad input, the run command's skipping.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <fstream>
 
@@ -57,6 +58,9 @@ TEST(Cli, BadInputsFailWithAMessageAndWriteNothing) {
   test::TempDir dir;
   std::ofstream(dir / "notes.png") << "not an image";
   std::ofstream(dir / "typo.yaml") << "envgen:\n  sead: 4\n";
+  std::ofstream(dir / "twice.yaml") << "envgen:\n  seed: 4\n  rooms: 2\n  seed: 5\n";
+  std::ofstream(dir / "two-docs.yaml") << "envgen:\n  seed: 4\n---\nenvgen:\n  seed: 5\n";
+  ASSERT_EQ(mkfifo((dir / "plan.png").c_str(), 0644), 0);
   struct Case {
     std::string args;
     std::string message;
@@ -77,6 +81,12 @@ TEST(Cli, BadInputsFailWithAMessageAndWriteNothing) {
            Case{"--min-gap 1e9", "--min-gap 1e+09 is out of range: allowed is 0.8 to 10"},
            Case{"--config " + (dir / "typo.yaml").string(),
                 "typo.yaml:2: 'sead' is not an option of stage envgen (did you mean 'seed'?)"},
+           Case{"--config " + (dir / "twice.yaml").string(),
+                "twice.yaml:4: key 'seed' appears twice in one map (first at line 2)"},
+           Case{"--config " + (dir / "two-docs.yaml").string(),
+                "two-docs.yaml: holds 2 YAML documents (separated by ---); a config file is one"},
+           Case{"--image " + (dir / "plan.png").string(),
+                "plan.png: not a regular file (a pipe, socket or device)"},
        }) {
     auto result = run_command("autogdm envgen --out " + out + " " + c.args);
     EXPECT_NE(result.exit_code, 0) << c.args;
@@ -84,6 +94,16 @@ TEST(Cli, BadInputsFailWithAMessageAndWriteNothing) {
     EXPECT_TRUE(has(result.output, "error")) << result.output;
     expect_nothing_written(dir / "e");
   }
+  // autogdm run checks every stage's section before the first stage: a typo under disperse:
+  // stops it at once, with nothing written.
+  std::ofstream(dir / "late-typo.yaml") << "envgen:\n  seed: 4\ndisperse:\n  sim_tme: 20\n";
+  auto late = run_command("autogdm run " + (dir / "r").string() + " --config " +
+                          (dir / "late-typo.yaml").string());
+  EXPECT_NE(late.exit_code, 0);
+  EXPECT_TRUE(has(late.output, "late-typo.yaml:4: 'sim_tme' is not an option of stage disperse"))
+      << late.output;
+  EXPECT_FALSE(has(late.output, "[1/5] envgen: running")) << late.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "r" / "occupancy.png"));
   auto no_dir = run_command("autogdm stl " + (dir / "nowhere").string());
   EXPECT_NE(no_dir.exit_code, 0);
   EXPECT_TRUE(has(no_dir.output, "occupancy.png")) << no_dir.output;

@@ -10,6 +10,7 @@
 
 #include "autogdm/formats/error.hpp"
 #include "autogdm/pipeline/version.hpp"
+#include "autogdm/pipeline/yaml_json.hpp"
 
 namespace autogdm {
 namespace fs = std::filesystem;
@@ -265,15 +266,7 @@ bool OptionSet::parse_command_line(int argc, const char* const* argv,
 }
 
 void OptionSet::apply_config_file(const fs::path& path) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path.string());
-  } catch (const YAML::ParserException& e) {
-    throw Error(path.string() + ":" + std::to_string(e.mark.line + 1) +
-                ": not valid YAML: " + e.msg);
-  } catch (const YAML::Exception& e) {
-    throw Error(path.string() + ": cannot read config file: " + e.what());
-  }
+  YAML::Node root = load_yaml_file(path);  // one document, each key once
   if (root.IsNull()) return;
   if (!root.IsMap()) throw Error(path.string() + ": a config file must be a map of option: value");
 

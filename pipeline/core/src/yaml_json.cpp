@@ -2,6 +2,9 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <map>
+#include <vector>
+
 #include "autogdm/formats/error.hpp"
 
 namespace autogdm {
@@ -43,11 +46,50 @@ void emit(YAML::Emitter& out, const Json& j) {
   }
 }
 
+void check_unique_keys(const YAML::Node& node, const std::filesystem::path& path) {
+  if (node.IsMap()) {
+    std::map<std::string, int> first_line;
+    for (const auto& item : node) {
+      int line = item.first.Mark().line + 1;
+      if (item.first.IsScalar()) {
+        auto [it, fresh] = first_line.emplace(item.first.Scalar(), line);
+        if (!fresh) {
+          throw Error(path.string() + ":" + std::to_string(line) + ": key '" + item.first.Scalar() +
+                      "' appears twice in one map (first at line " + std::to_string(it->second) +
+                      "); say it once");
+        }
+      }
+      check_unique_keys(item.second, path);
+    }
+  } else if (node.IsSequence()) {
+    for (const auto& item : node) check_unique_keys(item, path);
+  }
+}
+
 }  // namespace
+
+YAML::Node load_yaml_file(const std::filesystem::path& path) {
+  std::vector<YAML::Node> documents;
+  try {
+    documents = YAML::LoadAllFromFile(path.string());
+  } catch (const YAML::ParserException& e) {
+    throw Error(path.string() + ":" + std::to_string(e.mark.line + 1) +
+                ": not valid YAML: " + e.msg);
+  } catch (const YAML::Exception& e) {
+    throw Error(path.string() + ": cannot read YAML file: " + e.what());
+  }
+  if (documents.size() > 1) {
+    throw Error(path.string() + ": holds " + std::to_string(documents.size()) +
+                " YAML documents (separated by ---); a config file is one");
+  }
+  if (documents.empty()) return YAML::Node();
+  check_unique_keys(documents[0], path);
+  return documents[0];
+}
 
 Json yaml_file_to_json(const std::filesystem::path& path) {
   try {
-    YAML::Node root = YAML::LoadFile(path.string());
+    YAML::Node root = load_yaml_file(path);
     if (!root.IsNull() && !root.IsMap()) throw Error(path.string() + ": the file must be a map");
     return root.IsNull() ? Json::object() : to_json(root);
   } catch (const YAML::Exception& e) {
