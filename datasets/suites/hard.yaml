@@ -1,10 +1,14 @@
 # Larger and more cluttered than the paper's rooms, fewer agents, a tighter radius and a real
 # (slow, noisy) MOX sensor, so that covering the arena by chance no longer finds the source.
-# Version 0: the recipe is set, its tuning (environment size, run length, agents) against the
-# random walker is not done yet; numbers on it will change with version 1.
+# Time to source counts an agent that never arrives as the run length (never_time 0), not the
+# paper's 100 s, which is shorter than these runs.
+# The CFD mesh is 0.2 m throughout (surface and floor refinement off, walls two cells of the 0.1 m
+# export grid thick so the mesh keeps them). Measured on two cores: at the default mesh a 20 x 20 m
+# hall is 250k cells and 0.65 s per simpleFoam iteration (up to 1000); at 0.2 m the whole dataset
+# (20 environments, every stage) took 52 min.
 suite: hard
-version: 0
-description: 20 x 20 m cluttered environments, 2 agents, 1.0 m, MOX at 4 Hz (untuned)
+version: 1
+description: 20 x 20 m cluttered halls, 2 agents, 1.0 m, MOX at 4 Hz
 dataset:
   count: 20
   seed: 4242
@@ -12,6 +16,12 @@ dataset:
   config:
     envgen:
       size: 20x20
+      boxes: 30:50
+      short_walls: 12:24
+      wall_thickness: 0.2
+    case:
+      surface_level: 0
+      floor_level: 0
 protocol:
   rules: swarmulator
   agents: 2
@@ -20,3 +30,4 @@ protocol:
   repeats: 10
   gas_sensor: mox
   sensor_rate: 4
+  never_time: 0
