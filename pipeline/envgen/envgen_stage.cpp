@@ -218,8 +218,24 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
     }
     double fraction = double(grid.count_free()) / double(grid.cells.size());
     if (fraction < o.get<double>("min_free_fraction")) {
-      log.warn(image + ": the flow region covers only " + format_number(fraction) +
-               " of the image, below --min-free-fraction");
+      // Say why it may be so small: the floor read the wrong way round, or lines and labels
+      // cutting the plan into pieces of which only the largest is kept.
+      double before = result["free_cells_before_region"].get<double>() / double(grid.cells.size());
+      std::string why = image + ": the flow region covers only " + format_significant(fraction, 3) +
+                        " of the image, below --min-free-fraction " +
+                        format_number(o.get<double>("min_free_fraction")) +
+                        " (free pixels: " + format_significant(before, 3) + ", in " +
+                        std::to_string(result["free_components"].get<int>()) + " pieces)";
+      if (result["floor"] == "light")
+        why += "; if the plan's floor is dark (light lines on dark ground), give --floor dark";
+      else
+        why += "; if the plan's floor is light, give --floor light";
+      if (before > 1.5 * fraction)
+        why +=
+            "; most free pixels lie outside the largest connected region: lines, text labels "
+            "or a scale bar cut the plan apart (erase them, or a larger --speck-area removes "
+            "small ones)";
+      log.warn(why);
     }
     log.info("imported " + image + " (" + result["image"]["format"].get<std::string>() +
              ", threshold " + format_number(result["threshold"].get<double>()) + ", " +

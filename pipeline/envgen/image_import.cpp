@@ -152,6 +152,7 @@ ImportedPlan import_floor_plan(const ImageImportParams& params) {
   int64_t border = close_border(grid);
   report["border_closed"] = border > 0;
   report["border_cells_closed"] = border;
+  report["free_cells_before_region"] = grid.count_free();
   RegionStats stats = keep_largest_free_region(grid);
   report["free_components"] = stats.components;
   report["pinches_closed"] = close_pinches(grid);

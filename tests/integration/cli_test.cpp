@@ -109,6 +109,35 @@ TEST(Cli, BadInputsFailWithAMessageAndWriteNothing) {
   EXPECT_TRUE(has(no_dir.output, "occupancy.png")) << no_dir.output;
 }
 
+// A plan whose flow region is small says what to try: the floor the other way round, or lines
+// and labels that cut it into pieces (issue 18 item 8).
+TEST(Cli, ImportOfASmallFlowRegionSaysWhatToTry) {
+  test::TempDir dir;
+  auto write_pgm = [&](const std::string& name, auto white) {
+    std::ofstream out(dir / name);
+    out << "P2\n60 40\n255\n";
+    for (int y = 0; y < 40; ++y) {
+      for (int x = 0; x < 60; ++x) out << (white(x, y) ? 255 : 0) << ' ';
+      out << '\n';
+    }
+  };
+  // Light walls on a dark floor, read as a light floor.
+  write_pgm("dark-floor.pgm",
+            [](int x, int y) { return x < 2 || y < 2 || x >= 58 || y >= 38 || x == 30; });
+  auto dark = run_command("autogdm envgen --out " + (dir / "a").string() + " --image " +
+                          (dir / "dark-floor.pgm").string() + " --floor light");
+  EXPECT_TRUE(has(dark.output, "the flow region covers only")) << dark.output;
+  EXPECT_TRUE(has(dark.output, "give --floor dark")) << dark.output;
+  // A light floor cut into many small rooms by full-height lines: only the largest is kept.
+  write_pgm("cut.pgm", [](int x, int y) {
+    return !(x < 1 || y < 1 || x >= 59 || y >= 39 || x % 10 == 0 || y % 10 == 0);
+  });
+  auto cut = run_command("autogdm envgen --out " + (dir / "b").string() + " --image " +
+                         (dir / "cut.pgm").string() + " --floor light --speck-area 0");
+  EXPECT_TRUE(has(cut.output, "in 24 pieces")) << cut.output;
+  EXPECT_TRUE(has(cut.output, "cut the plan apart")) << cut.output;
+}
+
 // A folder whose env.json is gone or empty but whose data is there (an imported plan) is not
 // regenerated over: run refuses, naming both files, and leaves the data as it was.
 TEST(Cli, RunRefusesDataWithoutItsRecord) {
