@@ -109,6 +109,18 @@ TEST(Cli, BadInputsFailWithAMessageAndWriteNothing) {
   EXPECT_TRUE(has(no_dir.output, "occupancy.png")) << no_dir.output;
 }
 
+// A failed stage's log says why it failed (it was empty).
+TEST(Cli, AFailedStagesLogHoldsItsError) {
+  test::TempDir dir;
+  std::string env = (dir / "e").string();
+  ASSERT_EQ(run_command("autogdm envgen --out " + env + " --seed 2").exit_code, 0);
+  ASSERT_EQ(run_command("autogdm stl " + env).exit_code, 0);
+  auto failed = run_command("autogdm case " + env + " --inlet wall_99");
+  EXPECT_NE(failed.exit_code, 0);
+  std::string log = test::read_text(dir / "e" / "logs" / "case.log");
+  EXPECT_TRUE(has(log, "case: error: --inlet/--outlet 'wall_99' is not a vertical surface")) << log;
+}
+
 // A plan whose flow region is small says what to try: the floor the other way round, or lines
 // and labels that cut it into pieces (issue 18 item 8).
 TEST(Cli, ImportOfASmallFlowRegionSaysWhatToTry) {

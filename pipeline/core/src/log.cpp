@@ -16,6 +16,10 @@ void Log::warn(const std::string& message) {
   write(stage_ + ": warning: " + message);
 }
 
+void Log::error_to_file(const std::string& message) {
+  if (file_) file_ << stage_ << ": error: " << message << '\n' << std::flush;
+}
+
 double Log::elapsed_s() const {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
 }

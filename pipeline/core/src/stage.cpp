@@ -194,12 +194,10 @@ bool stage_up_to_date(const Stage& stage, const OptionSet& options, std::string*
   return true;
 }
 
-Json run_stage(const Stage& stage, const OptionSet& options, Log& log) {
-  fs::path dir = stage_dir(stage, options);
-  fs::create_directories(dir);
-  FolderLock lock(dir);
+namespace {
+
+Json run_stage_logged(const Stage& stage, const OptionSet& options, Log& log, const fs::path& dir) {
   check_inputs_against_record(stage, options);
-  log.open_file(dir / "logs" / (stage.name + ".log"));
   Json result = stage.run(dir, options, log);
 
   Json env = load_env(dir);
@@ -223,6 +221,21 @@ Json run_stage(const Stage& stage, const OptionSet& options, Log& log) {
   write_json_file(dir / kEnvFileName, env);
   log.info("done in " + format_significant(log.elapsed_s(), 3) + " s");
   return result;
+}
+
+}  // namespace
+
+Json run_stage(const Stage& stage, const OptionSet& options, Log& log) {
+  fs::path dir = stage_dir(stage, options);
+  fs::create_directories(dir);
+  FolderLock lock(dir);
+  log.open_file(dir / "logs" / (stage.name + ".log"));
+  try {
+    return run_stage_logged(stage, options, log, dir);
+  } catch (const std::exception& e) {
+    log.error_to_file(e.what());
+    throw;
+  }
 }
 
 int stage_main(const Stage& stage, int argc, char** argv) {

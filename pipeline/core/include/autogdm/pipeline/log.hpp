@@ -14,6 +14,9 @@ class Log {
   void open_file(const std::filesystem::path& path);
   void info(const std::string& message);
   void warn(const std::string& message);
+  // The error that ended the stage, into the log file only (the caller prints it): a failed
+  // stage's log says why it failed.
+  void error_to_file(const std::string& message);
   double elapsed_s() const;
 
  private:
