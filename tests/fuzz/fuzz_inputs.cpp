@@ -12,6 +12,7 @@
 
 #include <fcntl.h>
 #include <unistd.h>
+#include <zlib.h>
 
 #include <chrono>
 #include <cstdint>
@@ -25,7 +26,6 @@
 #include <iterator>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <zlib.h>
 #include <random>
 #include <sstream>
 #include <string>
@@ -231,8 +231,8 @@ void fix_png_crcs(Bytes& png) {
     uint32_t length = (uint32_t(uint8_t(png[at])) << 24) | (uint32_t(uint8_t(png[at + 1])) << 16) |
                       (uint32_t(uint8_t(png[at + 2])) << 8) | uint32_t(uint8_t(png[at + 3]));
     if (length > png.size() - at - 12) return;
-    uint32_t crc = uint32_t(
-        crc32(0, reinterpret_cast<const Bytef*>(png.data() + at + 4), uInt(length + 4)));
+    uint32_t crc =
+        uint32_t(crc32(0, reinterpret_cast<const Bytef*>(png.data() + at + 4), uInt(length + 4)));
     for (int b = 0; b < 4; ++b) png[at + 8 + length + size_t(b)] = char(crc >> (24 - 8 * b));
     at += 12 + length;
   }
@@ -292,8 +292,8 @@ uint64_t stream_seed(uint64_t seed, const std::string& target, uint64_t k) {
 
 int usage(const char* message) {
   Say() << "fuzz-inputs: " << message
-            << "\nusage: fuzz-inputs [--target png|pgm|jpeg|config|suite|field|all] [--seconds S] "
-               "[--iterations N] [--seed S] [--start K] [--work DIR]\n";
+        << "\nusage: fuzz-inputs [--target png|pgm|jpeg|config|suite|field|all] [--seconds S] "
+           "[--iterations N] [--seed S] [--start K] [--work DIR]\n";
   return 2;
 }
 
@@ -341,7 +341,7 @@ int main(int argc, char** argv) {
     known = true;
     fs::path current = work / ("current" + t.extension);
     Say() << "fuzz-inputs: " << t.name << ", seed " << seed << ", from iteration " << start
-              << " (a crash leaves its input in " << current.string() << ")\n";
+          << " (a crash leaves its input in " << current.string() << ")\n";
     // The seeds themselves must be accepted: a fuzzer that only ever meets refusals tests little.
     for (const Bytes& s : t.seeds) {
       write_bytes(current, s);
@@ -378,14 +378,14 @@ int main(int argc, char** argv) {
         fs::path kept = work / "findings" / (t.name + "-" + std::to_string(k) + t.extension);
         write_bytes(kept, input);
         Say() << "fuzz-inputs: FINDING " << t.name << " iteration " << k << ": " << problem
-                  << " (input kept as " << kept.string() << ")\n";
+              << " (input kept as " << kept.string() << ")\n";
       }
     }
     double elapsed =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
     Say() << "fuzz-inputs: " << t.name << ": " << (k - start) << " inputs in "
-              << autogdm::format_significant(elapsed, 3) << " s: " << accepted << " accepted, " << refused
-              << " refused with a message, " << findings << " findings so far\n";
+          << autogdm::format_significant(elapsed, 3) << " s: " << accepted << " accepted, "
+          << refused << " refused with a message, " << findings << " findings so far\n";
     fs::remove(current);
   }
   if (!known) return usage(("unknown target '" + which + "'").c_str());
