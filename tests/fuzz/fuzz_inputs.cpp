@@ -11,6 +11,7 @@
 //               [--seed S] [--start K] [--work DIR]
 
 #include <fcntl.h>
+#include <signal.h>
 #include <unistd.h>
 #include <zlib.h>
 
@@ -65,6 +66,21 @@ struct Say {
     (void)ignored;
   }
 };
+
+// A reader that does not return within kHangSeconds is a finding too: the alarm says so and
+// ends the run, the input left in --work/current.EXT.
+constexpr unsigned kHangSeconds = 10;
+const char* hang_target = "";
+
+void on_hang(int) {
+  const char a[] = "fuzz-inputs: FINDING: a reader did not return within 10 s (target ";
+  const char b[] = "); its input is current.* in the work folder\n";
+  ssize_t ignored = write(report_fd, a, sizeof a - 1);
+  ignored = write(report_fd, hang_target, strlen(hang_target));
+  ignored = write(report_fd, b, sizeof b - 1);
+  (void)ignored;
+  _exit(1);
+}
 
 Bytes read_bytes(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
@@ -333,6 +349,7 @@ int main(int argc, char** argv) {
   int null_fd = open("/dev/null", O_WRONLY);
   if (report_fd < 0 || null_fd < 0 || dup2(null_fd, 2) < 0) report_fd = 2;
   autogdm::register_zstd_filter();
+  signal(SIGALRM, on_hang);
 
   int findings = 0;
   bool known = false;
@@ -340,6 +357,7 @@ int main(int argc, char** argv) {
     if (which != "all" && which != t.name) continue;
     known = true;
     fs::path current = work / ("current" + t.extension);
+    hang_target = t.name.c_str();
     Say() << "fuzz-inputs: " << t.name << ", seed " << seed << ", from iteration " << start
           << " (a crash leaves its input in " << current.string() << ")\n";
     // The seeds themselves must be accepted: a fuzzer that only ever meets refusals tests little.
@@ -363,6 +381,7 @@ int main(int argc, char** argv) {
       if (t.name == "png" && rng() % 2) fix_png_crcs(input);
       write_bytes(current, input);
       std::string problem;
+      alarm(kHangSeconds);
       try {
         t.read(current);
         ++accepted;
@@ -373,6 +392,7 @@ int main(int argc, char** argv) {
       } catch (...) {
         problem = "an exception of unknown type";
       }
+      alarm(0);
       if (!problem.empty()) {
         ++findings;
         fs::path kept = work / "findings" / (t.name + "-" + std::to_string(k) + t.extension);

@@ -117,6 +117,18 @@ TEST(OptionBounds, OutOfRangeValuesAreRefusedFromEverySource) {
   EXPECT_TRUE(has(message, "option cell recorded in env.json -1 is out of range")) << message;
 }
 
+// yaml-cpp's LoadAllFromFile never returned on this damaged config (found by fuzz-inputs); the
+// loader must refuse or read it, and return.
+TEST(OptionSet, DamagedConfigThatHungTheYamlLoaderReturns) {
+  test::TempDir dir;
+  std::ofstream(dir / "damaged.yaml")
+      << ",0.5;sphere:envgen:\n  seer" << std::string(32, '@')
+      << "er_s: 50:150\n  sources: \"point:1,1,0.5;sphe,2,0.5,0.3\"\n";
+  OptionSet o = sample();
+  error_of([&] { o.apply_config_file(dir / "damaged.yaml"); });
+  SUCCEED();
+}
+
 TEST(OptionBounds, HelpShowsThem) {
   OptionSet o = sample();
   testing::internal::CaptureStdout();

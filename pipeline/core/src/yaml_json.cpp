@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <fstream>
 #include <map>
 #include <vector>
 
@@ -69,22 +70,41 @@ void check_unique_keys(const YAML::Node& node, const std::filesystem::path& path
 }  // namespace
 
 YAML::Node load_yaml_file(const std::filesystem::path& path) {
-  std::vector<YAML::Node> documents;
+  YAML::Node root;
   try {
-    documents = YAML::LoadAllFromFile(path.string());
+    root = YAML::LoadFile(path.string());
   } catch (const YAML::ParserException& e) {
     throw Error(path.string() + ":" + std::to_string(e.mark.line + 1) +
                 ": not valid YAML: " + e.msg);
   } catch (const YAML::Exception& e) {
     throw Error(path.string() + ": cannot read YAML file: " + e.what());
   }
-  if (documents.size() > 1) {
-    throw Error(path.string() + ": holds " + std::to_string(documents.size()) +
+  // A second document ("---" or "..." at the start of a line after some content) would be
+  // ignored by LoadFile. (YAML::LoadAllFromFile finds them, but loops forever on some damaged
+  // files: the fuzzer found one.)
+  std::ifstream in(path);
+  std::string line;
+  bool content = false;  // the current document has content
+  int documents = 0;     // documents with content
+  while (std::getline(in, line)) {
+    bool marker = (line.rfind("---", 0) == 0 || line.rfind("...", 0) == 0) &&
+                  (line.size() == 3 || line[3] == ' ' || line[3] == '\t' || line[3] == '\r');
+    if (marker) {
+      content = false;
+      continue;
+    }
+    size_t first = line.find_first_not_of(" \t\r");
+    if (first != std::string::npos && line[first] != '#' && !content) {
+      content = true;
+      ++documents;
+    }
+  }
+  if (documents > 1) {
+    throw Error(path.string() + ": holds " + std::to_string(documents) +
                 " YAML documents (separated by ---); a config file is one");
   }
-  if (documents.empty()) return YAML::Node();
-  check_unique_keys(documents[0], path);
-  return documents[0];
+  check_unique_keys(root, path);
+  return root;
 }
 
 Json yaml_file_to_json(const std::filesystem::path& path) {
