@@ -4,14 +4,12 @@
 #include <poll.h>
 #include <signal.h>
 #include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <fstream>
-#include <thread>
 
 #include "autogdm/formats/number_format.hpp"
 #include "lib_controller.hpp"

@@ -5,14 +5,12 @@
 #include <poll.h>
 #include <signal.h>
 #include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <mutex>
-#include <thread>
 
 #include "autogdm/formats/number_format.hpp"
 #include "host_protocol.hpp"
