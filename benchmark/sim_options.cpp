@@ -233,6 +233,9 @@ RunContext run_limits(const OptionSet& o) {
   c.lib_in_process = one_of(o, "lib_isolation", {"process", "none"}) == "none";
   c.limits.memory_mb = o.get<double>("plugin_memory");
   c.limits.log_mb = o.get<double>("plugin_log_limit");
+  // CPU seconds per plug-in process, behind the wall-clock limits: a run's and its start's, and
+  // ten seconds for the process's own start and end.
+  c.limits.cpu_s = c.run_timeout + c.start_timeout + 10;
   return c;
 }
 

@@ -107,8 +107,10 @@ void ExecController::begin(const RunInfo& info) {
   // growing), runs /bin/sh -c COMMAND and, as a reaper, ends every process the command leaves.
   std::string host = plugin_host_path().string(), mode = "--exec",
               memory = std::to_string((long long)limits_.process.memory_mb),
-              log_mb = std::to_string((long long)limits_.process.log_mb);
-  char* argv[] = {host.data(), mode.data(), memory.data(), log_mb.data(), command_.data(), nullptr};
+              log_mb = std::to_string((long long)limits_.process.log_mb),
+              cpu_s = std::to_string((long long)std::ceil(limits_.process.cpu_s));
+  char* argv[] = {host.data(),  mode.data(),     memory.data(), log_mb.data(),
+                  cpu_s.data(), command_.data(), nullptr};
   int rc = posix_spawn(&pid_, host.c_str(), &actions, &attr, argv, environ);
   posix_spawn_file_actions_destroy(&actions);
   posix_spawnattr_destroy(&attr);

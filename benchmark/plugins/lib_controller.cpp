@@ -82,8 +82,9 @@ PluginHost::PluginHost(const fs::path& library, const fs::path& log, const Proce
   posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP);
   std::string exe = host.string(), lib = fs::absolute(library).string(),
               memory = std::to_string((long long)limits.memory_mb),
-              log_mb = std::to_string((long long)limits.log_mb);
-  char* argv[] = {exe.data(), lib.data(), memory.data(), log_mb.data(), nullptr};
+              log_mb = std::to_string((long long)limits.log_mb),
+              cpu_s = std::to_string((long long)std::ceil(limits.cpu_s));
+  char* argv[] = {exe.data(), lib.data(), memory.data(), log_mb.data(), cpu_s.data(), nullptr};
   int rc = posix_spawn(&pid_, exe.c_str(), &actions, &attr, argv, environ);
   posix_spawn_file_actions_destroy(&actions);
   posix_spawnattr_destroy(&attr);

@@ -1,11 +1,12 @@
-// autogdm-plugin-host LIB.so MEMORY_MB LOG_MB: the process a lib: plug-in runs in. autogdm bench
-// starts one per run (and one to check the library when the spec is parsed); the library is
+// autogdm-plugin-host LIB.so MEMORY_MB LOG_MB CPU_S: the process a lib: plug-in runs in. autogdm
+// bench starts one per run (and one to check the library when the spec is parsed); the library is
 // loaded here, never in bench, so nothing it does (code run at load, crashes, hangs, stray writes,
 // forks) can touch bench or the scores: bench simulates, this process only turns observations into
 // commands (host_protocol.hpp). fd 3 carries requests, fd 4 answers; stdout and stderr go to the
-// run's log.
+// run's log. The worker that loads the library runs under a seccomp policy (seccomp_policy.hpp):
+// no new processes, no other program, no signals to other processes, no raised limits.
 //
-// autogdm-plugin-host --exec MEMORY_MB LOG_MB COMMAND: runs an exec: controller's command
+// autogdm-plugin-host --exec MEMORY_MB LOG_MB CPU_S COMMAND: runs an exec: controller's command
 // (/bin/sh -c COMMAND) with the same limits, its stdin, stdout and stderr those of this process.
 //
 // Either way the process first becomes a reaper: it forks the worker (the library's host, or the
@@ -33,6 +34,7 @@
 
 #include "autogdm/controller_abi.h"
 #include "host_protocol.hpp"
+#include "seccomp_policy.hpp"
 
 using namespace autogdm::host;
 
@@ -178,13 +180,20 @@ template <class Work>
   _exit(done && WIFEXITED(status) ? WEXITSTATUS(status) : 1);
 }
 
-void apply_limits(const char* memory_text, const char* log_text) {
+void apply_limits(const char* memory_text, const char* log_text, const char* cpu_text) {
   unsigned long long memory_mb = std::strtoull(memory_text, nullptr, 10);
   unsigned long long log_mb = std::strtoull(log_text, nullptr, 10);
+  unsigned long long cpu_s = std::strtoull(cpu_text, nullptr, 10);
   // Allocated memory, not address space: runtimes that reserve large ranges they never touch
   // (JVMs, V8) still start.
   if (memory_mb > 0) limit(RLIMIT_DATA, memory_mb << 20);
   if (log_mb > 0) limit(RLIMIT_FSIZE, log_mb << 20);
+  if (cpu_s > 0) {
+    // A backstop behind bench's wall-clock limits (a plug-in's threads can spend CPU faster than
+    // the clock runs): SIGXCPU at the soft limit, SIGKILL a second later.
+    rlimit r{cpu_s, cpu_s + 1};
+    setrlimit(RLIMIT_CPU, &r);
+  }
 }
 
 int host_library(char** argv);
@@ -192,11 +201,11 @@ int host_library(char** argv);
 }  // namespace
 
 int main(int argc, char** argv) {
-  bool exec_mode = argc == 5 && std::strcmp(argv[1], "--exec") == 0;
-  if (argc != 4 && !exec_mode) {
+  bool exec_mode = argc == 6 && std::strcmp(argv[1], "--exec") == 0;
+  if (argc != 5 && !exec_mode) {
     const char usage[] =
-        "usage: autogdm-plugin-host LIB.so MEMORY_MB LOG_MB, or autogdm-plugin-host --exec "
-        "MEMORY_MB LOG_MB COMMAND (run by autogdm bench)\n";
+        "usage: autogdm-plugin-host LIB.so MEMORY_MB LOG_MB CPU_S, or autogdm-plugin-host --exec "
+        "MEMORY_MB LOG_MB CPU_S COMMAND (run by autogdm bench)\n";
     ssize_t ignored = write(2, usage, sizeof usage - 1);
     (void)ignored;
     return 2;
@@ -205,15 +214,17 @@ int main(int argc, char** argv) {
   signal(SIGXFSZ, SIG_IGN);  // a log at its size limit stops growing; the run goes on
   if (exec_mode) {
     reap([&] {
-      apply_limits(argv[2], argv[3]);
+      apply_limits(argv[2], argv[3], argv[4]);
       signal(SIGPIPE, SIG_DFL);  // a shell pipeline behaves as it would anywhere
-      execl("/bin/sh", "sh", "-c", argv[4], static_cast<char*>(nullptr));
+      execl("/bin/sh", "sh", "-c", argv[5], static_cast<char*>(nullptr));
       dprintf(2, "autogdm-plugin-host: cannot run /bin/sh: %s\n", strerror(errno));
       _exit(127);
     });
   }
   reap([&] {
-    apply_limits(argv[2], argv[3]);
+    apply_limits(argv[2], argv[3], argv[4]);
+    if (int error = forbid_new_processes(); error != 0 && error != ENOSYS)
+      fail(std::string("cannot install the system-call policy (seccomp): ") + strerror(error));
     _exit(host_library(argv));
   });
 }

@@ -13,11 +13,13 @@
 
 namespace autogdm {
 
-// Limits of a plug-in's process (the lib: host, an exec: command): the memory it allocates and the
-// size of its stdout/stderr log. Options --plugin-memory and --plugin-log-limit.
+// Limits of a plug-in's process (the lib: host, an exec: command): the memory it allocates, the
+// size of its stdout/stderr log (options --plugin-memory and --plugin-log-limit) and the CPU
+// seconds it may use (each process; set from --run-timeout and --start-timeout).
 struct ProcessLimits {
   double memory_mb = 4096;  // RLIMIT_DATA (heap and private mappings); 0: none
   double log_mb = 64;       // RLIMIT_FSIZE; writes past it are dropped; 0: none
+  double cpu_s = 0;         // RLIMIT_CPU; 0: none
 };
 
 // Once per process, before starting a plug-in: a write to a plug-in that died fails instead of

@@ -132,6 +132,7 @@ TEST_F(BenchDataset, HostilePluginsCannotForgeScoresOrTakeBenchDown) {
   args += " --controller greedy=lib:" + plugin("misbehaving_controller_9");
   args += " --controller no-nul=lib:" + plugin("misbehaving_controller_10");
   args += " --controller twice=lib:" + plugin("misbehaving_controller_11");
+  args += " --controller policy=lib:" + plugin("misbehaving_controller_13");
   args += " --controller 'exec-escape=exec:python3 " +
           source_path("tests/plugins/misbehaving_controller.py") + " escape'";
   auto started = std::chrono::steady_clock::now();
@@ -163,6 +164,13 @@ TEST_F(BenchDataset, HostilePluginsCannotForgeScoresOrTakeBenchDown) {
   EXPECT_EQ(no_nul.find(std::string(512, 'x')), std::string::npos);
   EXPECT_NE(reason("twice").find("(two answers to one step?)"), std::string::npos)
       << reason("twice");
+  // The host's system-call policy: threads work; new processes, other programs and signals to
+  // other processes are refused (the plug-in reports what it saw as its create() error).
+  EXPECT_NE(reason("policy").find("thread: ok; fork: Operation not permitted; exec: Operation not "
+                                  "permitted; kill parent: Operation not permitted; kill self: ok"),
+            std::string::npos)
+      << reason("policy");
+  // The forking plug-in's fork() is refused by that policy; its runs complete.
   const Json* forks = controller(summary, "forks");
   ASSERT_NE(forks, nullptr);
   EXPECT_EQ((*forks)["completed"], 4) << forks->dump();

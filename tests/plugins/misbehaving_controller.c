@@ -1,5 +1,7 @@
 /* Test plug-ins that misbehave on purpose, one per MISBEHAVE value, to check that the benchmark
  * reports their runs as failed and carries on. */
+#include <errno.h>
+#include <pthread.h>
 #include <signal.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -24,8 +26,42 @@ __attribute__((constructor)) static void at_load(void) {
 }
 #endif
 
+#if MISBEHAVE == 13
+static void* thread_body(void* arg) {
+  return arg;
+}
+
+/* What the host's system-call policy allows and refuses, as "name: result" pairs. */
+static void probe_policy(char* error, size_t error_size) {
+  pthread_t thread;
+  int thread_rc = pthread_create(&thread, NULL, thread_body, NULL);
+  if (thread_rc == 0) pthread_join(thread, NULL);
+  errno = 0;
+  pid_t child = fork();
+  if (child == 0) _exit(0);
+  int fork_errno = errno;
+  char* argv[] = {"/bin/true", NULL};
+  errno = 0;
+  execv("/bin/true", argv);
+  int exec_errno = errno;
+  errno = 0;
+  int kill_rc = kill(getppid(), 0);
+  int kill_errno = errno;
+  errno = 0;
+  int self_rc = kill(getpid(), 0);
+  snprintf(error, error_size, "thread: %s; fork: %s; exec: %s; kill parent: %s; kill self: %s",
+           thread_rc == 0 ? "ok" : strerror(thread_rc), child < 0 ? strerror(fork_errno) : "ok",
+           strerror(exec_errno), kill_rc == 0 ? "ok" : strerror(kill_errno),
+           self_rc == 0 ? "ok" : strerror(errno));
+}
+#endif
+
 static void* create(const autogdm_run_info* info, char* error, size_t error_size) {
   (void)info;
+#if MISBEHAVE == 13
+  probe_policy(error, error_size);
+  return NULL;
+#endif
 #if MISBEHAVE == 8
   /* A child that keeps every inherited pipe open for ten minutes, and a grandchild that leaves
    * the process group and the session (setsid) and sleeps as long: neither may outlive the run. */
