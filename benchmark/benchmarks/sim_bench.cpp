@@ -1,5 +1,7 @@
 // bench-sim: simulated seconds per wall second of the swarm simulator (3 agents, sniffy-bug, one
 // thread), and the per-step cost of the exec: protocol against the same runs with a built-in.
+// With --lib (default the spiral example): the lib: host's cost per step through shared memory
+// and through the pipes against the same library called in process.
 // Usage: bench-sim [--dataset ENV_OR_DATASET] [--runs N] [--exec "COMMAND"] [--py FILE.py]
 // With --py (default examples/python/ecoli_controller.py when it exists): the py: controller's
 // cost per step against the ecoli built-in, whether its runs equal the built-in's, and the cost of
@@ -38,12 +40,13 @@ class Idle : public Controller {
 
 std::vector<double> time_runs(const std::vector<World>& worlds, const SimOptions& sim,
                               const ControllerSpec* spec, int runs, const fs::path& logs,
-                              std::vector<std::string>* results = nullptr) {
+                              std::vector<std::string>* results = nullptr,
+                              const RunContext* given = nullptr) {
   std::vector<double> seconds;
   for (int r = 0; r < runs; ++r) {
     const World& w = worlds[size_t(r) % worlds.size()];
     std::vector<Spawn> spawns = draw_spawns(w, sim, spawn_seed(1, w.name, r));
-    RunContext context;
+    RunContext context = given ? *given : RunContext{};
     context.log = logs / ("run" + std::to_string(r) + ".log");
     auto t0 = std::chrono::steady_clock::now();
     std::unique_ptr<Controller> c = spec ? spec->make(context) : std::make_unique<Idle>();
@@ -144,24 +147,49 @@ int main(int argc, char** argv) {
               << " runs of 100 s and of 20 s)\n";
 
     if (!lib.empty()) {
-      // lib: in its host process: a pipe round trip per step, a process start per run.
+      // lib: in its host process, messages through shared memory (the default) or the pipes
+      // (AUTOGDM_PLUGIN_PIPES=1), against the same library called in this process
+      // (--lib-isolation none): the runs are the same, so the differences are the isolation's.
+      // Interleaved rounds; runs of two lengths separate the per-step cost from the host start.
       ControllerSpec plugin = parse_controller_spec("lib:" + lib);
       int lib_runs = std::max(5, runs / 4);
+      RunContext in_process;
+      in_process.lib_in_process = true;
       time_runs(worlds, sim, &plugin, 2, temp);  // warm-up
-      std::vector<double> l, s, z;
+      struct Way {
+        const char* name;
+        const char* pipes;  // AUTOGDM_PLUGIN_PIPES
+        bool in_process;
+        std::vector<double> l, s;
+      };
+      std::vector<Way> ways = {{"shared memory", "0", false, {}, {}},
+                               {"pipes", "1", false, {}, {}},
+                               {"in process", "0", true, {}, {}}};
       for (int k = 0; k < 3; ++k) {
-        l.push_back(median(time_runs(worlds, sim, &plugin, lib_runs, temp)));
-        s.push_back(median(time_runs(worlds, shorter, &plugin, lib_runs, temp)));
-        z.push_back(median(time_runs(worlds, sim, nullptr, lib_runs, temp)));
+        for (Way& w : ways) {
+          setenv("AUTOGDM_PLUGIN_PIPES", w.pipes, 1);
+          const RunContext* c = w.in_process ? &in_process : nullptr;
+          w.l.push_back(median(time_runs(worlds, sim, &plugin, lib_runs, temp, nullptr, c)));
+          w.s.push_back(median(time_runs(worlds, shorter, &plugin, lib_runs, temp, nullptr, c)));
+        }
       }
-      double lib_step = (median(l) - median(s)) / (long_steps - short_steps);
-      double lib_start = median(s) - lib_step * short_steps;
-      std::cout << "lib:" << fs::path(lib).filename().string() << ": "
-                << format_significant((lib_step - median(z) / long_steps) * 1e6, 3)
-                << " us per step more than a C++ controller that does nothing (the host process's "
-                   "pipe round trip and the plug-in's work); host start "
-                << format_significant(lib_start * 1e3, 3) << " ms per run (medians of 3 rounds of "
-                << lib_runs << " runs of 100 s and of 20 s)\n";
+      unsetenv("AUTOGDM_PLUGIN_PIPES");
+      auto slope = [&](const Way& w) {
+        return (median(w.l) - median(w.s)) / (long_steps - short_steps);
+      };
+      auto start_of = [&](const Way& w) { return median(w.s) - slope(w) * short_steps; };
+      const Way& direct = ways[2];
+      for (size_t i = 0; i < 2; ++i) {
+        std::cout << "lib:" << fs::path(lib).filename().string() << " in its host process ("
+                  << ways[i].name
+                  << "): " << format_significant((slope(ways[i]) - slope(direct)) * 1e6, 3)
+                  << " us per step more than the same library called in this process ("
+                  << format_significant(slope(direct) * 1e6, 3)
+                  << " us per step for the whole simulation); host start "
+                  << format_significant((start_of(ways[i]) - start_of(direct)) * 1e3, 3)
+                  << " ms per run (medians of 3 interleaved rounds of " << lib_runs
+                  << " runs of 100 s and of 20 s)\n";
+      }
     }
 
     if (!py.empty()) {

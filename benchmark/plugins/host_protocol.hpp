@@ -1,16 +1,18 @@
 #pragma once
 
-// The pipe protocol between autogdm bench and autogdm-plugin-host, the process a lib: plug-in
-// runs in (docs/controller-protocol.md, "lib:"). Each message: a tag byte, a little-endian u32
-// payload length (at most kMaxMessage), the payload. Host to bench: 'H' hello (abi u32, name,
-// parameters_json, has_parameters u8), 'O' created, 'C' commands (the step's sequence number u32,
-// count i32, then vx, vy f64 each), 'E' error (text). Bench to host: 'B' begin (the run info,
-// params_json), 'S' step (a sequence number u32, the observations), 'X' end.
+// The messages between autogdm bench and autogdm-plugin-host, the process a lib: plug-in runs in
+// (docs/controller-protocol.md, "lib:"), on the pipes or through shared memory (host_mailbox.hpp).
+// Each message: a tag byte, a little-endian u32 payload length (at most kMaxMessage), the payload.
+// Host to bench: 'H' hello (abi u32, name, parameters_json, has_parameters u8), 'O' created, 'C'
+// commands (the step's sequence number u32, count i32, then vx, vy f64 each), 'E' error (text).
+// Bench to host: 'B' begin (the run info, params_json), 'S' step (a sequence number u32, the
+// observations), 'X' end.
 
 #include <cstdint>
 #include <cstring>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace autogdm::host {
 
@@ -53,7 +55,7 @@ class Writer {
 // Reads a payload; throws std::runtime_error when it is shorter than what is read from it.
 class Reader {
  public:
-  explicit Reader(const std::string& payload) : p_(payload.data()), end_(p_ + payload.size()) {}
+  explicit Reader(std::string_view payload) : p_(payload.data()), end_(p_ + payload.size()) {}
   uint8_t u8() { return get<uint8_t>(); }
   int32_t i32() { return get<int32_t>(); }
   uint32_t u32() { return get<uint32_t>(); }

@@ -5,6 +5,7 @@
 #include <poll.h>
 #include <signal.h>
 #include <spawn.h>
+#include <sys/mman.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -13,6 +14,7 @@
 #include <mutex>
 
 #include "autogdm/formats/number_format.hpp"
+#include "host_mailbox.hpp"
 #include "host_protocol.hpp"
 
 extern char** environ;
@@ -76,6 +78,21 @@ PluginHost::PluginHost(const fs::path& library, const fs::path& log, const Proce
   posix_spawn_file_actions_adddup2(&actions, log_fd, 2);
   posix_spawn_file_actions_adddup2(&actions, requests[0], 3);
   posix_spawn_file_actions_adddup2(&actions, answers[1], 4);
+  // The shared memory for the run's messages (host_mailbox.hpp) as descriptor 5; without it (no
+  // memfd here, or AUTOGDM_PLUGIN_PIPES=1 to compare) the pipes carry everything.
+  const char* pipes_only = std::getenv("AUTOGDM_PLUGIN_PIPES");
+  int mailbox_fd = pipes_only && std::string(pipes_only) == "1"
+                       ? -1
+                       : memfd_create("autogdm-mailbox", MFD_CLOEXEC);
+  if (mailbox_fd >= 0) mailbox_fd = high_fd(mailbox_fd);  // (not one the dup2s above overwrite)
+  if (mailbox_fd >= 0 && ftruncate(mailbox_fd, off_t(host::kMailboxBytes)) == 0) {
+    void* m = mmap(nullptr, host::kMailboxBytes, PROT_READ | PROT_WRITE, MAP_SHARED, mailbox_fd, 0);
+    if (m != MAP_FAILED) {
+      mapping_ = m;
+      box_ = host::Mailbox::over(m);
+      posix_spawn_file_actions_adddup2(&actions, mailbox_fd, 5);
+    }
+  }
   posix_spawnattr_t attr;
   posix_spawnattr_init(&attr);
   posix_spawnattr_setpgroup(&attr, 0);  // its own group: whatever it forks dies with it
@@ -91,6 +108,7 @@ PluginHost::PluginHost(const fs::path& library, const fs::path& log, const Proce
   close(requests[0]);
   close(answers[1]);
   close(log_fd);
+  if (mailbox_fd >= 0) close(mailbox_fd);
   to_host_ = requests[1];
   from_host_ = answers[0];
   if (rc != 0) {
@@ -98,8 +116,9 @@ PluginHost::PluginHost(const fs::path& library, const fs::path& log, const Proce
     stop();
     throw ControllerFailure(exe + ": cannot start: " + std::strerror(rc));
   }
-  std::string hello =
-      request("", 'H', after(start_timeout_s), "loading the library", start_timeout_s);
+  std::string hello(request(
+      "", 'H', after(start_timeout_s), [] { return std::string("loading the library"); },
+      start_timeout_s));
   try {
     host::Reader r(hello);
     r.u32();
@@ -121,6 +140,9 @@ void PluginHost::stop() {
   to_host_ = from_host_ = -1;
   end_plugin_process(pid_);
   pid_ = -1;
+  if (mapping_) munmap(mapping_, host::kMailboxBytes);
+  mapping_ = nullptr;
+  box_ = {};
 }
 
 std::string PluginHost::exit_description() {
@@ -136,50 +158,58 @@ void PluginHost::fail(const std::string& why) {
   throw ControllerFailure(library_.string() + ": " + why);
 }
 
-std::string PluginHost::request(const std::string& message, char expected,
-                                Clock::time_point deadline, const std::string& what,
-                                double limit_s) {
-  if (to_host_ < 0) fail("its process has ended");
-  // An answer nobody asked for (a second one to the last step, or stray bytes) is a violation.
-  pollfd early{from_host_, POLLIN, 0};
-  if (!message.empty() && poll(&early, 1, 0) > 0 && (early.revents & POLLIN))
-    fail("it wrote to its answer pipe without being asked (two answers to one step?)");
+void PluginHost::send_on_pipe(const std::string& message, const Describe& what) {
   const char* p = message.data();
   size_t left = message.size();
   while (left > 0) {
     ssize_t n = write(to_host_, p, left);
     if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) fail(exit_description() + " while " + what);
+    if (n <= 0) fail(exit_description() + " while " + what());
     p += n;
     left -= size_t(n);
   }
+}
+
+std::string PluginHost::receive_on_pipe(Clock::time_point deadline, const Describe& what,
+                                        double limit_s) {
   std::string got;
   size_t need = 5;
   char buffer[65536];
   while (got.size() < need) {
     double remaining = std::chrono::duration<double>(deadline - Clock::now()).count();
-    if (remaining <= 0)
-      fail(what + " took longer than " + format_number(limit_s) + " s" +
-           (what.rfind("step", 0) == 0 ? " (the per-step limit)" : ""));
+    if (remaining <= 0) time_out(what, limit_s);
     pollfd in{from_host_, POLLIN, 0};
     int ready = poll(&in, 1, int(std::min(remaining * 1000 + 1, 1e9)));
     if (ready < 0 && errno == EINTR) continue;
     if (ready <= 0) continue;
     ssize_t n = read(from_host_, buffer, std::min(sizeof buffer, need - got.size()));
     if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) fail(exit_description() + " while " + what);
+    if (n <= 0) fail(exit_description() + " while " + what());
     got.append(buffer, size_t(n));
-    if (got.size() == 5 && need == 5) {
-      uint32_t length;
-      std::memcpy(&length, got.data() + 1, 4);
-      if (length > host::kMaxMessage)
-        fail("it wrote something that is not an answer (a message of " + std::to_string(length) +
-             " bytes) while " + what);
-      need = 5 + length;
-    }
+    if (got.size() == 5 && need == 5) need = 5 + message_length(got, what);
   }
-  std::string payload = got.substr(5);
-  if (got[0] == 'E') {
+  return got;
+}
+
+uint32_t PluginHost::message_length(const std::string& framed, const Describe& what) {
+  uint32_t length;
+  std::memcpy(&length, framed.data() + 1, 4);
+  if (length > host::kMaxMessage)
+    fail("it wrote something that is not an answer (a message of " + std::to_string(length) +
+         " bytes) while " + what());
+  return length;
+}
+
+void PluginHost::time_out(const Describe& what, double limit_s) {
+  std::string text = what();
+  fail(text + " took longer than " + format_number(limit_s) + " s" +
+       (text.rfind("step", 0) == 0 ? " (the per-step limit)" : ""));
+}
+
+std::string_view PluginHost::unframe(const std::string& framed, char expected,
+                                     const Describe& what) {
+  std::string_view payload = std::string_view(framed).substr(5);
+  if (framed[0] == 'E') {
     std::string text;
     try {
       host::Reader r(payload);
@@ -189,16 +219,95 @@ std::string PluginHost::request(const std::string& message, char expected,
     }
     fail(text);
   }
-  if (got[0] != expected) fail("it answered '" + std::string(1, got[0]) + "' while " + what);
+  if (framed[0] != expected)
+    fail("it answered '" + std::string(1, framed[0]) + "' while " + what());
   return payload;
+}
+
+std::string_view PluginHost::request(const std::string& message, char expected,
+                                     Clock::time_point deadline, const Describe& what,
+                                     double limit_s) {
+  if (to_host_ < 0) fail("its process has ended");
+  // An answer nobody asked for (a second one to the last step, or stray bytes) is a violation.
+  // With the shared memory, answers do not come on the pipe: it is looked at every 32nd request
+  // (a system call each time) and at the end of the run.
+  if (!message.empty() && (!box_.header || (posted_ & 31) == 31)) check_pipe_is_quiet();
+  if (message.empty() || !box_.header) {  // the hello, or no shared memory: the pipes alone
+    send_on_pipe(message, what);
+    received_ = receive_on_pipe(deadline, what, limit_s);
+    return unframe(received_, expected, what);
+  }
+  host::MailboxHeader& h = *box_.header;
+  if (h.answer.load(std::memory_order_acquire) != answered_)
+    fail("it posted an answer without being asked (two answers to one step?)");
+  if (message.size() <= host::kMailboxArea) {
+    std::memcpy(box_.request_area, message.data(), message.size());
+    h.request_bytes = uint32_t(message.size());
+  } else {
+    h.request_bytes = host::kViaPipe;
+  }
+  const uint32_t number = ++posted_;
+  host::post(h.request, number, h.host_sleeping);
+  if (h.request_bytes == host::kViaPipe) send_on_pipe(message, what);
+
+  // The answer: spin a little (it usually comes within microseconds), then sleep on the futex in
+  // slices, looking at the deadline and the pipe (an error message, the host's end) after each.
+  if (!host::spin_until_changed(h.answer, answered_,
+                                host::spin_budget(std::chrono::microseconds(50)))) {
+    for (;;) {
+      double remaining = std::chrono::duration<double>(deadline - Clock::now()).count();
+      if (remaining <= 0) time_out(what, limit_s);
+      pollfd in{from_host_, POLLIN, 0};
+      if (poll(&in, 1, 0) > 0) {
+        // Before an answer is posted the pipe holds only an error or the host's end: a message
+        // too large for the area is written to the pipe after its answer is posted.
+        std::string framed = receive_on_pipe(deadline, what, limit_s);
+        if (framed[0] == 'E') unframe(framed, 'E', what);  // fails with the error's text
+        fail("it wrote to its answer pipe without being asked (two answers to one step?) while " +
+             what());
+      }
+      double slice = std::min(remaining, 0.01);
+      timespec wait{0, long(slice * 1e9)};
+      if (host::sleep_while(h.answer, answered_, h.bench_sleeping, &wait)) break;
+    }
+  }
+  answered_ = h.answer.load(std::memory_order_acquire);
+  if (answered_ != number) fail("it answered out of turn (two answers to one step?)");
+  const uint32_t bytes = h.answer_bytes;  // read once: the host may change it at any time
+  std::string& framed = received_;        // (its memory kept from step to step)
+  if (bytes == host::kViaPipe) {
+    framed = receive_on_pipe(deadline, what, limit_s);
+  } else {
+    if (bytes < 5 || bytes > host::kMailboxArea)
+      fail("it posted something that is not an answer (" + std::to_string(bytes) +
+           " bytes) while " + what());
+    framed.assign(box_.answer_area, bytes);
+    if (message_length(framed, what) != bytes - 5)
+      fail("it posted something that is not an answer (its length is not the area's) while " +
+           what());
+  }
+  return unframe(framed, expected, what);
+}
+
+void PluginHost::check_pipe_is_quiet() {
+  pollfd early{from_host_, POLLIN, 0};
+  if (poll(&early, 1, 0) > 0 && (early.revents & POLLIN))
+    fail("it wrote to its answer pipe without being asked (two answers to one step?)");
 }
 
 void PluginHost::end() {
   if (to_host_ < 0) return;
+  if (box_.header) check_pipe_is_quiet();
   host::Writer bye('X');
   const std::string& message = bye.finish();
-  ssize_t ignored = write(to_host_, message.data(), message.size());
-  (void)ignored;
+  if (box_.header) {
+    std::memcpy(box_.request_area, message.data(), message.size());
+    box_.header->request_bytes = uint32_t(message.size());
+    host::post(box_.header->request, ++posted_, box_.header->host_sleeping);
+  } else {
+    ssize_t ignored = write(to_host_, message.data(), message.size());
+    (void)ignored;
+  }
   close(to_host_);
   to_host_ = -1;
   // A moment to destroy its state and exit on its own; then stop() kills what is left.
@@ -343,8 +452,9 @@ void LibController::begin(const RunInfo& info) {
   host::Writer w('B');
   w.i32(info.agents).f64(info.dt).f64(info.speed).f64(info.run_length).f64(info.laser_range);
   w.u64(info.seed).i32(info.has_wind).str(params_json_);
-  host_->request(w.finish(), 'O', std::min(run_deadline_, after(step_timeout_)), "create()",
-                 step_timeout_);
+  host_->request(
+      w.finish(), 'O', std::min(run_deadline_, after(step_timeout_)),
+      [] { return std::string("create()"); }, step_timeout_);
 }
 
 void LibController::step(std::span<const Observation> observations, std::span<Command> commands) {
@@ -365,10 +475,12 @@ void LibController::step(std::span<const Observation> observations, std::span<Co
   }
   double t = observations.empty() ? 0 : observations[0].t;
   bool run_limit = run_deadline_ < after(step_timeout_);
-  std::string answer =
-      host_->request(w.finish(), 'C', std::min(run_deadline_, after(step_timeout_)),
-                     run_limit ? "the run" : "step() at t = " + format_number(t) + " s",
-                     run_limit ? run_timeout_ : step_timeout_);
+  std::string_view answer = host_->request(
+      w.finish(), 'C', std::min(run_deadline_, after(step_timeout_)),
+      [t, run_limit] {
+        return run_limit ? std::string("the run") : "step() at t = " + format_number(t) + " s";
+      },
+      run_limit ? run_timeout_ : step_timeout_);
   bool in_turn = true;
   try {
     host::Reader r(answer);

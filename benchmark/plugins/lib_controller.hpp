@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -10,6 +11,7 @@
 #include "../controller.hpp"
 #include "../controllers/params.hpp"
 #include "autogdm/controller_abi.h"
+#include "host_mailbox.hpp"
 #include "host_protocol.hpp"
 #include "process_limits.hpp"
 
@@ -31,18 +33,32 @@ class PluginHost {
   bool has_parameters() const { return has_parameters_; }
   // Sends a framed message and waits for one answer of tag `expected` until `deadline`; an 'E'
   // answer, a time-out, an exit or anything malformed throws ControllerFailure saying which.
-  std::string request(const std::string& message, char expected,
-                      std::chrono::steady_clock::time_point deadline, const std::string& what,
-                      double limit_s);
+  // `what` names the request in a failure's message (built only then). The payload returned is
+  // valid until the next request.
+  using Describe = std::function<std::string()>;
+  std::string_view request(const std::string& message, char expected,
+                           std::chrono::steady_clock::time_point deadline, const Describe& what,
+                           double limit_s);
   void end();  // asks the host to destroy its state and exit
 
  private:
   [[noreturn]] void fail(const std::string& why);
+  [[noreturn]] void time_out(const Describe& what, double limit_s);
   std::string exit_description();
   void stop();
+  void check_pipe_is_quiet();
+  void send_on_pipe(const std::string& message, const Describe& what);
+  std::string receive_on_pipe(std::chrono::steady_clock::time_point deadline, const Describe& what,
+                              double limit_s);
+  uint32_t message_length(const std::string& framed, const Describe& what);
+  std::string_view unframe(const std::string& framed, char expected, const Describe& what);
   std::filesystem::path library_, log_;
   pid_t pid_ = -1;  // the host (a reaper leading its own process group)
   int to_host_ = -1, from_host_ = -1;
+  void* mapping_ = nullptr;  // the shared memory of host_mailbox.hpp, when there is one
+  host::Mailbox box_;
+  uint32_t posted_ = 0, answered_ = 0;  // the last request's number, the last answer's
+  std::string received_;                // the last answer, framed
   std::string name_, parameters_json_;
   bool has_parameters_ = false;
 };

@@ -2,9 +2,11 @@
 // bench starts one per run (and one to check the library when the spec is parsed); the library is
 // loaded here, never in bench, so nothing it does (code run at load, crashes, hangs, stray writes,
 // forks) can touch bench or the scores: bench simulates, this process only turns observations into
-// commands (host_protocol.hpp). fd 3 carries requests, fd 4 answers; stdout and stderr go to the
-// run's log. The worker that loads the library runs under a seccomp policy (seccomp_policy.hpp):
-// no new processes, no other program, no signals to other processes, no raised limits.
+// commands (host_protocol.hpp). fd 3 carries requests, fd 4 answers (the hello, errors), fd 5 is
+// the shared memory the run's messages travel through (host_mailbox.hpp); stdout and stderr go to
+// the run's log. The worker that loads the library runs under a seccomp policy
+// (seccomp_policy.hpp): no new processes, no other program, no signals to other processes, no
+// raised limits.
 //
 // autogdm-plugin-host --exec MEMORY_MB LOG_MB CPU_S COMMAND: runs an exec: controller's command
 // (/bin/sh -c COMMAND) with the same limits, its stdin, stdout and stderr those of this process.
@@ -19,8 +21,10 @@
 #include <dlfcn.h>
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/mman.h>
 #include <sys/prctl.h>
 #include <sys/resource.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -33,6 +37,7 @@
 #include <vector>
 
 #include "autogdm/controller_abi.h"
+#include "host_mailbox.hpp"
 #include "host_protocol.hpp"
 #include "seccomp_policy.hpp"
 
@@ -40,7 +45,7 @@ using namespace autogdm::host;
 
 namespace {
 
-constexpr int kRequests = 3, kAnswers = 4;
+constexpr int kRequests = 3, kAnswers = 4, kMailbox = 5;
 
 bool write_all(const std::string& s) {
   const char* p = s.data();
@@ -196,7 +201,67 @@ void apply_limits(const char* memory_text, const char* log_text, const char* cpu
   }
 }
 
-int host_library(char** argv);
+// The run's messages: through the shared memory bench gave as descriptor 5 (host_mailbox.hpp),
+// or through the pipes when there is none (or a message does not fit its area).
+class Channel {
+ public:
+  // Maps the mailbox (and closes its descriptor, so the plug-in inherits nothing of it).
+  void open_mailbox() {
+    struct stat st {};
+    if (fstat(kMailbox, &st) != 0) return;
+    void* m = mmap(nullptr, kMailboxBytes, PROT_READ | PROT_WRITE, MAP_SHARED, kMailbox, 0);
+    close(kMailbox);
+    if (m == MAP_FAILED) fail(std::string("cannot map the shared memory: ") + strerror(errno));
+    box_ = Mailbox::over(m);
+  }
+
+  // The next request as its tag and payload; false when bench has gone or sent nonsense.
+  bool receive(char& tag, std::string& payload) {
+    if (box_.header) {
+      MailboxHeader& h = *box_.header;
+      if (!spin_until_changed(h.request, seen_, spin_budget(std::chrono::microseconds(100))))
+        while (!sleep_while(h.request, seen_, h.host_sleeping, nullptr)) {
+        }
+      seen_ = h.request.load(std::memory_order_acquire);
+      const uint32_t bytes = h.request_bytes;
+      if (bytes != kViaPipe) {
+        if (bytes < 5 || bytes > kMailboxArea) return false;
+        uint32_t length;
+        std::memcpy(&length, box_.request_area + 1, 4);
+        if (length != bytes - 5) return false;
+        tag = box_.request_area[0];
+        payload.assign(box_.request_area + 5, length);
+        return true;
+      }
+    }
+    char header[5];
+    if (!read_exact(header, 5)) return false;  // bench closed the pipe
+    uint32_t length;
+    std::memcpy(&length, header + 1, 4);
+    if (length > kMaxMessage) return false;
+    payload.assign(length, '\0');
+    if (!read_exact(payload.data(), length)) return false;
+    tag = header[0];
+    return true;
+  }
+
+  // Answers the last request; false when bench has gone.
+  bool answer(const std::string& framed) {
+    if (!box_.header) return write_all(framed);
+    MailboxHeader& h = *box_.header;
+    bool fits = framed.size() <= kMailboxArea;
+    if (fits) std::memcpy(box_.answer_area, framed.data(), framed.size());
+    h.answer_bytes = fits ? uint32_t(framed.size()) : kViaPipe;
+    post(h.answer, seen_, h.bench_sleeping);  // (posted before a pipe write: bench reads it then)
+    return fits || write_all(framed);
+  }
+
+ private:
+  Mailbox box_;
+  uint32_t seen_ = 0;  // the number of the last request taken
+};
+
+int host_library(char** argv, Channel& channel);
 
 }  // namespace
 
@@ -223,15 +288,17 @@ int main(int argc, char** argv) {
   }
   reap([&] {
     apply_limits(argv[2], argv[3], argv[4]);
+    Channel channel;
+    channel.open_mailbox();
     if (int error = forbid_new_processes(); error != 0 && error != ENOSYS)
       fail(std::string("cannot install the system-call policy (seccomp): ") + strerror(error));
-    _exit(host_library(argv));
+    _exit(host_library(argv, channel));
   });
 }
 
 namespace {
 
-int host_library(char** argv) {
+int host_library(char** argv, Channel& channel) {
   void* handle = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
   if (!handle) fail(std::string("cannot load the plug-in: ") + dlerror());
   using Entry = const autogdm_controller_api* (*)();
@@ -257,18 +324,15 @@ int host_library(char** argv) {
   std::vector<autogdm_observation> obs;
   std::vector<std::vector<autogdm_neighbour>> neighbours;
   std::vector<autogdm_command> commands;
+  std::string payload;
+  Writer answer('C');
   for (;;) {
-    char header[5];
-    if (!read_exact(header, 5)) break;  // bench closed the pipe
-    uint32_t length;
-    std::memcpy(&length, header + 1, 4);
-    if (length > kMaxMessage) return 3;
-    std::string payload(length, '\0');
-    if (!read_exact(payload.data(), length)) break;
+    char tag = 0;
+    if (!channel.receive(tag, payload)) break;
     Reader r(payload);
     char error[512] = "";
     try {
-      if (header[0] == 'B') {
+      if (tag == 'B') {
         if (state) api->destroy(state);
         state = nullptr;
         autogdm_run_info info{};
@@ -287,8 +351,8 @@ int host_library(char** argv) {
         state = api->create(&info, error, sizeof error);
         error[sizeof error - 1] = '\0';  // a plug-in that forgot the NUL
         if (!state) fail(std::string("create() failed: ") + (error[0] ? error : "no message"));
-        if (!write_all(Writer('O').finish())) break;
-      } else if (header[0] == 'S') {
+        if (!channel.answer(Writer('O').finish())) break;
+      } else if (tag == 'S') {
         uint32_t sequence = r.u32();
         int32_t n = r.i32();
         if (!state || n != int32_t(obs.size())) return 3;
@@ -329,11 +393,11 @@ int host_library(char** argv) {
           fail(std::string("step() at t = ") + t_text + " s returned " + std::to_string(rc) + ": " +
                (error[0] ? error : "no message"));
         }
-        Writer w('C');
+        Writer& w = answer.restart('C');
         w.u32(sequence).i32(n);
         for (const autogdm_command& c : commands) w.f64(c.vx).f64(c.vy);
-        if (!write_all(w.finish())) break;
-      } else if (header[0] == 'X') {
+        if (!channel.answer(w.finish())) break;
+      } else if (tag == 'X') {
         break;
       } else {
         return 3;

@@ -133,6 +133,7 @@ TEST_F(BenchDataset, HostilePluginsCannotForgeScoresOrTakeBenchDown) {
   args += " --controller no-nul=lib:" + plugin("misbehaving_controller_10");
   args += " --controller twice=lib:" + plugin("misbehaving_controller_11");
   args += " --controller policy=lib:" + plugin("misbehaving_controller_13");
+  args += " --controller scribbler=lib:" + plugin("misbehaving_controller_14");
   args += " --controller 'exec-escape=exec:python3 " +
           source_path("tests/plugins/misbehaving_controller.py") + " escape'";
   auto started = std::chrono::steady_clock::now();
@@ -170,6 +171,9 @@ TEST_F(BenchDataset, HostilePluginsCannotForgeScoresOrTakeBenchDown) {
                                   "permitted; kill parent: Operation not permitted; kill self: ok"),
             std::string::npos)
       << reason("policy");
+  // Garbage written over the shared memory of the host's messages fails the run, nothing more.
+  EXPECT_NE(reason("scribbler").find("it answered out of turn"), std::string::npos)
+      << reason("scribbler");
   // The forking plug-in's fork() is refused by that policy; its runs complete.
   const Json* forks = controller(summary, "forks");
   ASSERT_NE(forks, nullptr);
@@ -227,6 +231,10 @@ TEST_F(BenchDataset, LibIsolationNoneGivesTheSameRunsInProcess) {
   ASSERT_EQ(run_command(bench("--out " + a + spec)).exit_code, 3);
   ASSERT_EQ(run_command(bench("--lib-isolation none --out " + b + spec)).exit_code, 3);
   EXPECT_EQ(read_text(a + "/runs.csv"), read_text(b + "/runs.csv"));
+  // The host's messages through the pipes alone (no shared memory): the same runs.
+  std::string c = out("pipes");
+  ASSERT_EQ(run_command("AUTOGDM_PLUGIN_PIPES=1 " + bench("--out " + c + spec)).exit_code, 3);
+  EXPECT_EQ(read_text(a + "/runs.csv"), read_text(c + "/runs.csv"));
   EXPECT_NE(read_text(b + "/runs.csv").find("returned 7: sensor model exploded"),
             std::string::npos);
   auto r = run_command(bench("--lib-isolation nope --out " + out("x") + spec));

@@ -123,6 +123,21 @@ static int step(void* state, const autogdm_observation* obs, int32_t count, auto
 #elif MISBEHAVE == 10
   memset(error, 'x', error_size); /* no terminating NUL */
   return 1;
+#elif MISBEHAVE == 14
+  /* Scribbles over the shared memory its host talks to bench through (found in /proc/self/maps):
+   * an answer number from nowhere and an answer length past the area. */
+  FILE* maps = fopen("/proc/self/maps", "r");
+  char line[512];
+  while (maps && fgets(line, sizeof line, maps)) {
+    if (!strstr(line, "autogdm-mailbox")) continue;
+    unsigned long begin = strtoul(line, NULL, 16);
+    uint32_t* words = (uint32_t*)begin;
+    words[16] = 0x7fffffffu; /* the answer number (byte 64) */
+    words[18] = 0xfffffff0u; /* the answer length */
+    break;
+  }
+  if (maps) fclose(maps);
+  sleep(2); /* (bench looks at the mailbox meanwhile; the host's own answer would overwrite it) */
 #elif MISBEHAVE == 11
   /* A second answer to this step, written straight to the answer pipe. */
   char frame[5 + 4 + 16 * 64];
