@@ -4,6 +4,7 @@ add_library(autogdm_bench
   controllers/builtin.cpp controllers/params.cpp controllers/sniffy_bug.cpp controllers/sniffy_bug_prose.cpp controllers/pso.cpp
   controllers/ecoli.cpp controllers/random_walker.cpp controllers/dung_beetle.cpp
   controllers/surge_cast.cpp controllers/gradient.cpp
+  controllers/surge_map.cpp
   plugins/lib_controller.cpp plugins/exec_controller.cpp plugins/python_controller.cpp)
 target_include_directories(autogdm_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} include)
 target_link_libraries(autogdm_bench PUBLIC autogdm_pipeline_core PRIVATE autogdm_opencv ${CMAKE_DL_LIBS})

@@ -6,7 +6,7 @@ const std::vector<BuiltinController>& builtin_controllers() {
   static const std::vector<BuiltinController> all = {
       sniffy_bug_controller(), sniffy_bug_prose_controller(), pso_controller(),
       ecoli_controller(),      random_walker_controller(),    dung_beetle_controller(),
-      surge_cast_controller(), gradient_controller()};
+      surge_cast_controller(), gradient_controller(),         surge_map_controller()};
   return all;
 }
 

@@ -34,5 +34,6 @@ BuiltinController random_walker_controller();
 BuiltinController dung_beetle_controller();
 BuiltinController surge_cast_controller();
 BuiltinController gradient_controller();
+BuiltinController surge_map_controller();
 
 }  // namespace autogdm

@@ -55,7 +55,7 @@ TEST_F(BenchDataset, BuiltinsAndBothPluginKindsRunAndMisbehavingPluginsFailTheir
   std::string report = out("full");
   std::string args = "--out " + report + " --step-timeout 1 --run-timeout 30";
   for (const char* name : {"sniffy-bug:evolved", "sniffy-bug:manual", "pso", "ecoli",
-                           "random-walker", "dung-beetle", "surge-cast", "gradient"})
+                           "random-walker", "dung-beetle", "surge-cast", "gradient", "surge-map"})
     args += std::string(" --controller ") + name;
   args += " --controller lib:" + std::string(AUTOGDM_EXAMPLE_PLUGINS) + "/libspiral_controller.so";
   args +=
@@ -72,8 +72,8 @@ TEST_F(BenchDataset, BuiltinsAndBothPluginKindsRunAndMisbehavingPluginsFailTheir
   EXPECT_NE(r.output.find("| sniffy-bug:evolved |"), std::string::npos) << r.output;
 
   Json summary = read_json_file(report + "/summary.json");
-  ASSERT_EQ(summary["controllers"].size(), 18u);
-  for (const char* good : {"sniffy-bug:evolved", "pso", "random-walker", "surge-cast",
+  ASSERT_EQ(summary["controllers"].size(), 19u);
+  for (const char* good : {"sniffy-bug:evolved", "pso", "random-walker", "surge-cast", "surge-map",
                            "lib:libspiral_controller", "exec:upwind_ecoli.py"}) {
     const Json* c = controller(summary, good);
     ASSERT_NE(c, nullptr) << good;

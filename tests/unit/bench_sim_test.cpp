@@ -2,12 +2,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <set>
 
 #include "autogdm/formats/field_sampler.hpp"
 #include "autogdm/pipeline/random.hpp"
 #include "bench_runner.hpp"
 #include "constant_controller.hpp"
 #include "controller_spec.hpp"
+#include "controllers/builtin.hpp"
 #include "simulator.hpp"
 #include "statistics.hpp"
 #include "synthetic_environment.hpp"
@@ -258,6 +260,79 @@ TEST_F(SyntheticWorld, MetricsOfAStraightFlightToTheSource) {
     expected += std::abs(x - w.source.x);
   }
   EXPECT_NEAR(r.avg_distance, expected / steps, 1e-6);
+}
+
+// surge-map remembers what its lasers hit: a wall cell seen straight ahead from one place still
+// turns it back from a place where the laser misses that cell (a corner passing 0.08 m by).
+TEST(SurgeMap, RemembersWallsItsLasersNoLongerSee) {
+  const BuiltinController* spec = find_builtin("surge-map");
+  ASSERT_NE(spec, nullptr);
+  RunInfo info;
+  info.agents = 1;
+  info.speed = 0.5;
+  info.laser_range = 20;
+  info.has_wind = true;
+  auto observe = [](Vec2 position, double ahead) {
+    Observation ob;
+    ob.position = position;
+    ob.laser = {ahead, 20, 20, 20};
+    ob.gas = 50;  // above the threshold: it surges upwind, which is +x
+    ob.has_wind = true;
+    ob.wind = {-1, 0};
+    return ob;
+  };
+  Observation seen = observe({0, 0}, 1.0);           // the wall cell at x = 1, y = 0
+  Observation passing = observe({0.85, -0.08}, 20);  // its laser passes below that cell
+  Command command[1];
+  std::unique_ptr<Controller> fresh = spec->make(Params(spec->params));
+  fresh->begin(info);
+  fresh->step({&passing, 1}, command);
+  EXPECT_GT(command[0].velocity.x, 0.4);  // nothing seen: straight on upwind
+  std::unique_ptr<Controller> mapper = spec->make(Params(spec->params));
+  mapper->begin(info);
+  mapper->step({&seen, 1}, command);
+  mapper->step({&passing, 1}, command);
+  EXPECT_LT(command[0].velocity.x, 0);  // the remembered cell 0.15 m ahead pushes it back
+  Params no_band(spec->params);
+  no_band.set("band", 0);  // only cells on the axis itself: the cell is 0.08 m off it
+  std::unique_ptr<Controller> narrow = spec->make(no_band);
+  narrow->begin(info);
+  narrow->step({&seen, 1}, command);
+  narrow->step({&passing, 1}, command);
+  EXPECT_GT(command[0].velocity.x, 0.4);
+}
+
+// Without gas to follow, surge-map's exploration covers more of the room than surge-cast's random
+// walk (distinct 1 m cells visited by the swarm, over ten seeds).
+TEST(SurgeMap, ExploresMoreOfTheRoomThanARandomWalk) {
+  TempDir dir;
+  SyntheticEnvironment open;
+  open.wall = false;
+  open.width = open.height = 20;
+  write_synthetic_environment(dir.path() / "open", open);
+  World w = load_world(dir.path() / "open", {});
+  SimOptions o;
+  o.agents = 2;
+  o.run_length = 200;
+  o.track_every = 0.5;
+  auto coverage = [&](const std::string& name) {
+    const BuiltinController* spec = find_builtin(name);
+    Params p(spec->params);
+    p.set("threshold", 1e6);  // never detects: exploration only
+    double cells = 0;
+    for (uint64_t seed = 1; seed <= 10; ++seed) {
+      std::unique_ptr<Controller> c = spec->make(p);
+      RunResult r = simulate(w, o, *c, draw_spawns(w, o, seed), seed);
+      EXPECT_TRUE(r.ok);
+      std::set<std::pair<long, long>> visited;
+      for (const AgentResult& a : r.agents)
+        for (Vec2 q : a.track) visited.insert({long(std::floor(q.x)), long(std::floor(q.y))});
+      cells += double(visited.size());
+    }
+    return cells / 10;
+  };
+  double mapped = coverage("surge-map"), random = coverage("surge-cast");
+  EXPECT_GT(mapped, 1.1 * random) << "surge-map " << mapped << " cells, surge-cast " << random;
 }
 
 TEST(Statistics, BootstrapIntervalsAndPairedPValues) {
