@@ -46,9 +46,9 @@ namespace {
 void declare(OptionSet& o) {
   o.declare({"dir", "environment folder holding occupancy.png", std::string(), true, true, false});
   o.declare({"binary", "write binary STL through assimp (loses the solid names)", false});
-  o.declare({"cell", "cell size in metres; 0 = from env.json", 0.0},
+  o.declare({"cell", "cell size in metres; 0 = from env.json (given, it must match it)", 0.0},
             Bounds::at_least(0).at_most(2));
-  o.declare({"height", "extrusion height in metres; 0 = from env.json", 0.0},
+  o.declare({"height", "extrusion height in metres; 0 = from env.json (given, it must match)", 0.0},
             Bounds::at_least(0).at_most(50));
 }
 
@@ -58,15 +58,27 @@ void resolve(OptionSet& o) {
   }
 }
 
+// The grid's cell and height belong to envgen (occupancy.png's pixels are its cells): taken from
+// its record; given on the command line they must agree with it (without a record they stand).
 double from_env(const fs::path& dir, const OptionSet& o, const std::string& option,
                 const char* key) {
-  if (o.get<double>(option) > 0) return o.get<double>(option);
+  double given = o.get<double>(option);
   Json envgen = stage_record(dir, "envgen");
-  if (envgen.is_null() || !envgen.contains("result") || !envgen["result"].contains("grid")) {
+  bool recorded = !envgen.is_null() && envgen.contains("result") &&
+                  envgen["result"].contains("grid") && envgen["result"]["grid"].contains(key);
+  if (!recorded) {
+    if (given > 0) return given;
     throw Error((dir / kEnvFileName).string() + ": no envgen record to take the " + option +
                 " from; run autogdm envgen first or pass --" + option);
   }
-  return envgen["result"]["grid"].at(key).get<double>();
+  double owned = envgen["result"]["grid"][key].get<double>();
+  if (given > 0 && std::abs(given - owned) > 1e-9 * std::max(1.0, owned)) {
+    throw Error("--" + option + " " + format_number(given) + " m conflicts with the " + option +
+                " of " + format_number(owned) + " m that envgen recorded in " +
+                (dir / kEnvFileName).string() + " (envgen owns the grid: occupancy.png's pixels " +
+                "are its cells); leave --" + option + " out, or run autogdm envgen again with it");
+  }
+  return owned;
 }
 
 Json to_json(const LatticePoint& p, double cell) {

@@ -197,7 +197,16 @@ TEST(Cli, StagesRefuseAnEnvironmentRecordTheyCannotTrust) {
   EXPECT_TRUE(has(r.output, "stages.envgen.result.grid.cell is -1 m")) << r.output;
   EXPECT_FALSE(std::filesystem::exists(dir / "e" / "flow_volume.stl"));
   write_json_file(env, good);
-  EXPECT_EQ(run_command("autogdm stl " + (dir / "e").string()).exit_code, 0);
+  // envgen owns the grid: a cell or height given to stl that differs from its record is refused,
+  // naming both (issue 16); the same values are accepted.
+  r = run_command("autogdm stl " + (dir / "e").string() + " --cell 0.05");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_TRUE(has(r.output, "--cell 0.05 m conflicts with the cell of 0.1 m that envgen recorded"))
+      << r.output;
+  r = run_command("autogdm stl " + (dir / "e").string() + " --height 3");
+  EXPECT_TRUE(has(r.output, "--height 3 m conflicts with the height of")) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "e" / "flow_volume.stl"));
+  EXPECT_EQ(run_command("autogdm stl " + (dir / "e").string() + " --cell 0.1").exit_code, 0);
 }
 
 // Issue 18 item 5: case refuses a flow_volume.stl that is not the one stl recorded writing.
