@@ -11,8 +11,8 @@
 
 namespace autogdm {
 
-// Parameters of the filament model (GADEN's, after Farrell et al.; docs/references.md), in SI
-// units as named.
+// Parameters of the filament model (GADEN's, after Farrell et al.; docs/references.md). Units
+// as named.
 struct FilamentParams {
   double dt_s = 0.1;
   double ppm0 = 100;                    // concentration at a new filament's centre
