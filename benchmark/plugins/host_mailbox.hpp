@@ -35,10 +35,10 @@ inline constexpr size_t kMailboxArea = size_t(1) << 20;  // bytes per direction
 struct MailboxHeader {
   alignas(64) std::atomic<uint32_t> request;  // the last request's number (bench writes)
   std::atomic<uint32_t> host_sleeping;        // the host waits on the futex (host writes)
-  uint32_t request_bytes;                     // its framed length, or kViaPipe
+  std::atomic<uint32_t> request_bytes;        // its framed length, or kViaPipe
   alignas(64) std::atomic<uint32_t> answer;   // the number of the request last answered (host)
   std::atomic<uint32_t> bench_sleeping;       // bench waits on the futex (bench writes)
-  uint32_t answer_bytes;
+  std::atomic<uint32_t> answer_bytes;         // (the lengths: relaxed; the numbers order them)
 };
 static_assert(std::atomic<uint32_t>::is_always_lock_free);
 

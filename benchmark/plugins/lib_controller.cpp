@@ -240,15 +240,13 @@ std::string_view PluginHost::request(const std::string& message, char expected,
   host::MailboxHeader& h = *box_.header;
   if (h.answer.load(std::memory_order_acquire) != answered_)
     fail("it posted an answer without being asked (two answers to one step?)");
-  if (message.size() <= host::kMailboxArea) {
-    std::memcpy(box_.request_area, message.data(), message.size());
-    h.request_bytes = uint32_t(message.size());
-  } else {
-    h.request_bytes = host::kViaPipe;
-  }
+  const bool via_pipe = message.size() > host::kMailboxArea;
+  if (!via_pipe) std::memcpy(box_.request_area, message.data(), message.size());
+  h.request_bytes.store(via_pipe ? host::kViaPipe : uint32_t(message.size()),
+                        std::memory_order_relaxed);
   const uint32_t number = ++posted_;
   host::post(h.request, number, h.host_sleeping);
-  if (h.request_bytes == host::kViaPipe) send_on_pipe(message, what);
+  if (via_pipe) send_on_pipe(message, what);
 
   // The answer: spin a little (it usually comes within microseconds), then sleep on the futex in
   // slices, looking at the deadline and the pipe (an error message, the host's end) after each.
@@ -273,8 +271,9 @@ std::string_view PluginHost::request(const std::string& message, char expected,
   }
   answered_ = h.answer.load(std::memory_order_acquire);
   if (answered_ != number) fail("it answered out of turn (two answers to one step?)");
-  const uint32_t bytes = h.answer_bytes;  // read once: the host may change it at any time
-  std::string& framed = received_;        // (its memory kept from step to step)
+  // Read once: the host may change it at any time.
+  const uint32_t bytes = h.answer_bytes.load(std::memory_order_relaxed);
+  std::string& framed = received_;  // (its memory kept from step to step)
   if (bytes == host::kViaPipe) {
     framed = receive_on_pipe(deadline, what, limit_s);
   } else {
@@ -302,7 +301,7 @@ void PluginHost::end() {
   const std::string& message = bye.finish();
   if (box_.header) {
     std::memcpy(box_.request_area, message.data(), message.size());
-    box_.header->request_bytes = uint32_t(message.size());
+    box_.header->request_bytes.store(uint32_t(message.size()), std::memory_order_relaxed);
     host::post(box_.header->request, ++posted_, box_.header->host_sleeping);
   } else {
     ssize_t ignored = write(to_host_, message.data(), message.size());

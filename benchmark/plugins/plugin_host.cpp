@@ -223,7 +223,7 @@ class Channel {
         while (!sleep_while(h.request, seen_, h.host_sleeping, nullptr)) {
         }
       seen_ = h.request.load(std::memory_order_acquire);
-      const uint32_t bytes = h.request_bytes;
+      const uint32_t bytes = h.request_bytes.load(std::memory_order_relaxed);
       if (bytes != kViaPipe) {
         if (bytes < 5 || bytes > kMailboxArea) return false;
         uint32_t length;
@@ -251,7 +251,7 @@ class Channel {
     MailboxHeader& h = *box_.header;
     bool fits = framed.size() <= kMailboxArea;
     if (fits) std::memcpy(box_.answer_area, framed.data(), framed.size());
-    h.answer_bytes = fits ? uint32_t(framed.size()) : kViaPipe;
+    h.answer_bytes.store(fits ? uint32_t(framed.size()) : kViaPipe, std::memory_order_relaxed);
     post(h.answer, seen_, h.bench_sleeping);  // (posted before a pipe write: bench reads it then)
     return fits || write_all(framed);
   }

@@ -107,7 +107,7 @@ TEST_F(BenchDataset, BuiltinsAndBothPluginKindsRunAndMisbehavingPluginsFailTheir
   // The rest of the report: one CSV row per run and agent (one per failed run), the table, plots.
   std::string csv = read_text(report + "/runs.csv");
   size_t rows = size_t(std::count(csv.begin(), csv.end(), '\n')) - 1;
-  EXPECT_EQ(rows, 10u * 4 * 3 + 8u * 4);
+  EXPECT_EQ(rows, 11u * 4 * 3 + 8u * 4);
   std::string md = read_text(report + "/summary.md");
   EXPECT_NE(md.find("| controller | success [%] | avg distance [m] | avg time to source [s]"),
             std::string::npos);
