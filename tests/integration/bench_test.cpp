@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <fstream>
+#include <thread>
 
 #include "autogdm/formats/json_file.hpp"
 #include "synthetic_environment.hpp"
@@ -201,6 +202,26 @@ TEST_F(BenchDataset, HostilePluginsCannotForgeScoresOrTakeBenchDown) {
     EXPECT_NE(refused.output.find(expected), std::string::npos) << refused.output;
     EXPECT_FALSE(std::filesystem::exists(out("load") + "/summary.json"));
   }
+}
+
+// Ctrl-C: SIGINT reaches bench (the plug-ins run in process groups of their own); bench ends and
+// every plug-in process goes with it, hung ones included.
+TEST_F(BenchDataset, InterruptingBenchLeavesNoPluginRunning) {
+  std::string args = "--out " + out("interrupted") + " --step-timeout 100 --run-timeout 1000";
+  args += " --controller lib-hang=lib:" + plugin("misbehaving_controller_2");
+  args += " --controller 'exec-hang=exec:python3 " +
+          source_path("tests/plugins/misbehaving_controller.py") + " hang'";
+  auto r = run_command("timeout -s INT 4 " + bench(args));
+  EXPECT_NE(r.exit_code, 0) << r.output;
+  std::string left;
+  for (int tries = 0; tries < 50; ++tries) {
+    left = run_command(
+               "pgrep -f 'misbehaving_controlle[r]_2|misbehaving_controller[.]py hang' || true")
+               .output;
+    if (left.find_first_of("0123456789") == std::string::npos) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  EXPECT_EQ(left.find_first_of("0123456789"), std::string::npos) << left;
 }
 
 TEST_F(BenchDataset, ResultsDoNotDependOnTheThreadCount) {
