@@ -9,6 +9,7 @@ add_library(autogdm_formats
   src/occupancy_image.cpp
   src/sha256.cpp
   src/stl_file.cpp
+  src/temp_files.cpp
   src/zstd_filter.cpp)
 target_include_directories(autogdm_formats PUBLIC include)
 target_link_libraries(autogdm_formats PUBLIC nlohmann_json::nlohmann_json autogdm_opencv

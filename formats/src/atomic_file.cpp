@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "autogdm/formats/error.hpp"
+#include "autogdm/formats/temp_files.hpp"
 
 namespace autogdm {
 namespace fs = std::filesystem;
@@ -38,6 +39,7 @@ AtomicFile::AtomicFile(fs::path target) : target_(std::move(target)) {
   sweep_stale_temporaries(target_);
   temp_ = target_;
   temp_ += ".tmp-" + std::to_string(::getpid());
+  track_temporary(temp_);
 }
 
 AtomicFile::~AtomicFile() {
@@ -45,6 +47,7 @@ AtomicFile::~AtomicFile() {
     std::error_code ignored;
     fs::remove(temp_, ignored);
   }
+  untrack_temporary(temp_);
 }
 
 void AtomicFile::write(std::string_view bytes) {

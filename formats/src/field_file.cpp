@@ -22,6 +22,7 @@
 #include "autogdm/formats/atomic_file.hpp"
 #include "autogdm/formats/error.hpp"
 #include "autogdm/formats/number_format.hpp"
+#include "autogdm/formats/temp_files.hpp"
 #include "chunk_encoder.hpp"
 #include "zstd_filter.hpp"
 
@@ -320,6 +321,7 @@ FieldWriter::FieldWriter(fs::path path, FieldMetadata metadata, int zstd_level)
   sweep_stale_temporaries(path_);
   temp_ = path_;
   temp_ += ".tmp-" + std::to_string(::getpid());
+  track_temporary(temp_);
   const Grid3& g = meta_.grid;
   const std::string where = path_.string();
   Hid fcpl = check(H5Pcreate(H5P_FILE_CREATE), H5Pclose, "file creation properties");
@@ -443,6 +445,7 @@ FieldWriter::~FieldWriter() {
     std::error_code ignored;
     fs::remove(temp_, ignored);
   }
+  untrack_temporary(temp_);
 }
 
 void FieldWriter::append_frame(double time_s, std::span<const float> values) {
@@ -518,6 +521,7 @@ void FieldWriter::finish() {
   fs::rename(temp_, path_, ec);
   if (ec)
     throw Error(path_.string() + ": cannot move the finished file into place: " + ec.message());
+  untrack_temporary(temp_);
   finished_ = true;
   write_xdmf_sidecar(path_, meta_, times_);
 }

@@ -52,7 +52,16 @@ if [ "$interrupted" -lt 3 ]; then
   exit 1
 fi
 test -f "$env/wind.h5" && test -f "$env/gas.h5" && test -d "$env/cfd"
-# The interrupted disperse left gas.h5.tmp-PID; the next run sweeps it (its process is gone).
+# The interrupted disperse removed its gas.h5.tmp-PID on the signal itself.
+if ls "$env" | grep -q '\.tmp-'; then
+  echo "FAIL: an interrupted run left its temporaries: $(ls "$env" | grep '\.tmp-')" >&2
+  exit 1
+fi
+# One left by a process that could not clean up (SIGKILL, a crash) is swept by the next run.
+sh -c 'exit 0' &
+dead=$!
+wait "$dead"
+echo "half a file" > "$env/gas.h5.tmp-$dead"
 "$bin/autogdm" disperse "$env" --sim-time 5 2> /dev/null
 if ls "$env" | grep -q '\.tmp-'; then
   echo "FAIL: temporaries of killed runs are still there: $(ls "$env" | grep '\.tmp-')" >&2
