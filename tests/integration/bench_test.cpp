@@ -118,7 +118,7 @@ TEST_F(BenchDataset, BuiltinsAndBothPluginKindsRunAndMisbehavingPluginsFailTheir
   EXPECT_TRUE(std::filesystem::exists(report + "/trajectories/sniffy-bug_evolved/env-a-r0.png"));
   EXPECT_TRUE(std::filesystem::exists(report + "/trajectories/exec_upwind_ecoli.py/env-b-r0.png"));
   // Nothing is left running: the hung plug-ins were killed.
-  EXPECT_NE(run_command("pgrep -f 'misbehaving_controller[.]py hang'").exit_code, 0);
+  EXPECT_NE(run_command("pgrep -f 'misbehaving_controller[.]py hang$'").exit_code, 0);
 }
 
 // Issue 18 items 1 and 6: a lib: plug-in runs in a process of its own (autogdm-plugin-host) and
@@ -207,16 +207,21 @@ TEST_F(BenchDataset, HostilePluginsCannotForgeScoresOrTakeBenchDown) {
 // Ctrl-C: SIGINT reaches bench (the plug-ins run in process groups of their own); bench ends and
 // every plug-in process goes with it, hung ones included.
 TEST_F(BenchDataset, InterruptingBenchLeavesNoPluginRunning) {
+  // Names of their own, so that other tests' plug-ins running alongside are not counted.
+  std::string lib = out("interrupt-hang") + "/libinterrupt_hang.so";
+  std::filesystem::create_directories(out("interrupt-hang"));
+  std::filesystem::copy_file(plugin("misbehaving_controller_2"), lib);
   std::string args = "--out " + out("interrupted") + " --step-timeout 100 --run-timeout 1000";
-  args += " --controller lib-hang=lib:" + plugin("misbehaving_controller_2");
+  args += " --controller lib-hang=lib:" + lib;
   args += " --controller 'exec-hang=exec:python3 " +
-          source_path("tests/plugins/misbehaving_controller.py") + " hang'";
+          source_path("tests/plugins/misbehaving_controller.py") + " hang interrupted'";
   auto r = run_command("timeout -s INT 4 " + bench(args));
   EXPECT_NE(r.exit_code, 0) << r.output;
   std::string left;
   for (int tries = 0; tries < 50; ++tries) {
     left = run_command(
-               "pgrep -f 'misbehaving_controlle[r]_2|misbehaving_controller[.]py hang' || true")
+               "pgrep -f 'libinterrupt_han[g]|misbehaving_controller[.]py hang interrupted' "
+               "|| true")
                .output;
     if (left.find_first_of("0123456789") == std::string::npos) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
