@@ -153,6 +153,13 @@ int main(int argc, char** argv) {
       // Interleaved rounds; runs of two lengths separate the per-step cost from the host start.
       ControllerSpec plugin = parse_controller_spec("lib:" + lib);
       int lib_runs = std::max(5, runs / 4);
+      // Runs of 1000 s and 100 s: a step costs about a microsecond, so the host start (about
+      // 10 ms, varying by a millisecond) must not swamp the difference.
+      SimOptions lib_long = sim, lib_short = sim;
+      lib_long.run_length = 1000;
+      lib_short.run_length = 100;
+      const double lib_long_steps = lib_long.run_length / sim.dt;
+      const double lib_short_steps = lib_short.run_length / sim.dt;
       RunContext in_process;
       in_process.lib_in_process = true;
       time_runs(worlds, sim, &plugin, 2, temp);  // warm-up
@@ -169,15 +176,15 @@ int main(int argc, char** argv) {
         for (Way& w : ways) {
           setenv("AUTOGDM_PLUGIN_PIPES", w.pipes, 1);
           const RunContext* c = w.in_process ? &in_process : nullptr;
-          w.l.push_back(median(time_runs(worlds, sim, &plugin, lib_runs, temp, nullptr, c)));
-          w.s.push_back(median(time_runs(worlds, shorter, &plugin, lib_runs, temp, nullptr, c)));
+          w.l.push_back(median(time_runs(worlds, lib_long, &plugin, lib_runs, temp, nullptr, c)));
+          w.s.push_back(median(time_runs(worlds, lib_short, &plugin, lib_runs, temp, nullptr, c)));
         }
       }
       unsetenv("AUTOGDM_PLUGIN_PIPES");
       auto slope = [&](const Way& w) {
-        return (median(w.l) - median(w.s)) / (long_steps - short_steps);
+        return (median(w.l) - median(w.s)) / (lib_long_steps - lib_short_steps);
       };
-      auto start_of = [&](const Way& w) { return median(w.s) - slope(w) * short_steps; };
+      auto start_of = [&](const Way& w) { return median(w.s) - slope(w) * lib_short_steps; };
       const Way& direct = ways[2];
       for (size_t i = 0; i < 2; ++i) {
         std::cout << "lib:" << fs::path(lib).filename().string() << " in its host process ("
@@ -188,7 +195,7 @@ int main(int argc, char** argv) {
                   << " us per step for the whole simulation); host start "
                   << format_significant((start_of(ways[i]) - start_of(direct)) * 1e3, 3)
                   << " ms per run (medians of 3 interleaved rounds of " << lib_runs
-                  << " runs of 100 s and of 20 s)\n";
+                  << " runs of 1000 s and of 100 s)\n";
       }
     }
 
