@@ -35,5 +35,7 @@ BuiltinController dung_beetle_controller();
 BuiltinController surge_cast_controller();
 BuiltinController gradient_controller();
 BuiltinController surge_map_controller();
+// surge_s, cast_leg_s, cast_legs, threshold: the moth programme's parameters (SurgeCastProgramme).
+std::vector<ParamSpec> surge_cast_programme_params();
 
 }  // namespace autogdm

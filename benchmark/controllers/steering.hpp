@@ -131,4 +131,33 @@ inline Vec2 upwind(const Observation& ob) {
   return with_length(ob.wind, -1.0);
 }
 
+// The silkworm moth's programme (surge-cast, surge-map): on each reading above `threshold` (with
+// a wind reading) surge upwind for `surge_s`, then cast across the wind in `cast_legs` alternating
+// legs, leg n lasting (n + 1) * cast_leg_s so the zig-zags widen.
+struct SurgeCastProgramme {
+  double surge_s = 2, cast_leg_s = 1;
+  int cast_legs = 6;
+  double threshold = 1;
+
+  // Notes a detection at this step (into `detected`, the time of the last one) and gives the
+  // heading while a surge or a cast is under way; false when neither is (or there is no wind).
+  bool heading(const Observation& ob, double& detected, Vec2& direction) const {
+    Vec2 up = upwind(ob);
+    if (norm(up) == 0) return false;
+    if (ob.gas > threshold) detected = ob.t;
+    double since = ob.t - detected;
+    if (since < surge_s) {
+      direction = up;
+      return true;
+    }
+    double cast_time = 0.5 * cast_legs * (cast_legs + 1) * cast_leg_s;
+    if (since >= surge_s + cast_time) return false;
+    double t = since - surge_s;
+    int leg = 0;
+    while (t >= (leg + 1) * cast_leg_s) t -= (leg + 1) * cast_leg_s, ++leg;
+    direction = rotate(up, (leg % 2 == 0 ? 1 : -1) * M_PI / 2);  // alternating crosswind legs
+    return true;
+  }
+};
+
 }  // namespace autogdm

@@ -77,11 +77,8 @@ struct Mapper {
 class SurgeMap : public PerAgentController<Mapper> {
  public:
   explicit SurgeMap(const Params& p)
-      : surge_(p["surge_s"]),
-        cast_leg_(p["cast_leg_s"]),
-        cast_legs_(int(p["cast_legs"])),
+      : moth_{p["surge_s"], p["cast_leg_s"], int(p["cast_legs"]), p["threshold"]},
         clearance_(p["clearance"]),
-        threshold_(p["threshold"]),
         band_(p["band"]),
         turn_(p["turn_probability"]),
         candidates_(int(p["candidates"])),
@@ -107,21 +104,7 @@ class SurgeMap : public PerAgentController<Mapper> {
       ob.laser[k] = std::min(raw.laser[k], remembered + kLaserOffset);
     }
 
-    // Surge-cast, as the surge-cast built-in.
-    Vec2 up = upwind(ob);
-    if (ob.gas > threshold_ && norm(up) > 0) s.detected = ob.t;
-    double since = ob.t - s.detected;
-    double cast_time = 0.5 * cast_legs_ * (cast_legs_ + 1) * cast_leg_;
-    if (norm(up) > 0 && since < surge_) {
-      s.direction = up;
-    } else if (norm(up) > 0 && since < surge_ + cast_time) {
-      double t = since - surge_;
-      int leg = 0;
-      while (t >= (leg + 1) * cast_leg_) t -= (leg + 1) * cast_leg_, ++leg;
-      s.direction = rotate(up, (leg % 2 == 0 ? 1 : -1) * M_PI / 2);
-    } else {
-      explore(s, ob);
-    }
+    if (!moth_.heading(ob, s.detected, s.direction)) explore(s, ob);  // surge-cast's programme
     return steer(ob, s.direction, speed());
   }
 
@@ -145,9 +128,8 @@ class SurgeMap : public PerAgentController<Mapper> {
 
   static constexpr double kLaserOffset = 0.05;  // Swarmulator's lasers read half a cell long
   static constexpr double kReach = 1.5;         // how far the hit grid is read along an axis, m
-  double surge_, cast_leg_;
-  int cast_legs_;
-  double clearance_, threshold_, band_, turn_;
+  SurgeCastProgramme moth_;
+  double clearance_, band_, turn_;
   int candidates_;
   double look_;
 };
@@ -163,16 +145,14 @@ BuiltinController surge_map_controller() {
   c.source =
       "surge-cast: Kanzaki et al. 1992, Russell et al. RAS 2003; frontier-seeking exploration: "
       "Yamauchi, CIRA 1997";
-  c.params = {
-      {"surge_s", 2, 0, 10, "seconds of upwind surge after a detection"},
-      {"cast_leg_s", 1, 0.1, 10, "duration of the first cast leg; leg n lasts n times it, s"},
-      {"cast_legs", 6, 1, 20, "cast legs before giving up"},
-      {"clearance", 0.7, 0.2, 3, "reading that ends an exploration leg, m"},
-      {"threshold", 1.0, 0, 100, "detection threshold (the gas reading)", false},
-      {"band", 0.1, 0, 0.5, "half width of the strip along an axis read from the hit grid, m"},
-      {"turn_probability", 0.01, 0, 0.2, "chance per step of a new exploration leg"},
-      {"candidates", 10, 1, 50, "directions compared for a new exploration leg"},
-      {"look", 8, 1, 20, "how far ahead a candidate's visited cells are counted, m"}};
+  c.params = surge_cast_programme_params();
+  c.params.insert(
+      c.params.end(),
+      {{"clearance", 0.7, 0.2, 3, "reading that ends an exploration leg, m"},
+       {"band", 0.1, 0, 0.5, "half width of the strip along an axis read from the hit grid, m"},
+       {"turn_probability", 0.01, 0, 0.2, "chance per step of a new exploration leg"},
+       {"candidates", 10, 1, 50, "directions compared for a new exploration leg"},
+       {"look", 8, 1, 20, "how far ahead a candidate's visited cells are counted, m"}});
   c.make = [](const Params& p) { return std::make_unique<SurgeMap>(p); };
   return c;
 }
