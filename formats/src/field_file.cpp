@@ -169,8 +169,16 @@ hsize_t slab_depth(const Grid3& g, int components) {
   return hsize_t(std::clamp<size_t>((16u << 20) / std::max<size_t>(plane, 1), 1, size_t(g.nz)));
 }
 
+// Dataset properties without the creation and modification times HDF5 stores in object headers
+// by default: the same data then gives the same file, byte for byte.
+Hid untimed_dcpl(const char* what) {
+  Hid dcpl = check(H5Pcreate(H5P_DATASET_CREATE), H5Pclose, what);
+  check_status(H5Pset_obj_track_times(dcpl.get(), false), what);
+  return dcpl;
+}
+
 Hid compressed_dcpl(const std::vector<hsize_t>& chunk, int level) {
-  Hid dcpl = check(H5Pcreate(H5P_DATASET_CREATE), H5Pclose, "dataset properties");
+  Hid dcpl = untimed_dcpl("dataset properties");
   check_status(H5Pset_chunk(dcpl.get(), int(chunk.size()), chunk.data()), "chunking");
   check_status(H5Pset_shuffle(dcpl.get()), "shuffle filter");
   unsigned cd[1] = {unsigned(level)};
@@ -326,6 +334,7 @@ FieldWriter::FieldWriter(fs::path path, FieldMetadata metadata, int zstd_level)
   const std::string where = path_.string();
   Hid fcpl = check(H5Pcreate(H5P_FILE_CREATE), H5Pclose, "file creation properties");
   check_status(H5Pset_userblock(fcpl.get(), kCheckHeaderBytes), "user block");
+  check_status(H5Pset_obj_track_times(fcpl.get(), false), "root group times");
   h_->file = check(H5Fcreate(temp_.c_str(), H5F_ACC_TRUNC, fcpl.get(), H5P_DEFAULT), H5Fclose,
                    temp_.string() + ": cannot create HDF5 file");
   hid_t root = h_->file.get();
@@ -367,8 +376,9 @@ FieldWriter::FieldWriter(fs::path path, FieldMetadata metadata, int zstd_level)
     std::vector<double> centres(size_t(counts[a]));
     for (int i = 0; i < counts[a]; ++i) centres[i] = g.origin[a] + (i + 0.5) * g.cell;
     Hid s = space({hsize_t(counts[a])});
+    Hid dcpl = untimed_dcpl("axis properties");
     Hid d = check(
-        H5Dcreate2(root, axes[a], H5T_IEEE_F64LE, s.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+        H5Dcreate2(root, axes[a], H5T_IEEE_F64LE, s.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
         H5Dclose, where + ": /" + axes[a]);
     write_string_attr(d.get(), "units", "m");
     check_status(
@@ -380,8 +390,9 @@ FieldWriter::FieldWriter(fs::path path, FieldMetadata metadata, int zstd_level)
     for (const GasSource& s : meta_.sources)
       positions.insert(positions.end(), s.position.begin(), s.position.end());
     Hid s = space({hsize_t(meta_.sources.size()), 3});
+    Hid dcpl = untimed_dcpl("source properties");
     Hid d = check(H5Dcreate2(root, "source_positions", H5T_IEEE_F64LE, s.get(), H5P_DEFAULT,
-                             H5P_DEFAULT, H5P_DEFAULT),
+                             dcpl.get(), H5P_DEFAULT),
                   H5Dclose, where + ": /source_positions");
     check_status(
         H5Dwrite(d.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, positions.data()),
@@ -408,7 +419,7 @@ FieldWriter::FieldWriter(fs::path path, FieldMetadata metadata, int zstd_level)
 
   hsize_t time_dims[1] = {0}, time_max[1] = {H5S_UNLIMITED}, time_chunk[1] = {1024};
   Hid time_space = check(H5Screate_simple(1, time_dims, time_max), H5Sclose, "time space");
-  Hid time_dcpl = check(H5Pcreate(H5P_DATASET_CREATE), H5Pclose, "time properties");
+  Hid time_dcpl = untimed_dcpl("time properties");
   H5Pset_chunk(time_dcpl.get(), 1, time_chunk);
   H5Pset_fletcher32(time_dcpl.get());
   h_->time = check(H5Dcreate2(root, "time", H5T_IEEE_F64LE, time_space.get(), H5P_DEFAULT,

@@ -4,6 +4,7 @@
 #include <hdf5.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cmath>
 #include <fstream>
 #include <thread>
@@ -100,6 +101,18 @@ TEST(FieldFile, RoundTripsValuesAndMetadata) {
   EXPECT_EQ(storage[0].name, "/concentration");
   EXPECT_EQ(storage[0].raw_bytes, uint64_t(kNt) * kNx * kNy * kNz * 4);
   EXPECT_LT(storage[0].stored_bytes, storage[0].raw_bytes);
+}
+
+// The same data written at another time gives the same file, byte for byte: HDF5's object
+// creation and modification times are not stored (they have a 1 s resolution: 1.1 s apart).
+TEST(FieldFile, SameDataGivesTheSameBytes) {
+  test::TempDir dir;
+  std::filesystem::create_directories(dir / "a");
+  std::filesystem::create_directories(dir / "b");
+  write_pattern(dir / "a" / "gas.h5");
+  std::this_thread::sleep_for(std::chrono::milliseconds(1100));
+  write_pattern(dir / "b" / "gas.h5");
+  EXPECT_EQ(test::read_text(dir / "a" / "gas.h5"), test::read_text(dir / "b" / "gas.h5"));
 }
 
 TEST(FieldFile, WindHasThreeComponents) {
