@@ -1,5 +1,5 @@
 add_library(autogdm_bench
-  bench_runner.cpp controller_spec.cpp png_file.cpp report.cpp sensors.cpp sim_options.cpp simulator.cpp suite.cpp statistics.cpp
+  bench_runner.cpp controller_spec.cpp report.cpp sensors.cpp sim_options.cpp simulator.cpp suite.cpp statistics.cpp
   synthetic_environment.cpp wall_map.cpp world.cpp
   controllers/builtin.cpp controllers/params.cpp controllers/sniffy_bug.cpp controllers/sniffy_bug_prose.cpp controllers/pso.cpp
   controllers/ecoli.cpp controllers/random_walker.cpp controllers/dung_beetle.cpp

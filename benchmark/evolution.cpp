@@ -16,11 +16,11 @@
 
 #include "autogdm/formats/atomic_file.hpp"
 #include "autogdm/formats/number_format.hpp"
+#include "autogdm/formats/png_file.hpp"
 #include "autogdm/pipeline/parallel.hpp"
 #include "autogdm/pipeline/version.hpp"
 #include "bench_runner.hpp"
 #include "controllers/builtin.hpp"
-#include "png_file.hpp"
 
 namespace autogdm {
 namespace fs = std::filesystem;

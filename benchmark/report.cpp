@@ -10,9 +10,9 @@
 #include "autogdm/formats/error.hpp"
 #include "autogdm/formats/json_file.hpp"
 #include "autogdm/formats/number_format.hpp"
+#include "autogdm/formats/png_file.hpp"
 #include "autogdm/pipeline/random.hpp"
 #include "autogdm/pipeline/version.hpp"
-#include "png_file.hpp"
 
 namespace autogdm {
 namespace fs = std::filesystem;

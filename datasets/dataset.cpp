@@ -21,10 +21,10 @@
 #include "autogdm/formats/error.hpp"
 #include "autogdm/formats/field_file.hpp"
 #include "autogdm/formats/number_format.hpp"
+#include "autogdm/formats/png_file.hpp"
 #include "autogdm/formats/sha256.hpp"
 #include "autogdm/pipeline/random.hpp"
 #include "autogdm/pipeline/version.hpp"
-#include "png_file.hpp"
 #include "world.hpp"
 
 namespace autogdm {

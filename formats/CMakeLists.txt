@@ -7,6 +7,7 @@ add_library(autogdm_formats
   src/json_file.cpp
   src/number_format.cpp
   src/occupancy_image.cpp
+  src/png_file.cpp
   src/sha256.cpp
   src/stl_file.cpp
   src/temp_files.cpp

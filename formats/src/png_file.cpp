@@ -1,4 +1,4 @@
-#include "png_file.hpp"
+#include "autogdm/formats/png_file.hpp"
 
 #include <opencv2/imgcodecs.hpp>
 
