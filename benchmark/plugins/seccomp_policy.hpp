@@ -74,16 +74,24 @@ inline int forbid_new_processes() {
   deny(__NR_vfork);
 #endif
   deny(__NR_execve);
+#ifdef __NR_execveat
   deny(__NR_execveat);
+#endif
   deny(__NR_tkill);
   deny(__NR_ptrace);
   deny(__NR_process_vm_readv);
   deny(__NR_process_vm_writev);
+#ifdef __NR_pidfd_open
   deny(__NR_pidfd_open);
+#endif
+#ifdef __NR_pidfd_send_signal
   deny(__NR_pidfd_send_signal);
+#endif
   deny(__NR_setrlimit);
+#ifdef __NR_clone3
   jump(BPF_JMP | BPF_JEQ | BPF_K, __NR_clone3, 0, 1);
   stmt(BPF_RET | BPF_K, kNoSys);
+#endif
   // clone: allowed only with CLONE_THREAD in its flags (args[0] on every architecture here).
   jump(BPF_JMP | BPF_JEQ | BPF_K, __NR_clone, 0, 4);
   stmt(BPF_LD | BPF_W | BPF_ABS, kArg0);
