@@ -28,3 +28,4 @@ bench:
     - dung-beetle
     - surge-cast
     - gradient
+    - surge-map
