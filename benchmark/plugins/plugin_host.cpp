@@ -290,8 +290,14 @@ int main(int argc, char** argv) {
     apply_limits(argv[2], argv[3], argv[4]);
     Channel channel;
     channel.open_mailbox();
-    if (int error = forbid_new_processes(); error != 0 && error != ENOSYS)
-      fail(std::string("cannot install the system-call policy (seccomp): ") + strerror(error));
+    if (int error = forbid_new_processes(); error != 0) {
+      // A kernel or sandbox without seccomp filters: the plug-in runs, said in its log; whatever
+      // it starts is still killed at the end of the run.
+      dprintf(2,
+              "autogdm-plugin-host: no system-call policy (seccomp: %s): this plug-in could start "
+              "processes; they are killed at the end of the run\n",
+              error == ENOSYS ? "no filter for this architecture" : strerror(error));
+    }
     _exit(host_library(argv, channel));
   });
 }

@@ -1,10 +1,16 @@
 // autogdm bench end to end: built-ins and both plug-in kinds on a small dataset, misbehaving
 // plug-ins reported as failed runs, determinism across thread counts, and bad input.
 #include <gtest/gtest.h>
+#include <linux/filter.h>
+#include <linux/seccomp.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <fstream>
+#include <iostream>
 #include <thread>
 
 #include "autogdm/formats/json_file.hpp"
@@ -23,6 +29,22 @@ std::string plugin(const std::string& name) {
 }
 std::string source_path(const std::string& relative) {
   return std::string(AUTOGDM_SOURCE_DIR) + "/" + relative;
+}
+
+// Whether this kernel (and sandbox) lets a process install a seccomp filter: a child tries one
+// that allows everything.
+bool seccomp_filters_work() {
+  pid_t child = fork();
+  if (child == 0) {
+    sock_filter allow = BPF_STMT(BPF_RET | BPF_K, SECCOMP_RET_ALLOW);
+    sock_fprog program{1, &allow};
+    bool ok = prctl(PR_SET_NO_NEW_PRIVS, 1, 0, 0, 0) == 0 &&
+              prctl(PR_SET_SECCOMP, SECCOMP_MODE_FILTER, &program) == 0;
+    _exit(ok ? 0 : 1);
+  }
+  int status = 0;
+  return child > 0 && waitpid(child, &status, 0) == child && WIFEXITED(status) &&
+         WEXITSTATUS(status) == 0;
 }
 
 class BenchDataset : public ::testing::Test {
@@ -167,11 +189,17 @@ TEST_F(BenchDataset, HostilePluginsCannotForgeScoresOrTakeBenchDown) {
   EXPECT_NE(reason("twice").find("(two answers to one step?)"), std::string::npos)
       << reason("twice");
   // The host's system-call policy: threads work; new processes, other programs and signals to
-  // other processes are refused (the plug-in reports what it saw as its create() error).
-  EXPECT_NE(reason("policy").find("thread: ok; fork: Operation not permitted; exec: Operation not "
-                                  "permitted; kill parent: Operation not permitted; kill self: ok"),
-            std::string::npos)
-      << reason("policy");
+  // other processes are refused (the plug-in reports what it saw as its create() error). Where
+  // the kernel or a sandbox allows no seccomp filter the host runs plug-ins without it.
+  if (seccomp_filters_work()) {
+    EXPECT_NE(reason("policy").find("thread: ok; fork: Operation not permitted; exec: Operation "
+                                    "not permitted; kill parent: Operation not permitted; kill "
+                                    "self: ok"),
+              std::string::npos)
+        << reason("policy");
+  } else {
+    std::cout << "seccomp filters are not available here: the policy is not checked\n";
+  }
   // Garbage written over the shared memory of the host's messages fails the run, nothing more.
   EXPECT_NE(reason("scribbler").find("it answered out of turn"), std::string::npos)
       << reason("scribbler");
