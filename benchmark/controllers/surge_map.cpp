@@ -98,7 +98,8 @@ class SurgeMap : public PerAgentController<Mapper> {
         s.hits.mark(raw.position + laser_direction(k) * raw.laser[k]);
     s.visited.mark(raw.position);
     for (const Neighbour& n : raw.neighbours) s.visited.mark(n.position);
-    Observation ob = raw;
+    Observation& ob = merged_;  // (kept between steps: no allocation for the neighbour list)
+    ob = raw;
     for (int k = 0; k < 4; ++k) {
       double remembered = s.hits.clearance(raw.position, laser_direction(k), band_, kReach);
       ob.laser[k] = std::min(raw.laser[k], remembered + kLaserOffset);
@@ -132,6 +133,7 @@ class SurgeMap : public PerAgentController<Mapper> {
   double clearance_, band_, turn_;
   int candidates_;
   double look_;
+  Observation merged_;  // this step's observation with the remembered walls in its lasers
 };
 
 }  // namespace

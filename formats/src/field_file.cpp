@@ -329,7 +329,6 @@ FieldWriter::FieldWriter(fs::path path, FieldMetadata metadata, int zstd_level)
   sweep_stale_temporaries(path_);
   temp_ = path_;
   temp_ += ".tmp-" + std::to_string(::getpid());
-  track_temporary(temp_);
   const Grid3& g = meta_.grid;
   const std::string where = path_.string();
   Hid fcpl = check(H5Pcreate(H5P_FILE_CREATE), H5Pclose, "file creation properties");
@@ -337,6 +336,7 @@ FieldWriter::FieldWriter(fs::path path, FieldMetadata metadata, int zstd_level)
   check_status(H5Pset_obj_track_times(fcpl.get(), false), "root group times");
   h_->file = check(H5Fcreate(temp_.c_str(), H5F_ACC_TRUNC, fcpl.get(), H5P_DEFAULT), H5Fclose,
                    temp_.string() + ": cannot create HDF5 file");
+  track_temporary(temp_);  // (once it exists: a failed create leaves no slot taken)
   hid_t root = h_->file.get();
   write_string_attr(root, "format", field_format_name(meta_.kind));
   write_array_attr<int32_t>(root, "format_version", {kFieldFormatMajor, kFieldFormatMinor},
