@@ -40,35 +40,39 @@ ChunkEncoder::~ChunkEncoder() {
   ZSTD_freeCCtx(static_cast<ZSTD_CCtx*>(context_));
 }
 
-bool ChunkEncoder::encode(const float* values, size_t count, size_t padded, int level) {
-  // Shuffle: byte b of element i goes to b * padded + i (HDF5's shuffle for 4-byte elements).
-  if (shuffled_.size() != padded * 4) shuffled_.resize(padded * 4);
-  uint8_t* planes[4] = {shuffled_.data(), shuffled_.data() + padded, shuffled_.data() + 2 * padded,
-                        shuffled_.data() + 3 * padded};
+ChunkEncoder::Result ChunkEncoder::encode(const float* values, size_t count, int level) {
+  // Shuffle: byte b of element i goes to b * count + i (HDF5's shuffle for 4-byte elements).
+  if (shuffled_.size() != count * 4) shuffled_.resize(count * 4);
+  uint8_t* planes[4] = {shuffled_.data(), shuffled_.data() + count, shuffled_.data() + 2 * count,
+                        shuffled_.data() + 3 * count};
   constexpr size_t kBlock = 256;
-  for (size_t begin = 0; begin < padded; begin += kBlock) {
-    size_t end = std::min(begin + kBlock, padded), filled = std::min(end, std::max(begin, count));
+  bool all_zero = true;
+  for (size_t begin = 0; begin < count; begin += kBlock) {
+    size_t n = std::min(kBlock, count - begin);
     uint32_t words[kBlock];
-    std::memcpy(words, values + begin, (filled - begin) * 4);
-    std::memset(words + (filled - begin), 0, (end - filled) * 4);
+    std::memcpy(words, values + begin, n * 4);
     uint32_t any = 0, special = 0;
-    for (size_t i = 0; i < end - begin; ++i) {
+    for (size_t i = 0; i < n; ++i) {
       any |= words[i];
       special |= uint32_t((words[i] & 0x7f800000u) == 0x7f800000u);
     }
-    if (special) return false;
+    if (special) return Result::kNonFinite;
+    all_zero = all_zero && !any;
+    uint8_t *p0 = planes[0] + begin, *p1 = planes[1] + begin, *p2 = planes[2] + begin,
+            *p3 = planes[3] + begin;
     if (!any) {
-      for (uint8_t* plane : planes) std::memset(plane + begin, 0, end - begin);
+      for (uint8_t* plane : {p0, p1, p2, p3}) std::memset(plane, 0, n);
       continue;
     }
-    for (size_t i = 0; i < end - begin; ++i) {
+    for (size_t i = 0; i < n; ++i) {
       uint32_t w = words[i];
-      planes[0][begin + i] = uint8_t(w);
-      planes[1][begin + i] = uint8_t(w >> 8);
-      planes[2][begin + i] = uint8_t(w >> 16);
-      planes[3][begin + i] = uint8_t(w >> 24);
+      p0[i] = uint8_t(w);
+      p1[i] = uint8_t(w >> 8);
+      p2[i] = uint8_t(w >> 16);
+      p3[i] = uint8_t(w >> 24);
     }
   }
+  if (all_zero) return Result::kAllZero;
   // zstd, then the Fletcher-32 sum of the compressed bytes appended little-endian.
   size_t bound = ZSTD_compressBound(shuffled_.size()) + 4;
   if (out_.size() < bound) out_.resize(bound);
@@ -78,7 +82,7 @@ bool ChunkEncoder::encode(const float* values, size_t count, size_t padded, int 
   uint32_t sum = hdf5_fletcher32(out_.data(), n);
   for (int b = 0; b < 4; ++b) out_[n + size_t(b)] = uint8_t(sum >> (8 * b));
   size_ = n + 4;
-  return true;
+  return Result::kEncoded;
 }
 
 }  // namespace autogdm

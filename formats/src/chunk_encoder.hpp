@@ -19,9 +19,11 @@ class ChunkEncoder {
   ChunkEncoder(const ChunkEncoder&) = delete;
   ChunkEncoder& operator=(const ChunkEncoder&) = delete;
 
-  // Encodes `count` floats, then zeros up to `padded` (an edge chunk is stored whole). Returns
-  // false, encoding nothing, when a value is NaN or infinite (the caller finds and names it).
-  bool encode(const float* values, size_t count, size_t padded, int level);
+  enum class Result { kEncoded, kAllZero, kNonFinite };
+  // Encodes `count` floats. Encodes nothing and says so when every value is +0 (such a chunk is
+  // left unstored: HDF5 reads it as the fill value) or when one is NaN or infinite (the caller
+  // finds and names it).
+  Result encode(const float* values, size_t count, int level);
   const uint8_t* data() const { return out_.data(); }
   size_t size() const { return size_; }
 

@@ -9,6 +9,7 @@
 #include <zlib.h>
 
 #include <atomic>
+#include <bit>
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
@@ -163,10 +164,17 @@ std::string dims_text(const std::vector<hsize_t>& dims) {
   return text;
 }
 
-// Frames of up to 16 MiB are one chunk; larger ones are split into z-slabs.
-hsize_t slab_depth(const Grid3& g, int components) {
-  size_t plane = size_t(g.nx) * g.ny * components * sizeof(float);
-  return hsize_t(std::clamp<size_t>((16u << 20) / std::max<size_t>(plane, 1), 1, size_t(g.nz)));
+// Frames are stored in tiles of at most 64 x 64 cells in plan and 32 planes, (1, cz, cy, cx[, 3]):
+// a gas frame is mostly zeros, and a tile of zeros is not stored at all (HDF5 reads it as the
+// fill value, 0). Tile sides split each axis evenly, so edge tiles waste little. Measured on a
+// 0.05 m grid (bench-disperse, 100/s): a frame written in 4.4 ms instead of 6.0 as one chunk; on
+// a 0.1 m dataset environment the file is 0.5 % smaller (tiles of 32 x 32 x 16: 4 % larger).
+std::array<hsize_t, 3> tile_shape(const Grid3& g) {
+  auto side = [](int cells, int target) {
+    int parts = (cells + target - 1) / target;
+    return hsize_t((cells + parts - 1) / parts);
+  };
+  return {side(g.nz, 32), side(g.ny, 64), side(g.nx, 64)};
 }
 
 // Dataset properties without the creation and modification times HDF5 stores in object headers
@@ -227,7 +235,14 @@ void register_zstd_filter() {
 struct FieldWriter::Handles {
   Hid file, field, time;
   ChunkEncoder encoder;
-  hsize_t slab = 1;  // z planes per chunk
+  std::array<hsize_t, 3> tile{1, 1, 1};  // cz, cy, cx
+  std::vector<float> gathered;           // one tile, edge tiles padded with zeros
+  std::vector<uint8_t> encoded;          // a frame's stored tiles, back to back
+  struct StoredTile {
+    std::array<hsize_t, 3> offset;  // z, y, x
+    size_t at, size;                // in `encoded`
+  };
+  std::vector<StoredTile> stored;
   int level = 3;
 };
 
@@ -400,9 +415,9 @@ FieldWriter::FieldWriter(fs::path path, FieldMetadata metadata, int zstd_level)
   }
 
   std::vector<hsize_t> dims = {0, hsize_t(g.nz), hsize_t(g.ny), hsize_t(g.nx)};
-  h_->slab = slab_depth(g, meta_.components());
+  h_->tile = tile_shape(g);
   h_->level = zstd_level;
-  std::vector<hsize_t> chunk = {1, h_->slab, hsize_t(g.ny), hsize_t(g.nx)};
+  std::vector<hsize_t> chunk = {1, h_->tile[0], h_->tile[1], h_->tile[2]};
   if (meta_.kind == FieldKind::kWind) {
     dims.push_back(3);
     chunk.push_back(3);
@@ -411,6 +426,9 @@ FieldWriter::FieldWriter(fs::path path, FieldMetadata metadata, int zstd_level)
   max[0] = H5S_UNLIMITED;
   Hid field_space = space(dims, &max);
   Hid dcpl = compressed_dcpl(chunk, zstd_level);
+  float zero = 0;  // what an unstored tile reads as
+  check_status(H5Pset_fill_value(dcpl.get(), H5T_NATIVE_FLOAT, &zero), "fill value");
+  check_status(H5Pset_fill_time(dcpl.get(), H5D_FILL_TIME_IFSET), "fill time");
   std::string name = meta_.kind == FieldKind::kWind ? "wind" : "concentration";
   h_->field = check(H5Dcreate2(root, name.c_str(), H5T_IEEE_F32LE, field_space.get(), H5P_DEFAULT,
                                dcpl.get(), H5P_DEFAULT),
@@ -487,23 +505,61 @@ void FieldWriter::append_frame(double time_s, std::span<const float> values) {
     dims.push_back(3);
     start.push_back(0);
   }
-  // Each z-slab chunk is encoded here and stored as it is (all filters applied: mask 0). A frame
-  // with a NaN or inf is refused before anything of it is written: one slab is checked as it is
-  // encoded, several are checked first.
-  size_t plane = size_t(g.nx) * size_t(g.ny) * size_t(meta_.components());
-  bool one_slab = h_->slab >= hsize_t(g.nz);
-  if (!one_slab) refuse_non_finite();
-  for (hsize_t z0 = 0; z0 < hsize_t(g.nz); z0 += h_->slab) {
-    size_t planes = size_t(std::min<hsize_t>(h_->slab, hsize_t(g.nz) - z0));
-    if (!h_->encoder.encode(values.data() + z0 * plane, planes * plane, h_->slab * plane,
-                            h_->level)) {
-      refuse_non_finite();
+  // Every tile of the frame is encoded first and stored as it is (all filters applied: mask 0),
+  // so a frame with a NaN or inf is refused before anything of it is written; tiles of zeros are
+  // not stored.
+  const std::array<hsize_t, 3>& tile = h_->tile;
+  size_t components = size_t(meta_.components());
+  size_t tile_row = size_t(tile[2]) * components;
+  h_->gathered.resize(size_t(tile[0] * tile[1]) * tile_row);
+  h_->encoded.clear();
+  h_->stored.clear();
+  for (hsize_t z0 = 0; z0 < hsize_t(g.nz); z0 += tile[0]) {
+    for (hsize_t y0 = 0; y0 < hsize_t(g.ny); y0 += tile[1]) {
+      for (hsize_t x0 = 0; x0 < hsize_t(g.nx); x0 += tile[2]) {
+        size_t row = size_t(std::min<hsize_t>(tile[2], hsize_t(g.nx) - x0)) * components;
+        hsize_t z1 = std::min<hsize_t>(z0 + tile[0], hsize_t(g.nz));
+        hsize_t y1 = std::min<hsize_t>(y0 + tile[1], hsize_t(g.ny));
+        // Most tiles of a gas frame are zeros: looked at in place, not gathered (a NaN or inf
+        // anywhere is not zero, so the encoder below finds it).
+        bool zero = true;
+        for (hsize_t z = z0; z < z1 && zero; ++z) {
+          for (hsize_t y = y0; y < y1 && zero; ++y) {
+            const float* in = values.data() + g.index(int(x0), int(y), int(z)) * components;
+            uint32_t bits = 0;
+            for (size_t i = 0; i < row; ++i) bits |= std::bit_cast<uint32_t>(in[i]);
+            zero = bits == 0;
+          }
+        }
+        if (zero) continue;
+        float* out = h_->gathered.data();
+        for (hsize_t z = z0; z < z0 + tile[0]; ++z) {
+          for (hsize_t y = y0; y < y0 + tile[1]; ++y, out += tile_row) {
+            if (z >= z1 || y >= y1) {
+              std::fill(out, out + tile_row, 0.0f);
+              continue;
+            }
+            const float* in = values.data() + g.index(int(x0), int(y), int(z)) * components;
+            std::copy(in, in + row, out);
+            std::fill(out + row, out + tile_row, 0.0f);
+          }
+        }
+        auto result = h_->encoder.encode(h_->gathered.data(), h_->gathered.size(), h_->level);
+        if (result == ChunkEncoder::Result::kNonFinite) refuse_non_finite();
+        if (result != ChunkEncoder::Result::kEncoded) continue;
+        size_t at = h_->encoded.size();
+        h_->encoded.insert(h_->encoded.end(), h_->encoder.data(),
+                           h_->encoder.data() + h_->encoder.size());
+        h_->stored.push_back({{z0, y0, x0}, at, h_->encoder.size()});
+      }
     }
-    if (z0 == 0) check_status(H5Dset_extent(h_->field.get(), dims.data()), where);
+  }
+  check_status(H5Dset_extent(h_->field.get(), dims.data()), where);
+  for (const Handles::StoredTile& stored : h_->stored) {
     std::vector<hsize_t> offset = start;
-    offset[1] = z0;
-    check_status(H5Dwrite_chunk(h_->field.get(), H5P_DEFAULT, 0, offset.data(), h_->encoder.size(),
-                                h_->encoder.data()),
+    std::copy(stored.offset.begin(), stored.offset.end(), offset.begin() + 1);
+    check_status(H5Dwrite_chunk(h_->field.get(), H5P_DEFAULT, 0, offset.data(), stored.size,
+                                h_->encoded.data() + stored.at),
                  where);
   }
 

@@ -340,13 +340,13 @@ TEST(FieldFile, StoredChunksAreWhatHdf5sOwnFiltersWrite) {
   H5Fclose(ours);
 }
 
-// Frames over 16 MiB are stored as z-slabs, the last one short (stored whole, padded); a NaN in a
-// later slab refuses the frame before any of it is written.
-TEST(FieldFile, FramesSplitIntoSlabsRoundTripAndANanLeavesNoPartFrame) {
+// A large frame is stored in many tiles; a NaN in a late tile refuses the frame before any of
+// it is written.
+TEST(FieldFile, LargeFramesRoundTripAndANanLeavesNoPartFrame) {
   test::TempDir dir;
   FieldMetadata m;
   m.kind = FieldKind::kGas;
-  m.grid = {0.05, {0, 0, 0}, 256, 256, 80};  // 21 MB a frame: slabs of 64 planes, then 16
+  m.grid = {0.05, {0, 0, 0}, 256, 256, 80};  // 21 MB a frame
   m.occupancy.assign(m.grid.cells(), kCellFree);
   m.gas = "ethanol";
   m.sources = {{"point", {1, 1, 1}, {0, 0, 0}}};
@@ -369,6 +369,69 @@ TEST(FieldFile, FramesSplitIntoSlabsRoundTripAndANanLeavesNoPartFrame) {
   ASSERT_EQ(file.frame_count(), 2u);
   EXPECT_EQ(file.read_frame(0), frame_at(0));
   EXPECT_EQ(file.read_frame(1), frame_at(1));
+}
+
+// Frames are stored in tiles of at most 64 x 64 x 32 cells; a tile of zeros is not stored and
+// reads as 0 (the fill value); every stored tile is byte for byte what HDF5's own filters store
+// for the same values.
+TEST(FieldFile, ZeroTilesAreNotStoredAndReadAsZero) {
+  test::TempDir dir;
+  FieldMetadata m = gas_meta();
+  m.grid = {0.1, {0, 0, 0}, 140, 80, 40};  // tiles 47 x 40 x 20: 3 x 2 x 2, the last x tile short
+  m.occupancy.assign(m.grid.cells(), kCellFree);
+  auto frame_at = [&](int t) {
+    std::vector<float> v(m.grid.cells(), 0.0f);
+    if (t == 1) return v;  // no gas at all
+    for (int z = 25; z < 28; ++z)  // a blob in the tile of x 94-139, y 40-79, z 20-39 only
+      for (int y = 50; y < 55; ++y)
+        for (int x = 130 + t; x < 140; ++x) v[m.grid.index(x, y, z)] = float(x * y + z + t) * 0.5f;
+    return v;
+  };
+  {
+    FieldWriter writer(dir / "gas.h5", m);
+    for (int t = 0; t < 3; ++t) writer.append_frame(t, frame_at(t));
+    writer.finish();
+  }
+  FieldFile file(dir / "gas.h5");
+  for (int t = 0; t < 3; ++t) EXPECT_EQ(file.read_frame(size_t(t)), frame_at(t)) << "frame " << t;
+
+  register_zstd_filter();
+  hid_t h5 = H5Fopen((dir / "gas.h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  hid_t data = H5Dopen2(h5, "concentration", H5P_DEFAULT);
+  hid_t dcpl = H5Dget_create_plist(data);
+  hsize_t chunk[4] = {0, 0, 0, 0};
+  ASSERT_EQ(H5Pget_chunk(dcpl, 4, chunk), 4);
+  EXPECT_EQ(std::vector<hsize_t>(chunk, chunk + 4), (std::vector<hsize_t>{1, 20, 40, 47}));
+  hid_t all = H5Dget_space(data);
+  hsize_t stored = 0;
+  ASSERT_GE(H5Dget_num_chunks(data, all, &stored), 0);
+  EXPECT_EQ(stored, 2u);  // one tile in frame 0, none in frame 1, one in frame 2
+  // The same values through HDF5's own pipeline (which stores every tile): equal bytes.
+  hid_t theirs = H5Fcreate((dir / "hdf5.h5").c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  hsize_t dims[4] = {1, 40, 80, 140};
+  hid_t space = H5Screate_simple(4, dims, nullptr);
+  hid_t their_data = H5Dcreate2(theirs, "c", H5T_IEEE_F32LE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+  std::vector<float> frame2 = frame_at(2);
+  ASSERT_GE(H5Dwrite(their_data, H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, frame2.data()), 0);
+  H5Fflush(theirs, H5F_SCOPE_GLOBAL);
+  auto raw = [](hid_t d, hsize_t t) {
+    hsize_t offset[4] = {t, 20, 40, 94}, size = 0;
+    EXPECT_GE(H5Dget_chunk_storage_size(d, offset, &size), 0);
+    std::vector<uint8_t> bytes(size);
+    uint32_t mask = 1;
+    EXPECT_GE(H5Dread_chunk(d, H5P_DEFAULT, offset, &mask, bytes.data()), 0);
+    return bytes;
+  };
+  std::vector<uint8_t> ours = raw(data, 2), hdf5 = raw(their_data, 0);
+  EXPECT_GT(ours.size(), 4u);
+  EXPECT_EQ(ours, hdf5);
+  H5Dclose(their_data);
+  H5Sclose(space);
+  H5Fclose(theirs);
+  H5Sclose(all);
+  H5Pclose(dcpl);
+  H5Dclose(data);
+  H5Fclose(h5);
 }
 
 // The writer thread: frames come out in order and whole; a bad frame's error reaches the caller

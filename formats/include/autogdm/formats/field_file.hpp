@@ -13,8 +13,9 @@
 namespace autogdm {
 
 // The gas-tensor and wind-field file format (docs/format.md): one HDF5 file per field, frames
-// (t, z, y, x[, 3]) float32, chunked per frame, byte shuffle + zstd (filter 32015) + Fletcher-32,
-// with the grid and occupancy so a file stands on its own.
+// (t, z, y, x[, 3]) float32 in tiles of up to 64 x 64 x 32 cells (tiles of zeros not stored),
+// byte shuffle + zstd (filter 32015) + Fletcher-32, with the grid and occupancy so a file stands
+// on its own.
 
 inline constexpr int kFieldFormatMajor = 1;
 inline constexpr int kFieldFormatMinor = 0;
