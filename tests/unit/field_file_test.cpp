@@ -381,7 +381,7 @@ TEST(FieldFile, ZeroTilesAreNotStoredAndReadAsZero) {
   m.occupancy.assign(m.grid.cells(), kCellFree);
   auto frame_at = [&](int t) {
     std::vector<float> v(m.grid.cells(), 0.0f);
-    if (t == 1) return v;  // no gas at all
+    if (t == 1) return v;          // no gas at all
     for (int z = 25; z < 28; ++z)  // a blob in the tile of x 94-139, y 40-79, z 20-39 only
       for (int y = 50; y < 55; ++y)
         for (int x = 130 + t; x < 140; ++x) v[m.grid.index(x, y, z)] = float(x * y + z + t) * 0.5f;
@@ -412,7 +412,8 @@ TEST(FieldFile, ZeroTilesAreNotStoredAndReadAsZero) {
   hid_t space = H5Screate_simple(4, dims, nullptr);
   hid_t their_data = H5Dcreate2(theirs, "c", H5T_IEEE_F32LE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
   std::vector<float> frame2 = frame_at(2);
-  ASSERT_GE(H5Dwrite(their_data, H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, frame2.data()), 0);
+  ASSERT_GE(H5Dwrite(their_data, H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, frame2.data()),
+            0);
   H5Fflush(theirs, H5F_SCOPE_GLOBAL);
   auto raw = [](hid_t d, hsize_t t) {
     hsize_t offset[4] = {t, 20, 40, 94}, size = 0;
