@@ -65,6 +65,10 @@ void declare(OptionSet& o) {
             Bounds::at_least(0).at_most(4).or_value(-1));
   o.declare({"cells_between_levels", "snappyHexMesh nCellsBetweenLevels", 2LL},
             Bounds::at_least(1).at_most(8));
+  o.declare({"snap",
+             "snappyHexMesh snapping: on, off, or auto (off where the castellated mesh is already "
+             "the exact flow volume: walls and ceiling on the refined cell lattice)",
+             std::string("on")});
 }
 
 void resolve(OptionSet& o) {
@@ -82,6 +86,9 @@ void resolve(OptionSet& o) {
   const std::string& pool = o.get<std::string>("boundary_pool");
   if (pool != "all" && pool != "envelope")
     throw Error("--boundary-pool must be all or envelope, not '" + pool + "'");
+  const std::string& snap = o.get<std::string>("snap");
+  if (snap != "auto" && snap != "on" && snap != "off")
+    throw Error("--snap must be auto, on or off, not '" + snap + "'");
   if (o.get<long long>("floor_level") > o.get<long long>("surface_level")) {
     throw Error("--floor-level must be -1 (as --surface-level) or within 0..--surface-level");
   }
@@ -275,6 +282,20 @@ CaseChoice choose_case(const fs::path& dir, const OptionSet& o, int attempt) {
                                                          : int(o.get<long long>("floor_level"));
   spec.cells_between_levels = int(o.get<long long>("cells_between_levels"));
   spec.location_in_mesh = location_in_mesh(grid, cell, height);
+  // The walls lie on multiples of the environment's cell and the floor and ceiling at 0 and the
+  // height, and the background box starts on the lattice at -b: where those are whole numbers of
+  // refined cells, every surface is a face of the castellated mesh, which is then the flow
+  // volume exactly, and snapping only moves points off it (measured: 89 % of the points by up to
+  // 3.4 cm, skewness 0.33 -> 0.37; docs/solve.md).
+  auto whole = [](double length, double unit) {
+    double n = length / unit;
+    return std::abs(n - std::round(n)) < 1e-6 && std::round(n) >= 1;
+  };
+  double wall_cell = b / std::pow(2.0, spec.surface_level);
+  double floor_cell = b / std::pow(2.0, spec.floor_level);
+  spec.exact_castellation = whole(cell, wall_cell) && whole(height, floor_cell);
+  const std::string& snap = o.get<std::string>("snap");
+  spec.snap = snap == "on" || (snap == "auto" && !spec.exact_castellation);
 
   Json list = Json::array();
   for (const Candidate& c : candidates) list.push_back({{"name", c.name}, {"area_m2", c.area}});
@@ -289,7 +310,13 @@ CaseChoice choose_case(const fs::path& dir, const OptionSet& o, int attempt) {
                      {"epsilon_inlet", spec.epsilon_inlet},
                      {"seed", seed},
                      {"attempt", attempt},
-                     {"walls", "every other surface, floor and ceiling"}};
+                     {"walls", "every other surface, floor and ceiling"},
+                     {"mesh",
+                      {{"background_cell_m", b},
+                       {"surface_cell_m", wall_cell},
+                       {"floor_cell_m", floor_cell},
+                       {"exact_castellation", spec.exact_castellation},
+                       {"snap", spec.snap}}}};
   return {spec, boundaries};
 }
 
@@ -300,12 +327,14 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
   fs::remove_all(dir / "case");
   write_openfoam_case(choice.spec);
   write_json_file(dir / "boundaries.json", choice.boundaries);
-  log.info("case/: inlet " + choice.spec.inlet + " at " + format_number(choice.spec.inlet_speed) +
-           " m/s, outlet " + choice.spec.outlet + ", " +
-           std::to_string(choice.spec.patches.size()) + " surfaces; locationInMesh (" +
-           format_significant(choice.spec.location_in_mesh[0], 4) + ", " +
-           format_significant(choice.spec.location_in_mesh[1], 4) + ", " +
-           format_significant(choice.spec.location_in_mesh[2], 4) + ")");
+  log.info(
+      "case/: inlet " + choice.spec.inlet + " at " + format_number(choice.spec.inlet_speed) +
+      " m/s, outlet " + choice.spec.outlet + ", " + std::to_string(choice.spec.patches.size()) +
+      " surfaces; locationInMesh (" + format_significant(choice.spec.location_in_mesh[0], 4) +
+      ", " + format_significant(choice.spec.location_in_mesh[1], 4) + ", " +
+      format_significant(choice.spec.location_in_mesh[2], 4) + "); snapping " +
+      (choice.spec.snap ? "on" : "off") +
+      (choice.spec.exact_castellation ? " (walls and ceiling on the refined cell lattice)" : ""));
   return choice.boundaries;
 }
 

@@ -114,9 +114,24 @@ bool ConvergenceMonitor::add(int iteration, std::vector<float> frame,
       state_ = "unsteady";
       return true;
     }
-    // The window starts after this field: snapshots in (detection, detection + average].
+    // The window opens with the two checks that gave the verdict (the flow was already not
+    // settling there) and holds `average_iterations` of snapshots, one per check: (start, start +
+    // average]: as many snapshots as a window opened after the verdict, two checks fewer to run.
     state_ = "averaging";
-    average_start_ = iteration;
+    detected_at_ = iteration;
+    int previous = history_[history_.size() - 2].iteration;
+    average_start_ = previous - s_.check_every;
+    auto kept = recent_.find(previous);
+    if (kept != recent_.end()) {
+      averaged_.push_back(kept->second);
+      averaged_iterations_.push_back(previous);
+    }
+    averaged_.push_back(last_);
+    averaged_iterations_.push_back(iteration);
+    if (iteration >= average_start_ + s_.average_iterations) {
+      settle_average();
+      return true;
+    }
   }
   return false;
 }
@@ -186,7 +201,7 @@ Json ConvergenceMonitor::to_json() const {
     out["residuals"] = last.residuals;
   }
   if (state_ == "unsteady") {
-    Json u = {{"detected_at", average_start_ >= 0 ? average_start_ : last_iteration_}};
+    Json u = {{"detected_at", detected_at_ >= 0 ? detected_at_ : last_iteration_}};
     if (!averaged_iterations_.empty()) {
       u["action"] = "averaged";
       u["averaged_iterations"] = {averaged_iterations_.front(), averaged_iterations_.back()};

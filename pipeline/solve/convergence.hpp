@@ -23,9 +23,9 @@ namespace autogdm {
 // tiny and its normalised residual says little) are below `residual`. Unsteady: from
 // `unsteady_after` iterations on, a change that does not shrink (now above `decay` x its value
 // `window` iterations before) at two checks in a row, while above the tolerance. The field is then
-// averaged over the next `average_iterations` iterations (one snapshot per check) and that mean is
-// the result. Capped: the solver reached its last iteration with neither; the last field is the
-// result.
+// averaged over `average_iterations` iterations, one snapshot per check, from the first of those
+// two checks on (so only the rest of the window is run), and that mean is the result. Capped: the
+// solver reached its last iteration with neither; the last field is the result.
 struct ConvergenceSettings {
   int check_every = 25;
   int window = 50;
@@ -78,7 +78,7 @@ class ConvergenceMonitor {
   std::vector<std::vector<float>> averaged_;  // the snapshots of the averaging window
   std::vector<int> averaged_iterations_;
   std::vector<float> last_, mean_;
-  int last_iteration_ = 0, average_start_ = -1, not_decaying_ = 0;
+  int last_iteration_ = 0, average_start_ = -1, detected_at_ = -1, not_decaying_ = 0;
   double average_change_ = -1;
   std::string state_ = "running";
 };

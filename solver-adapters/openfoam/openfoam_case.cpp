@@ -84,7 +84,8 @@ std::string snappy(const FoamCaseSpec& s) {
   std::string base = s.stl.stem().string();
   std::string level = vec2(s.surface_level);
   std::string t = header("dictionary", "snappyHexMeshDict", "system");
-  t += "castellatedMesh true;\nsnap            true;\naddLayers       false;\n\n";
+  t += std::string("castellatedMesh true;\nsnap            ") + (s.snap ? "true" : "false") +
+       ";\naddLayers       false;\n\n";
   t += "geometry\n{\n    " + stl +
        "\n    {\n        type triSurfaceMesh;\n        name flow;\n        regions\n        {\n";
   for (const std::string& p : s.patches) t += "            " + p + " { name " + p + "; }\n";

@@ -20,8 +20,10 @@ struct FoamCaseSpec {
   std::array<double, 3> box_min{}, box_max{};
   double background_cell = 0.2;
   int surface_level = 1;
-  int floor_level = 1;           // snappyHexMesh level of the floor and ceiling
-  int cells_between_levels = 2;  // snappyHexMesh nCellsBetweenLevels
+  int floor_level = 1;              // snappyHexMesh level of the floor and ceiling
+  int cells_between_levels = 2;     // snappyHexMesh nCellsBetweenLevels
+  bool snap = true;                 // snappyHexMesh's snapping phase
+  bool exact_castellation = false;  // every surface on a face of the castellated mesh (recorded)
   std::array<double, 3> location_in_mesh{};
   double nu = 1e-5;
   // Solver

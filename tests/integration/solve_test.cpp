@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <map>
 
@@ -155,6 +156,58 @@ TEST(BoundarySelection, PlausibleVentilation) {
                   }),
                   "-cell background mesh before any refinement; at most 2e7"));
   EXPECT_FALSE(std::filesystem::exists(large / "case"));
+}
+
+// Walls on multiples of the 0.1 m cell, floor and ceiling at 0 and 2 m, the background box from
+// -0.2 m with 0.2 m cells refined once: every surface is a face of the castellated mesh, so
+// `--snap auto` skips snapping and every mesh point stays on the 0.1 m lattice, with the same
+// flux balance. A background cell that puts the walls between refined faces keeps snapping.
+TEST(Solve, AnAlignedCastellatedMeshIsTheExactFlowVolume) {
+  test::TempDir dir;
+  tiny_environment(dir.path());
+  run(case_stage(), dir.path(),
+      {{"inlet", "wall_3"}, {"outlet", "wall_1"}, {"inlet_speed", "0.8"}, {"snap", "auto"}});
+  Json mesh = read_json_file(dir / "boundaries.json")["mesh"];
+  EXPECT_TRUE(mesh["exact_castellation"].get<bool>()) << mesh.dump();
+  EXPECT_FALSE(mesh["snap"].get<bool>());
+  EXPECT_TRUE(has(test::read_text(dir / "case" / "system" / "snappyHexMeshDict"),
+                  "snap            false;"));
+  run(solve_stage(), dir.path(), {{"residual", "3e-4"}});
+  EXPECT_TRUE(has(test::read_text(dir / "logs" / "checkMesh.log"), "Mesh OK."));
+  const Json& a = read_json_file(dir / "status.json")["attempts"].back();
+  double q_in = a["inlet_flow_m3_per_s"], q_out = a["outlet_flow_m3_per_s"];
+  EXPECT_NEAR(q_out, -q_in, 0.01 * std::abs(q_in));
+  EXPECT_NEAR(a["mean_inlet_normal_speed"].get<double>(), 0.8, 0.02 * 0.8);
+  // Every point on the lattice (the points file is ASCII: one "(x y z)" a line).
+  std::ifstream points(dir / "cfd" / "constant" / "polyMesh" / "points");
+  std::string line;
+  size_t on_lattice = 0, off_lattice = 0;
+  while (std::getline(points, line)) {
+    double x, y, z;
+    if (line.size() < 7 || line[0] != '(' ||
+        std::sscanf(line.c_str(), "(%lf %lf %lf)", &x, &y, &z) != 3)
+      continue;
+    bool on = true;
+    for (double v : {x, y, z}) on = on && std::abs(v * 10 - std::round(v * 10)) < 1e-6;
+    (on ? on_lattice : off_lattice) += 1;
+  }
+  EXPECT_GT(on_lattice, 1000u);
+  EXPECT_EQ(off_lattice, 0u);
+
+  // Snapping asked for, or needed: 0.15 m background cells refine to 0.075 m, off the walls.
+  run(case_stage(), dir.path(), {{"snap", "on"}});
+  mesh = read_json_file(dir / "boundaries.json")["mesh"];
+  EXPECT_TRUE(mesh["snap"].get<bool>());
+  EXPECT_TRUE(
+      has(test::read_text(dir / "case" / "system" / "snappyHexMeshDict"), "snap            true;"));
+  run(case_stage(), dir.path(), {{"snap", "auto"}, {"background_cell", "0.15"}});
+  mesh = read_json_file(dir / "boundaries.json")["mesh"];
+  EXPECT_FALSE(mesh["exact_castellation"].get<bool>()) << mesh.dump();
+  EXPECT_TRUE(mesh["snap"].get<bool>());
+  EXPECT_TRUE(has(error_of([&] {
+                    run(case_stage(), dir.path(), {{"snap", "sometimes"}});
+                  }),
+                  "--snap must be auto, on or off, not 'sometimes'"));
 }
 
 TEST(FoamFields, ReadsUniformAndNonuniformAndRefusesDamage) {

@@ -111,6 +111,10 @@ TEST(Convergence, OscillationIsAveragedToItsMean) {
   Json u = m.to_json()["unsteady"];
   EXPECT_GE(u["detected_at"].get<int>(), s.unsteady_after);
   EXPECT_EQ(u["snapshots"].get<int>(), s.average_iterations / s.check_every);
+  // The window opens with the two checks that gave the verdict; only the rest of it is run.
+  int detected = u["detected_at"].get<int>();
+  EXPECT_EQ(u["averaged_iterations"][0].get<int>(), detected - s.check_every);
+  EXPECT_EQ(m.iterations(), detected - 2 * s.check_every + s.average_iterations);
   // The mean of whole periods is the base field, far closer than any snapshot.
   std::vector<float> base = field(1.0, 0.0), mean = m.result();
   double err = 0, norm = 0;
