@@ -174,7 +174,8 @@ TEST(Solve, AnAlignedCastellatedMeshIsTheExactFlowVolume) {
                   "snap            false;"));
   run(solve_stage(), dir.path(), {{"residual", "3e-4"}});
   EXPECT_TRUE(has(test::read_text(dir / "logs" / "checkMesh.log"), "Mesh OK."));
-  const Json& a = read_json_file(dir / "status.json")["attempts"].back();
+  Json status = read_json_file(dir / "status.json");
+  const Json& a = status["attempts"].back();
   double q_in = a["inlet_flow_m3_per_s"], q_out = a["outlet_flow_m3_per_s"];
   EXPECT_NEAR(q_out, -q_in, 0.01 * std::abs(q_in));
   EXPECT_NEAR(a["mean_inlet_normal_speed"].get<double>(), 0.8, 0.02 * 0.8);

@@ -4,6 +4,7 @@
 #include <hdf5.h>
 #include <unistd.h>
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -49,6 +50,17 @@ FieldMetadata gas_meta() {
   m.release = {{"filaments_per_s", 100}};
   m.provenance = {{"tool", "test"}};
   return m;
+}
+
+// The bytes stored for the chunk at `offset`, as they are in the file (every filter applied).
+std::vector<uint8_t> stored_chunk(hid_t data, std::array<hsize_t, 4> offset) {
+  hsize_t size = 0;
+  EXPECT_GE(H5Dget_chunk_storage_size(data, offset.data(), &size), 0);
+  std::vector<uint8_t> bytes(size);
+  uint32_t mask = 1;
+  EXPECT_GE(H5Dread_chunk(data, H5P_DEFAULT, offset.data(), &mask, bytes.data()), 0);
+  EXPECT_EQ(mask, 0u);
+  return bytes;
 }
 
 void write_pattern(const std::filesystem::path& path) {
@@ -299,15 +311,7 @@ TEST(FieldFile, StoredChunksAreWhatHdf5sOwnFiltersWrite) {
   test::TempDir dir;
   write_pattern(dir / "gas.h5");
   register_zstd_filter();
-  auto raw_chunk = [](hid_t data, hsize_t frame) {
-    hsize_t offset[4] = {frame, 0, 0, 0}, size = 0;
-    EXPECT_GE(H5Dget_chunk_storage_size(data, offset, &size), 0);
-    std::vector<uint8_t> bytes(size);
-    uint32_t mask = 1;
-    EXPECT_GE(H5Dread_chunk(data, H5P_DEFAULT, offset, &mask, bytes.data()), 0);
-    EXPECT_EQ(mask, 0u);
-    return bytes;
-  };
+  auto raw_chunk = [](hid_t data, hsize_t frame) { return stored_chunk(data, {frame, 0, 0, 0}); };
   hid_t ours = H5Fopen((dir / "gas.h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   hid_t our_data = H5Dopen2(ours, "concentration", H5P_DEFAULT);
   hid_t dcpl = H5Dget_create_plist(our_data);
@@ -415,15 +419,8 @@ TEST(FieldFile, ZeroTilesAreNotStoredAndReadAsZero) {
   ASSERT_GE(H5Dwrite(their_data, H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, frame2.data()),
             0);
   H5Fflush(theirs, H5F_SCOPE_GLOBAL);
-  auto raw = [](hid_t d, hsize_t t) {
-    hsize_t offset[4] = {t, 20, 40, 94}, size = 0;
-    EXPECT_GE(H5Dget_chunk_storage_size(d, offset, &size), 0);
-    std::vector<uint8_t> bytes(size);
-    uint32_t mask = 1;
-    EXPECT_GE(H5Dread_chunk(d, H5P_DEFAULT, offset, &mask, bytes.data()), 0);
-    return bytes;
-  };
-  std::vector<uint8_t> ours = raw(data, 2), hdf5 = raw(their_data, 0);
+  std::vector<uint8_t> ours = stored_chunk(data, {2, 20, 40, 94}),
+                       hdf5 = stored_chunk(their_data, {0, 20, 40, 94});
   EXPECT_GT(ours.size(), 4u);
   EXPECT_EQ(ours, hdf5);
   H5Dclose(their_data);
