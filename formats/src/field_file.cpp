@@ -167,8 +167,9 @@ std::string dims_text(const std::vector<hsize_t>& dims) {
 // Frames are stored in tiles of at most 64 x 64 cells in plan and 32 planes, (1, cz, cy, cx[, 3]):
 // a gas frame is mostly zeros, and a tile of zeros is not stored at all (HDF5 reads it as the
 // fill value, 0). Tile sides split each axis evenly, so edge tiles waste little. Measured on a
-// 0.05 m grid (bench-disperse, 100/s): a frame written in 4.4 ms instead of 6.0 as one chunk; on
-// a 0.1 m dataset environment the file is 0.5 % smaller (tiles of 32 x 32 x 16: 4 % larger).
+// 0.05 m grid (bench-disperse, 100/s): a frame written in 4.2-4.7 ms instead of 6.0 as one
+// chunk; on a 0.1 m dataset environment the file is 0.5 % smaller (tiles of 32 x 32 x 16: 4 %
+// larger).
 std::array<hsize_t, 3> tile_shape(const Grid3& g) {
   auto side = [](int cells, int target) {
     int parts = (cells + target - 1) / target;

@@ -334,7 +334,10 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
       ", " + format_significant(choice.spec.location_in_mesh[1], 4) + ", " +
       format_significant(choice.spec.location_in_mesh[2], 4) + "); snapping " +
       (choice.spec.snap ? "on" : "off") +
-      (choice.spec.exact_castellation ? " (walls and ceiling on the refined cell lattice)" : ""));
+      (!choice.spec.exact_castellation ? ""
+       : choice.spec.snap
+           ? " (the castellated mesh alone would be the exact flow volume: --snap auto skips it)"
+           : " (walls and ceiling on the refined cell lattice: the castellated mesh is exact)"));
   return choice.boundaries;
 }
 
