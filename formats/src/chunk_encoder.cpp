@@ -40,13 +40,12 @@ ChunkEncoder::~ChunkEncoder() {
   ZSTD_freeCCtx(static_cast<ZSTD_CCtx*>(context_));
 }
 
-ChunkEncoder::Result ChunkEncoder::encode(const float* values, size_t count, int level) {
+bool ChunkEncoder::encode(const float* values, size_t count, int level) {
   // Shuffle: byte b of element i goes to b * count + i (HDF5's shuffle for 4-byte elements).
   if (shuffled_.size() != count * 4) shuffled_.resize(count * 4);
   uint8_t* planes[4] = {shuffled_.data(), shuffled_.data() + count, shuffled_.data() + 2 * count,
                         shuffled_.data() + 3 * count};
   constexpr size_t kBlock = 256;
-  bool all_zero = true;
   for (size_t begin = 0; begin < count; begin += kBlock) {
     size_t n = std::min(kBlock, count - begin);
     uint32_t words[kBlock];
@@ -56,8 +55,7 @@ ChunkEncoder::Result ChunkEncoder::encode(const float* values, size_t count, int
       any |= words[i];
       special |= uint32_t((words[i] & 0x7f800000u) == 0x7f800000u);
     }
-    if (special) return Result::kNonFinite;
-    all_zero = all_zero && !any;
+    if (special) return false;
     uint8_t *p0 = planes[0] + begin, *p1 = planes[1] + begin, *p2 = planes[2] + begin,
             *p3 = planes[3] + begin;
     if (!any) {
@@ -72,7 +70,6 @@ ChunkEncoder::Result ChunkEncoder::encode(const float* values, size_t count, int
       p3[i] = uint8_t(w >> 24);
     }
   }
-  if (all_zero) return Result::kAllZero;
   // zstd, then the Fletcher-32 sum of the compressed bytes appended little-endian.
   size_t bound = ZSTD_compressBound(shuffled_.size()) + 4;
   if (out_.size() < bound) out_.resize(bound);
@@ -82,7 +79,7 @@ ChunkEncoder::Result ChunkEncoder::encode(const float* values, size_t count, int
   uint32_t sum = hdf5_fletcher32(out_.data(), n);
   for (int b = 0; b < 4; ++b) out_[n + size_t(b)] = uint8_t(sum >> (8 * b));
   size_ = n + 4;
-  return Result::kEncoded;
+  return true;
 }
 
 }  // namespace autogdm

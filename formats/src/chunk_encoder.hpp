@@ -19,11 +19,9 @@ class ChunkEncoder {
   ChunkEncoder(const ChunkEncoder&) = delete;
   ChunkEncoder& operator=(const ChunkEncoder&) = delete;
 
-  enum class Result { kEncoded, kAllZero, kNonFinite };
-  // Encodes `count` floats. Encodes nothing and says so when every value is +0 (such a chunk is
-  // left unstored: HDF5 reads it as the fill value) or when one is NaN or infinite (the caller
-  // finds and names it).
-  Result encode(const float* values, size_t count, int level);
+  // Encodes `count` floats. Returns false, encoding nothing, when a value is NaN or infinite (the
+  // caller finds and names it). (Tiles of zeros are skipped by the writer before they get here.)
+  bool encode(const float* values, size_t count, int level);
   const uint8_t* data() const { return out_.data(); }
   size_t size() const { return size_; }
 

@@ -545,9 +545,8 @@ void FieldWriter::append_frame(double time_s, std::span<const float> values) {
             std::fill(out + row, out + tile_row, 0.0f);
           }
         }
-        auto result = h_->encoder.encode(h_->gathered.data(), h_->gathered.size(), h_->level);
-        if (result == ChunkEncoder::Result::kNonFinite) refuse_non_finite();
-        if (result != ChunkEncoder::Result::kEncoded) continue;
+        if (!h_->encoder.encode(h_->gathered.data(), h_->gathered.size(), h_->level))
+          refuse_non_finite();
         size_t at = h_->encoded.size();
         h_->encoded.insert(h_->encoded.end(), h_->encoder.data(),
                            h_->encoder.data() + h_->encoder.size());
