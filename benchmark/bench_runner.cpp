@@ -76,8 +76,7 @@ RunResult run_controller(const ControllerSpec& spec, const World& world, const S
   // Plug-ins run in processes of their own (lib: in autogdm-plugin-host, exec: as given); the
   // simulation and its scores are computed here, out of their reach.
   RunResult out = run_once();
-  if (!out.ok && spec.kind == ControllerSpec::Kind::kLib)
-    out.failure = spec.label + ": " + out.failure;
+  if (!out.ok) out.failure = spec.failure(out.failure);
   out.environment = world.name;
   return out;
 }
@@ -157,11 +156,7 @@ BenchResults run_benchmark(
           if (config.tracks == "all" || (r == 0 && int(e) < config.plot_runs))
             sim.track_every = config.track_dt;
           out = run_controller(spec, world, sim, spawns[r], controller_seed, context);
-          if (out.ok && spec.kind == ControllerSpec::Kind::kExec) {
-            std::error_code ec;
-            if (fs::exists(context.log) && fs::file_size(context.log, ec) == 0)
-              fs::remove(context.log, ec);
-          }
+          if (out.ok) spec.after_run(context.log);
         }
         out.repeat = int(r);
         size_t finished = ++done;

@@ -3,6 +3,7 @@
 #include <regex>
 
 #include "controllers/builtin.hpp"
+#include "plugins/exec_controller.hpp"
 #include "plugins/lib_controller.hpp"
 #include "plugins/python_source.hpp"
 
@@ -22,92 +23,181 @@ Json read_params(const fs::path& path) {
   return j;
 }
 
-}  // namespace
+// The four kinds autogdm knows, one ControllerSource each.
 
-ControllerSpec parse_controller_spec(const std::string& given) {
-  ControllerSpec spec;
-  spec.text = given;
-  std::string text = given;
-  static const std::regex labelled("^([A-Za-z0-9_.+-]+)=(.+)$");
-  std::smatch m;
-  if (text.rfind("lib:", 0) != 0 && text.rfind("exec:", 0) != 0 && text.rfind("py:", 0) != 0 &&
-      std::regex_match(text, m, labelled)) {
-    spec.label = m[1];
-    text = m[2];
+struct BuiltinSource {
+  const BuiltinController* builtin = nullptr;
+  Params params;  // resolved values
+
+  std::string kind() const { return "builtin"; }
+  std::string name() const { return builtin->name; }
+  Json describe() const {
+    return {{"kind", "builtin"}, {"parameters", params.to_json()}, {"source", builtin->source}};
   }
-  if (text.rfind("exec:", 0) == 0) {
-    spec.kind = ControllerSpec::Kind::kExec;
-    spec.command = text.substr(5);
-    if (spec.command.size() >= 2 && spec.command.front() == '"' && spec.command.back() == '"')
-      spec.command = spec.command.substr(1, spec.command.size() - 2);
-    if (spec.command.find_first_not_of(' ') == std::string::npos)
-      throw Error("--controller " + given + ": exec: needs a command");
-    if (spec.label.empty()) {
-      // The script's file name, the most telling word of a command line.
-      std::string word, best;
-      for (char c : spec.command + " ") {
-        if (c == ' ') {
-          if (word.find('.') != std::string::npos || word.find('/') != std::string::npos)
-            best = word;
-          word.clear();
-        } else {
-          word += c;
-        }
+  std::unique_ptr<Controller> make(const RunContext&) const { return builtin->make(params); }
+  std::vector<ParamSpec> parameters() const { return builtin->params; }
+  Json parameter_values() const { return params.to_json(); }
+  BuiltinSource with_parameter(const std::string& name, double value) const {
+    BuiltinSource s = *this;
+    s.params.set(name, value);
+    return s;
+  }
+};
+
+struct LibSource {
+  std::shared_ptr<const PluginLibrary> library;
+  Json params_json = Json::object();  // what PARAMS.json held
+  std::vector<ParamSpec> specs;       // its parameters_json, checked when parsed
+
+  std::string kind() const { return "lib"; }
+  Json describe() const {
+    return {{"kind", "lib"},
+            {"library", fs::absolute(library->path()).string()},
+            {"name", library->name()},
+            {"parameters", params_json}};
+  }
+  std::unique_ptr<Controller> make(const RunContext& context) const {
+    if (context.lib_in_process)
+      return std::make_unique<InProcessLibController>(library, params_json.dump());
+    return std::make_unique<LibController>(library, params_json.dump(), context.log,
+                                           context.step_timeout, context.run_timeout,
+                                           context.start_timeout, context.limits);
+  }
+  std::vector<ParamSpec> parameters() const { return specs; }
+  Json parameter_values() const { return params_json; }
+  LibSource with_parameter(const std::string& name, double value) const {
+    LibSource s = *this;
+    s.params_json[name] = value;
+    return s;
+  }
+  // The host's messages do not name the plug-in.
+  std::string failure(const std::string& label, const std::string& message) const {
+    return label + ": " + message;
+  }
+};
+
+struct ExecSource {
+  std::string command;
+
+  std::string kind() const { return "exec"; }
+  Json describe() const { return {{"kind", "exec"}, {"command", command}}; }
+  std::unique_ptr<Controller> make(const RunContext& context) const {
+    return std::make_unique<ExecController>(command, Json::object(), context.log,
+                                            ExecLimits{context.start_timeout, context.step_timeout,
+                                                       context.run_timeout, context.limits});
+  }
+  // A process that wrote nothing to stderr leaves no empty log behind.
+  void after_run(const fs::path& log) const {
+    std::error_code ec;
+    if (fs::exists(log) && fs::file_size(log, ec) == 0) fs::remove(log, ec);
+  }
+};
+
+struct PythonSource {
+  std::shared_ptr<const PythonControllerSource> python;
+  Json params_json = Json::object();
+
+  std::string kind() const { return "python"; }
+  Json describe() const {
+    return {{"kind", "python"},
+            {"file", fs::absolute(python->file()).string()},
+            {"class", python->class_name()},
+            {"parameters", values_with_defaults()}};
+  }
+  std::unique_ptr<Controller> make(const RunContext& context) const {
+    return python->make(params_json.dump(), context.log);
+  }
+  std::vector<ParamSpec> parameters() const { return python->parameters(); }
+  Json parameter_values() const { return params_json; }
+  // The declared defaults overlaid with PARAMS.json.
+  Json values_with_defaults() const {
+    Json values = Json::object();
+    for (const ParamSpec& p : python->parameters()) values[p.name] = p.default_value;
+    for (auto& [k, v] : params_json.items()) values[k] = v;
+    return values;
+  }
+  PythonSource with_parameter(const std::string& name, double value) const {
+    PythonSource s = *this;
+    s.params_json[name] = value;
+    return s;
+  }
+};
+
+ControllerSpec parse_exec(const std::string& given, std::string label, const std::string& text) {
+  ExecSource source;
+  source.command = text.substr(5);
+  std::string& command = source.command;
+  if (command.size() >= 2 && command.front() == '"' && command.back() == '"')
+    command = command.substr(1, command.size() - 2);
+  if (command.find_first_not_of(' ') == std::string::npos)
+    throw Error("--controller " + given + ": exec: needs a command");
+  if (label.empty()) {
+    // The script's file name, the most telling word of a command line.
+    std::string word, best;
+    for (char c : command + " ") {
+      if (c == ' ') {
+        if (word.find('.') != std::string::npos || word.find('/') != std::string::npos) best = word;
+        word.clear();
+      } else {
+        word += c;
       }
-      if (best.empty()) best = spec.command.substr(0, spec.command.find(' '));
-      spec.label = "exec:" + fs::path(best).filename().string();
     }
-    return spec;
+    if (best.empty()) best = command.substr(0, command.find(' '));
+    label = "exec:" + fs::path(best).filename().string();
   }
-  if (text.rfind("py:", 0) == 0) {
-    // py:FILE.py[:CLASS][:PARAMS.json]
-    spec.kind = ControllerSpec::Kind::kPython;
-    std::string rest = text.substr(3);
-    size_t end = rest.find(".py");
-    while (end != std::string::npos && end + 3 < rest.size() && rest[end + 3] != ':')
-      end = rest.find(".py", end + 1);
-    if (end == std::string::npos)
-      throw Error("--controller " + given +
-                  ": py: needs a Python file, py:FILE.py[:CLASS][:PARAMS.json]");
-    std::string file = rest.substr(0, end + 3), class_name;
-    std::vector<std::string> extra;
-    for (size_t start = end + 3; start < rest.size();) {
-      size_t colon = rest.find(':', start + 1);
-      extra.push_back(
-          rest.substr(start + 1, colon == std::string::npos ? colon : colon - start - 1));
-      start = colon == std::string::npos ? rest.size() : colon;
-    }
-    for (const std::string& part : extra) {
-      if (ends_with(part, ".json"))
-        spec.params_json = read_params(part);
-      else if (class_name.empty() && !part.empty())
-        class_name = part;
-      else
-        throw Error("--controller " + given + ": '" + part +
-                    "' is neither a class name nor a parameter file (.json)");
-    }
-    spec.python = load_python_controller(given, file, class_name);
-    spec.param_specs = spec.python->parameters();
-    if (spec.label.empty()) spec.label = "py:" + fs::path(file).stem().string();
-    return spec;
+  return ControllerSpec(std::move(source), std::move(label), given);
+}
+
+// py:FILE.py[:CLASS][:PARAMS.json]
+ControllerSpec parse_python(const std::string& given, std::string label, const std::string& text) {
+  PythonSource source;
+  std::string rest = text.substr(3);
+  size_t end = rest.find(".py");
+  while (end != std::string::npos && end + 3 < rest.size() && rest[end + 3] != ':')
+    end = rest.find(".py", end + 1);
+  if (end == std::string::npos)
+    throw Error("--controller " + given +
+                ": py: needs a Python file, py:FILE.py[:CLASS][:PARAMS.json]");
+  std::string file = rest.substr(0, end + 3), class_name;
+  std::vector<std::string> extra;
+  for (size_t start = end + 3; start < rest.size();) {
+    size_t colon = rest.find(':', start + 1);
+    extra.push_back(rest.substr(start + 1, colon == std::string::npos ? colon : colon - start - 1));
+    start = colon == std::string::npos ? rest.size() : colon;
   }
-  if (text.rfind("lib:", 0) == 0) {
-    spec.kind = ControllerSpec::Kind::kLib;
-    std::string rest = text.substr(4);
-    size_t colon = rest.rfind(':');
-    fs::path library = rest;
-    if (colon != std::string::npos && ends_with(rest, ".json")) {
-      library = rest.substr(0, colon);
-      spec.params_json = read_params(rest.substr(colon + 1));
-    }
-    spec.library = std::make_shared<PluginLibrary>(library);
-    spec.param_specs = spec.library->parameters();
-    if (spec.label.empty()) spec.label = "lib:" + library.stem().string();
-    return spec;
+  for (const std::string& part : extra) {
+    if (ends_with(part, ".json"))
+      source.params_json = read_params(part);
+    else if (class_name.empty() && !part.empty())
+      class_name = part;
+    else
+      throw Error("--controller " + given + ": '" + part +
+                  "' is neither a class name nor a parameter file (.json)");
   }
+  source.python = load_python_controller(given, file, class_name);
+  if (label.empty()) label = "py:" + fs::path(file).stem().string();
+  return ControllerSpec(std::move(source), std::move(label), given);
+}
+
+ControllerSpec parse_lib(const std::string& given, std::string label, const std::string& text) {
+  LibSource source;
+  std::string rest = text.substr(4);
+  size_t colon = rest.rfind(':');
+  fs::path library = rest;
+  if (colon != std::string::npos && ends_with(rest, ".json")) {
+    library = rest.substr(0, colon);
+    source.params_json = read_params(rest.substr(colon + 1));
+  }
+  source.library = std::make_shared<PluginLibrary>(library);
+  source.specs = source.library->parameters();
+  if (label.empty()) label = "lib:" + library.stem().string();
+  return ControllerSpec(std::move(source), std::move(label), given);
+}
+
+// NAME[:PRESET][:PARAMS.json]
+ControllerSpec parse_builtin(const std::string& given, std::string label, const std::string& text) {
   std::vector<std::string> parts;
-  size_t start = 0;
-  for (;;) {
+  for (size_t start = 0;;) {
     size_t colon = text.find(':', start);
     parts.push_back(text.substr(start, colon - start));
     if (colon == std::string::npos) break;
@@ -121,16 +211,13 @@ ControllerSpec parse_controller_spec(const std::string& given) {
     throw Error("--controller " + given + ": '" + parts[0] + "' is not a built-in controller (" +
                 known + "), nor lib:PATH.so, exec:COMMAND or py:FILE.py");
   }
-  spec.kind = ControllerSpec::Kind::kBuiltin;
-  spec.builtin = builtin->name;
-  spec.param_specs = builtin->params;
-  spec.params = Params(builtin->params);
+  BuiltinSource source{builtin, Params(builtin->params)};
   for (size_t k = 1; k < parts.size(); ++k) {
     const std::string& part = parts[k];
     if (ends_with(part, ".json")) {
-      spec.params.apply_json(read_params(part), part);
+      source.params.apply_json(read_params(part), part);
     } else if (builtin->presets.count(part)) {
-      for (const auto& [name, value] : builtin->presets.at(part)) spec.params.set(name, value);
+      for (const auto& [name, value] : builtin->presets.at(part)) source.params.set(name, value);
     } else {
       std::string known;
       for (const auto& [name, values] : builtin->presets)
@@ -140,70 +227,90 @@ ControllerSpec parse_controller_spec(const std::string& given) {
                   (known.empty() ? " (it has none)" : " (" + known + ")"));
     }
   }
-  if (spec.label.empty()) {
-    spec.label = builtin->name;
+  if (label.empty()) {
+    label = builtin->name;
     for (size_t k = 1; k < parts.size(); ++k) {
-      spec.label += ':';
-      spec.label += ends_with(parts[k], ".json") ? fs::path(parts[k]).stem().string() : parts[k];
+      label += ':';
+      label += ends_with(parts[k], ".json") ? fs::path(parts[k]).stem().string() : parts[k];
     }
   }
+  return ControllerSpec(std::move(source), std::move(label), given);
+}
+
+}  // namespace
+
+ControllerSpec parse_controller_spec(const std::string& given) {
+  std::string text = given, label;
+  static const std::regex labelled("^([A-Za-z0-9_.+-]+)=(.+)$");
+  std::smatch m;
+  if (text.rfind("lib:", 0) != 0 && text.rfind("exec:", 0) != 0 && text.rfind("py:", 0) != 0 &&
+      std::regex_match(text, m, labelled)) {
+    label = m[1];
+    text = m[2];
+  }
+  if (text.rfind("exec:", 0) == 0) return parse_exec(given, label, text);
+  if (text.rfind("py:", 0) == 0) return parse_python(given, label, text);
+  if (text.rfind("lib:", 0) == 0) return parse_lib(given, label, text);
+  return parse_builtin(given, label, text);
+}
+
+ControllerSpec ControllerSpec::from_record(const Json& description) {
+  ControllerSpec spec;
+  spec.recorded_ = description;
+  spec.label = description.at("label").get<std::string>();
+  spec.text = description.value("spec", std::string());
   return spec;
 }
 
-Json ControllerSpec::describe() const {
-  if (!recorded.is_null()) return recorded;
-  Json j = {{"label", label}, {"spec", text}};
-  switch (kind) {
-    case Kind::kBuiltin: {
-      j["kind"] = "builtin";
-      j["parameters"] = params.to_json();
-      const BuiltinController* b = find_builtin(builtin);
-      j["source"] = b->source;
-      break;
-    }
-    case Kind::kLib:
-      j["kind"] = "lib";
-      j["library"] = fs::absolute(library->path()).string();
-      j["name"] = library->name();
-      j["parameters"] = params_json;
-      break;
-    case Kind::kExec:
-      j["kind"] = "exec";
-      j["command"] = command;
-      break;
-    case Kind::kPython: {
-      j["kind"] = "python";
-      j["file"] = fs::absolute(python->file()).string();
-      j["class"] = python->class_name();
-      Json values = Json::object();
-      for (const ParamSpec& p : param_specs) values[p.name] = p.default_value;
-      for (auto& [k, v] : params_json.items()) values[k] = v;
-      j["parameters"] = values;
-      break;
-    }
+const ControllerSpec::Inner& ControllerSpec::inner() const {
+  if (!inner_) {
+    throw Error("controller " + label +
+                " is known only from an earlier report's record: it cannot be run again here");
   }
+  return *inner_;
+}
+
+std::string ControllerSpec::kind() const {
+  return inner_ ? inner_->kind() : recorded_.value("kind", std::string());
+}
+
+Json ControllerSpec::describe() const {
+  if (!inner_) return recorded_;
+  Json j = inner_->describe();
+  j["label"] = label;
+  j["spec"] = text;
   return j;
 }
 
 std::unique_ptr<Controller> ControllerSpec::make(const RunContext& context) const {
-  switch (kind) {
-    case Kind::kBuiltin:
-      return find_builtin(builtin)->make(params);
-    case Kind::kLib:
-      if (context.lib_in_process)
-        return std::make_unique<InProcessLibController>(library, params_json.dump());
-      return std::make_unique<LibController>(library, params_json.dump(), context.log,
-                                             context.step_timeout, context.run_timeout,
-                                             context.start_timeout, context.limits);
-    case Kind::kExec:
-      return std::make_unique<ExecController>(
-          command, params_json, context.log,
-          ExecLimits{context.start_timeout, context.step_timeout, context.run_timeout,
-                     context.limits});
-    case Kind::kPython:
-      return python->make(params_json.dump(), context.log);
-  }
-  return nullptr;
+  return inner().make(context);
+}
+std::vector<ParamSpec> ControllerSpec::parameters() const {
+  return inner().parameters();
+}
+Json ControllerSpec::parameter_values() const {
+  return inner().parameter_values();
+}
+bool ControllerSpec::can_set_parameters() const {
+  return inner().can_set_parameters();
+}
+
+ControllerSpec ControllerSpec::with_parameter(const std::string& name, double value) const {
+  ControllerSpec s = *this;
+  s.inner_ = inner().with_parameter(name, value);
+  return s;
+}
+
+std::string ControllerSpec::name() const {
+  return inner().has_name() ? inner().name() : text;
+}
+
+std::string ControllerSpec::failure(const std::string& message) const {
+  return inner().failure(label, message);
+}
+
+void ControllerSpec::after_run(const fs::path& log) const {
+  inner().after_run(log);
 }
 
 void ControllerSpec::finish(Controller& controller) {

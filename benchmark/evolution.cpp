@@ -91,6 +91,7 @@ class Evaluator {
       : config_(config),
         worlds_(std::move(worlds)),
         spec_(std::move(spec)),
+        params_(spec_.parameters()),
         genes_(std::move(genes)),
         pool_(config.threads > 0 ? config.threads : default_threads()) {}
 
@@ -123,13 +124,7 @@ class Evaluator {
 
   ControllerSpec with_genome(const std::vector<double>& x) const {
     ControllerSpec s = spec_;
-    for (size_t n = 0; n < genes_.size(); ++n) {
-      const std::string& name = spec_.param_specs[genes_[n]].name;
-      if (s.kind == ControllerSpec::Kind::kBuiltin)
-        s.params.set(name, x[n]);
-      else
-        s.params_json[name] = x[n];
-    }
+    for (size_t n = 0; n < genes_.size(); ++n) s = s.with_parameter(params_[genes_[n]].name, x[n]);
     return s;
   }
 
@@ -159,6 +154,7 @@ class Evaluator {
   const EvolveConfig& config_;
   std::vector<World> worlds_;
   ControllerSpec spec_;
+  std::vector<ParamSpec> params_;
   std::vector<size_t> genes_;
   ThreadPool pool_;
   Draws draws_;
@@ -278,15 +274,15 @@ Json checkpoint_json(const Json& options, int generation, const pagmo::populatio
 EvolveResult evolve(const EvolveConfig& config) {
   auto started = std::chrono::steady_clock::now();
   ControllerSpec spec = parse_controller_spec(config.controller);
-  if (spec.kind == ControllerSpec::Kind::kExec) {
-    throw Error("--controller " + config.controller +
-                ": exec: controllers declare no parameters; evolve built-ins or lib: plug-ins "
+  if (!spec.can_set_parameters()) {
+    throw Error("--controller " + config.controller + ": " + spec.kind() +
+                ": controllers declare no parameters; evolve built-ins or lib: plug-ins "
                 "whose parameters_json lists their parameters and ranges");
   }
+  const std::vector<ParamSpec> params = spec.parameters();
   std::vector<size_t> genes;
-  for (size_t n = 0; n < spec.param_specs.size(); ++n)
-    if (spec.param_specs[n].evolve && spec.param_specs[n].max > spec.param_specs[n].min)
-      genes.push_back(n);
+  for (size_t n = 0; n < params.size(); ++n)
+    if (params[n].evolve && params[n].max > params[n].min) genes.push_back(n);
   if (genes.empty())
     throw Error("--controller " + config.controller +
                 ": declares no parameter with a range to evolve");
@@ -296,9 +292,9 @@ EvolveResult evolve(const EvolveConfig& config) {
   EvolveResult result;
   std::vector<double> lower, upper;
   for (size_t n : genes) {
-    result.genes.push_back(spec.param_specs[n].name);
-    lower.push_back(spec.param_specs[n].min);
-    upper.push_back(spec.param_specs[n].max);
+    result.genes.push_back(params[n].name);
+    lower.push_back(params[n].min);
+    upper.push_back(params[n].max);
   }
   std::vector<fs::path> paths = find_environments(config.dataset);
   std::vector<World> worlds;
@@ -422,26 +418,24 @@ EvolveResult evolve(const EvolveConfig& config) {
 
   // Outputs: the parameters with provenance, the cost history, the doping probabilities.
   ControllerSpec tuned = evaluator->with_genome(result.best);
-  Json parameters =
-      tuned.kind == ControllerSpec::Kind::kBuiltin ? tuned.params.to_json() : tuned.params_json;
+  Json parameters = tuned.parameter_values();
   Json envs = Json::array();
   for (size_t i = 0; i < paths.size(); ++i)
     envs.push_back({{"name", result.environments[i]},
                     {"gas_sha256", sha[i]},
                     {"doping_probability", result.doping[i]}});
-  Json out = {
-      {"controller", spec.kind == ControllerSpec::Kind::kBuiltin ? spec.builtin : spec.text},
-      {"parameters", parameters},
-      {"genes", result.genes},
-      {"cost", result.best_cost},
-      {"provenance",
-       {{"tool", "autogdm evolve"},
-        {"version", kAutogdmVersion},
-        {"options", config.options},
-        {"algorithm",
-         "pagmo sga: tournament selection, exponential crossover, polynomial mutation, "
-         "elitist reinsertion; the population re-evaluated on each generation's draws"},
-        {"environments", envs}}}};
+  Json out = {{"controller", spec.name()},
+              {"parameters", parameters},
+              {"genes", result.genes},
+              {"cost", result.best_cost},
+              {"provenance",
+               {{"tool", "autogdm evolve"},
+                {"version", kAutogdmVersion},
+                {"options", config.options},
+                {"algorithm",
+                 "pagmo sga: tournament selection, exponential crossover, polynomial mutation, "
+                 "elitist reinsertion; the population re-evaluated on each generation's draws"},
+                {"environments", envs}}}};
   write_json_file(config.out, out);
   std::ostringstream csv;
   csv << "generation,best_cost,median_cost,mean_cost,worst_cost,wall_seconds,environments\n";

@@ -453,11 +453,7 @@ BenchResults read_report_runs(const fs::path& report, Json* options) {
     results.environments.push_back(info);
   }
   for (const Json& c : runs.at("controllers")) {
-    ControllerSpec spec;
-    spec.recorded = c.at("controller");
-    spec.label = spec.recorded.at("label").get<std::string>();
-    spec.text = spec.recorded.value("spec", std::string());
-    results.controllers.push_back(spec);
+    results.controllers.push_back(ControllerSpec::from_record(c.at("controller")));
     std::vector<RunResult> list;
     for (const Json& r : c.at("runs")) {
       Json full = r;

@@ -5,6 +5,7 @@ add_library(autogdm_pipeline_core
   src/option_set.cpp
   src/option_values.cpp
   src/stage.cpp
+  src/stage_catalog.cpp
   src/yaml_json.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/version.cpp)
 target_include_directories(autogdm_pipeline_core PUBLIC include)

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "autogdm/pipeline/stage_catalog.hpp"
 #include "autogdm/pipeline/version.hpp"
 #include "run_command.hpp"
 #include "stage_registry.hpp"
@@ -26,16 +27,13 @@ void print_help() {
               << std::string(10 - std::min<size_t>(9, stage->name.size()), ' ')
               << stage->summary.substr(stage->summary.find(':') + 2) << '\n';
   }
-  std::cout << "\nother commands:\n"
-               "  run       run every stage on a folder, skipping those up to date\n"
-               "  bench     score gas-source-localization controllers on gas tensors\n"
-               "  evolve    evolve a controller's parameters on a dataset (pagmo2)\n"
-               "  dataset   build, verify and publish environment sets (local or Slurm)\n"
-               "  import    environment folders from other tools (swarmulator: the Sniffy Bug "
-               "paper's simulator)\n"
-               "  inspect   what a gas.h5 or wind.h5 holds, checksums, values at a point\n"
-               "  render    pictures (and video) of gas and wind files\n"
-               "  --version print the version\n";
+  std::cout << "\nother commands:\n";
+  for (const autogdm::CommandEntry& entry : autogdm::command_catalog()) {
+    if (entry.pipeline_stage) continue;
+    std::cout << "  " << entry.name << std::string(10 - std::min<size_t>(9, entry.name.size()), ' ')
+              << entry.summary << '\n';
+  }
+  std::cout << "  --version print the version\n";
 }
 
 }  // namespace

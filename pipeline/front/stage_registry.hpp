@@ -6,7 +6,8 @@
 
 namespace autogdm {
 
-// The stages `autogdm run` drives, in pipeline order. A new stage adds itself here.
+// The stages `autogdm run` drives, in the order of the stage catalog
+// (autogdm/pipeline/stage_catalog.hpp); a new stage adds its Stage here and its name there.
 const std::vector<const Stage*>& pipeline_stages();
 
 }  // namespace autogdm

@@ -5,6 +5,8 @@
 
 #include "autogdm/formats/error.hpp"
 #include "autogdm/pipeline/option_set.hpp"
+#include "autogdm/pipeline/stage_catalog.hpp"
+#include "stage_registry.hpp"
 #include "test_support.hpp"
 
 namespace autogdm {
@@ -225,6 +227,35 @@ TEST(OptionSet, RecordReappliesOnlyExplicitOptions) {
   again.apply_record(record);
   EXPECT_EQ(again.get<long long>("seed"), 42);
   EXPECT_EQ(again.source("rooms"), OptionSource::kDefault);  // the preset decides again
+}
+
+}  // namespace autogdm
+
+namespace autogdm {
+
+// One list of commands: `autogdm run`'s stages follow it, config sections come from it.
+TEST(StageCatalog, PipelineStagesFollowTheCatalogAndConfigSectionsComeFromIt) {
+  std::vector<std::string> linked;
+  for (const Stage* s : pipeline_stages()) linked.push_back(s->name);
+  EXPECT_EQ(linked, pipeline_stage_names());
+  EXPECT_EQ(linked, (std::vector<std::string>{"envgen", "stl", "case", "solve", "disperse"}));
+  for (const char* name : {"envgen", "disperse", "bench", "evolve", "dataset"})
+    EXPECT_TRUE(is_config_section(name)) << name;
+  for (const char* name : {"run", "inspect", "render", "import", "benhc"})
+    EXPECT_FALSE(is_config_section(name)) << name;
+
+  test::TempDir dir;
+  std::ofstream(dir / "ok.yaml") << "seed: 5\nbench:\n  repeats: 3\nevolve:\n  x: 1\n";
+  OptionSet o = sample();
+  ASSERT_TRUE(parse(o, {"--out", "x", "--config", (dir / "ok.yaml").string()}));
+  EXPECT_EQ(o.get<long long>("seed"), 5);
+  // A section no command has is an unknown key, named with its line.
+  std::ofstream(dir / "typo.yaml") << "seed: 5\nbenhc:\n  repeats: 3\n";
+  OptionSet p = sample();
+  std::string error = error_of([&] {
+    parse(p, {"--out", "x", "--config", (dir / "typo.yaml").string()});
+  });
+  EXPECT_TRUE(has(error, "typo.yaml:2: 'benhc' is not an option of stage envgen")) << error;
 }
 
 }  // namespace autogdm

@@ -9,6 +9,7 @@
 #include <iostream>
 
 #include "autogdm/formats/error.hpp"
+#include "autogdm/pipeline/stage_catalog.hpp"
 #include "autogdm/pipeline/version.hpp"
 #include "autogdm/pipeline/yaml_json.hpp"
 
@@ -122,12 +123,6 @@ std::string Bounds::text() const {
   }
   if (special) out = bound_number(*special) + ", or " + out;
   return out;
-}
-
-const std::vector<std::string>& pipeline_stage_names() {
-  static const std::vector<std::string> names = {"envgen",   "stl",   "case",   "solve",
-                                                 "disperse", "bench", "evolve", "dataset"};
-  return names;
 }
 
 void OptionSet::declare(OptionSpec spec, Bounds bounds) {
@@ -270,12 +265,11 @@ void OptionSet::apply_config_file(const fs::path& path) {
   if (root.IsNull()) return;
   if (!root.IsMap()) throw Error(path.string() + ": a config file must be a map of option: value");
 
-  const auto& stages = pipeline_stage_names();
   auto apply_map = [&](const YAML::Node& map, const std::string& section) {
     for (const auto& item : map) {
       std::string key = underscored(item.first.as<std::string>());
       std::string where = path.string() + ":" + std::to_string(item.first.Mark().line + 1);
-      if (section.empty() && std::find(stages.begin(), stages.end(), key) != stages.end()) {
+      if (section.empty() && is_config_section(key)) {
         if (!item.second.IsMap()) throw Error(where + ": section '" + key + "' must be a map");
         continue;  // this stage's own section is applied after the flat keys
       }

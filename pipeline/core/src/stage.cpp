@@ -16,6 +16,7 @@
 #include "autogdm/formats/field_file.hpp"
 #include "autogdm/formats/number_format.hpp"
 #include "autogdm/formats/sha256.hpp"
+#include "autogdm/pipeline/stage_catalog.hpp"
 #include "autogdm/pipeline/version.hpp"
 
 namespace autogdm {

@@ -99,7 +99,4 @@ class OptionSet {
   std::vector<std::string> order_;
 };
 
-// The stage names of the pipeline in order; config files may hold a section for each.
-const std::vector<std::string>& pipeline_stage_names();
-
 }  // namespace autogdm
