@@ -6,8 +6,8 @@
 #include <vector>
 
 #include "controller_spec.hpp"
-#include "simulator.hpp"
-#include "world.hpp"
+#include "sim/simulator.hpp"
+#include "sim/world.hpp"
 
 namespace autogdm {
 

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "autogdm/formats/error.hpp"
-#include "vec2.hpp"
+#include "sim/vec2.hpp"
 
 namespace autogdm {
 

@@ -7,8 +7,8 @@
 #include "autogdm/pipeline/option_set.hpp"
 #include "bench_runner.hpp"
 #include "controllers/builtin.hpp"
-#include "report.hpp"
-#include "sim_options.hpp"
+#include "report/report.hpp"
+#include "sim/sim_options.hpp"
 #include "suite.hpp"
 
 namespace {

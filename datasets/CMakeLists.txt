@@ -1,4 +1,4 @@
-add_library(autogdm_datasets dataset.cpp executors.cpp)
+add_library(autogdm_datasets dataset.cpp build.cpp card.cpp verify.cpp publish.cpp executors.cpp)
 target_include_directories(autogdm_datasets PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(autogdm_datasets PUBLIC autogdm_bench PRIVATE autogdm_opencv autogdm_hdf5 autogdm_zstd yaml-cpp)
 add_executable(autogdm-dataset main.cpp)

@@ -14,12 +14,13 @@ set(package_dir ${CMAKE_BINARY_DIR}/python/autogdm)
 pybind11_add_module(autogdm_python_core src/module.cpp)
 set_target_properties(autogdm_python_core PROPERTIES OUTPUT_NAME _core
                       LIBRARY_OUTPUT_DIRECTORY ${package_dir})
-target_link_libraries(autogdm_python_core PRIVATE autogdm_bench)
+target_link_libraries(autogdm_python_core PRIVATE autogdm_bench_internals)
 
 add_library(autogdm_python_bridge MODULE src/controller_bridge.cpp)
 set_target_properties(autogdm_python_bridge PROPERTIES OUTPUT_NAME autogdm_python
                       LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib CXX_VISIBILITY_PRESET hidden)
 target_include_directories(autogdm_python_bridge PRIVATE
+                           $<TARGET_PROPERTY:autogdm_bench_internals,INTERFACE_INCLUDE_DIRECTORIES>
                            $<TARGET_PROPERTY:autogdm_bench,INTERFACE_INCLUDE_DIRECTORIES>)
 target_link_libraries(autogdm_python_bridge PRIVATE pybind11::embed)
 target_compile_definitions(autogdm_python_bridge PRIVATE

@@ -44,9 +44,9 @@ autogdm_test(solve_test integration/solve_test.cpp)
 target_link_libraries(solve_test PRIVATE autogdm_solve)
 autogdm_test(bench_sim_test unit/bench_sim_test.cpp unit/bench_rules_test.cpp unit/sensors_test.cpp
              unit/controller_spec_test.cpp)
-target_link_libraries(bench_sim_test PRIVATE autogdm_bench)
+target_link_libraries(bench_sim_test PRIVATE autogdm_bench_internals)
 autogdm_test(import_test unit/import_test.cpp)
-target_link_libraries(import_test PRIVATE autogdm_import autogdm_bench ZLIB::ZLIB)
+target_link_libraries(import_test PRIVATE autogdm_import autogdm_bench_internals ZLIB::ZLIB)
 # Controller plug-ins for the benchmark's failure tests (and the C example, as a working one).
 foreach(mode 1 2 3 4 5 6 7 8 9 10 11 12 13 14)
   add_library(misbehaving_controller_${mode} MODULE plugins/misbehaving_controller.c)
@@ -58,7 +58,7 @@ add_library(wrong_abi_controller MODULE plugins/wrong_abi_controller.c)
 target_include_directories(wrong_abi_controller PRIVATE ${PROJECT_SOURCE_DIR}/benchmark/include)
 set_target_properties(wrong_abi_controller PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/test-plugins)
 autogdm_test(bench_test integration/bench_test.cpp)
-target_link_libraries(bench_test PRIVATE autogdm_bench)
+target_link_libraries(bench_test PRIVATE autogdm_bench_internals)
 target_compile_definitions(bench_test PRIVATE AUTOGDM_TEST_PLUGINS="${CMAKE_BINARY_DIR}/test-plugins"
                            AUTOGDM_EXAMPLE_PLUGINS="${CMAKE_BINARY_DIR}/examples")
 add_dependencies(bench_test autogdm autogdm-bench spiral_controller wrong_abi_controller)
@@ -110,7 +110,7 @@ endif()
 # Seeded mutation fuzzing of the readers of user input (floor plans, YAML, field files), bounded
 # in time: each mutant must be read or refused with autogdm::Error, never crash (tests/fuzz).
 add_executable(fuzz-inputs fuzz/fuzz_inputs.cpp)
-target_link_libraries(fuzz-inputs PRIVATE autogdm_stages autogdm_bench autogdm_opencv autogdm_hdf5
+target_link_libraries(fuzz-inputs PRIVATE autogdm_stages autogdm_bench_internals autogdm_opencv autogdm_hdf5
                       ZLIB::ZLIB)
 add_test(NAME Fuzz.ReadersReadOrRefuseMutatedInputsWithoutCrashing
          COMMAND fuzz-inputs --seconds 8 --seed 1)

@@ -16,8 +16,8 @@
 #include "autogdm/formats/number_format.hpp"
 #include "bench_runner.hpp"
 #include "controller_spec.hpp"
-#include "sim_options.hpp"
-#include "synthetic_environment.hpp"
+#include "sim/sim_options.hpp"
+#include "sim/synthetic_environment.hpp"
 
 using namespace autogdm;
 namespace fs = std::filesystem;

@@ -12,10 +12,10 @@
 #include "autogdm/formats/field_sampler.hpp"
 #include "bench_runner.hpp"
 #include "observations.hpp"
-#include "sim_options.hpp"
-#include "simulator.hpp"
-#include "synthetic_environment.hpp"
-#include "world.hpp"
+#include "sim/sim_options.hpp"
+#include "sim/simulator.hpp"
+#include "sim/synthetic_environment.hpp"
+#include "sim/world.hpp"
 
 namespace py = pybind11;
 namespace fs = std::filesystem;

@@ -7,7 +7,7 @@
 #include <thread>
 
 #include "autogdm/formats/json_file.hpp"
-#include "synthetic_environment.hpp"
+#include "sim/synthetic_environment.hpp"
 #include "test_support.hpp"
 
 namespace autogdm {

@@ -1,7 +1,7 @@
 """Fixtures of the Python package's tests (run by ctest: tests/CMakeLists.txt, test Python.Package).
 
 PYTHONPATH holds build/python and AUTOGDM_SOURCE the source tree; the environments are the
-synthetic room of benchmark/synthetic_environment.hpp (a known field, no CFD)."""
+synthetic room of benchmark/sim/synthetic_environment.hpp (a known field, no CFD)."""
 import os
 import pathlib
 

@@ -9,11 +9,11 @@
 #include "autogdm/pipeline/option_set.hpp"
 #include "constant_controller.hpp"
 #include "controllers/builtin.hpp"
-#include "sim_options.hpp"
-#include "simulator.hpp"
-#include "synthetic_environment.hpp"
+#include "sim/sim_options.hpp"
+#include "sim/simulator.hpp"
+#include "sim/synthetic_environment.hpp"
 #include "test_support.hpp"
-#include "wall_map.hpp"
+#include "sim/wall_map.hpp"
 
 namespace autogdm {
 namespace {

@@ -10,11 +10,11 @@
 #include "constant_controller.hpp"
 #include "controller_spec.hpp"
 #include "controllers/builtin.hpp"
-#include "simulator.hpp"
-#include "statistics.hpp"
-#include "synthetic_environment.hpp"
+#include "sim/simulator.hpp"
+#include "report/statistics.hpp"
+#include "sim/synthetic_environment.hpp"
 #include "test_support.hpp"
-#include "wall_map.hpp"
+#include "sim/wall_map.hpp"
 
 namespace autogdm {
 namespace {

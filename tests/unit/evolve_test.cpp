@@ -1,7 +1,7 @@
 // Doping (Eq. 7) and environment draws.
 #include <gtest/gtest.h>
 
-#include "evolution.hpp"
+#include "evolution/evolution.hpp"
 
 namespace autogdm {
 namespace {

@@ -13,11 +13,11 @@
 #include "autogdm/formats/occupancy_image.hpp"
 #include "autogdm/pipeline/option_set.hpp"
 #include "controllers/builtin.hpp"
-#include "sim_options.hpp"
-#include "simulator.hpp"
+#include "sim/sim_options.hpp"
+#include "sim/simulator.hpp"
 #include "swarmulator_import.hpp"
 #include "test_support.hpp"
-#include "world.hpp"
+#include "sim/world.hpp"
 
 namespace autogdm {
 namespace {

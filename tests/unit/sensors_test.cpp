@@ -1,5 +1,5 @@
 // The sensor models against their analytic responses and noise statistics.
-#include "sensors.hpp"
+#include "sim/sensors.hpp"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "synthetic_environment.hpp"
+#include "sim/synthetic_environment.hpp"
 
 #include <cmath>
 

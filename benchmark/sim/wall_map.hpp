@@ -3,7 +3,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "vec2.hpp"
+#include "sim/vec2.hpp"
 
 namespace autogdm {
 

@@ -5,8 +5,8 @@
 
 #include "autogdm/formats/number_format.hpp"
 #include "autogdm/pipeline/option_set.hpp"
-#include "evolution.hpp"
-#include "sim_options.hpp"
+#include "evolution/evolution.hpp"
+#include "sim/sim_options.hpp"
 
 int main(int argc, char** argv) {
   using namespace autogdm;

@@ -1,4 +1,4 @@
-#include "sensors.hpp"
+#include "sim/sensors.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "wall_map.hpp"
+#include "sim/wall_map.hpp"
 
 #include <algorithm>
 #include <cmath>

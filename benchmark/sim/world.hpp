@@ -5,8 +5,8 @@
 #include <vector>
 
 #include "autogdm/formats/field_file.hpp"
-#include "vec2.hpp"
-#include "wall_map.hpp"
+#include "sim/vec2.hpp"
+#include "sim/wall_map.hpp"
 
 namespace autogdm {
 

@@ -7,8 +7,8 @@
 #include "autogdm/formats/json_file.hpp"
 #include "autogdm/pipeline/random.hpp"
 #include "controller_spec.hpp"
-#include "simulator.hpp"
-#include "world.hpp"
+#include "sim/simulator.hpp"
+#include "sim/world.hpp"
 
 namespace autogdm {
 

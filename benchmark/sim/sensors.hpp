@@ -4,7 +4,7 @@
 #include <string>
 
 #include "autogdm/pipeline/random.hpp"
-#include "vec2.hpp"
+#include "sim/vec2.hpp"
 
 namespace autogdm {
 

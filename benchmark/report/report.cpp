@@ -1,4 +1,4 @@
-#include "report.hpp"
+#include "report/report.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
+#include "autogdm/benchmark/plume.hpp"
 #include "autogdm/formats/atomic_file.hpp"
 #include "autogdm/formats/error.hpp"
 #include "autogdm/formats/json_file.hpp"
@@ -369,22 +370,8 @@ void write_report(const fs::path& out, const BenchResults& results, const Summar
 void write_trajectory_plots(const fs::path& out, const World& w, size_t e,
                             const BenchResults& results) {
   int scale = std::max(1, 600 / std::max(w.nx, w.ny));
-  std::vector<float> mean = w.gas.time_average();
-  double top = 0;
-  for (size_t n = 0; n < mean.size(); ++n)
-    if (!w.solid[n]) top = std::max(top, double(mean[n]));
-  // Free space white, the mean plume (log scale) from pale yellow to red, walls dark grey.
-  cv::Mat colour(w.ny, w.nx, CV_8UC3);
-  for (int j = 0; j < w.ny; ++j) {
-    for (int i = 0; i < w.nx; ++i) {
-      size_t n = size_t(j) * w.nx + i;
-      double v = std::max(0.0, double(mean[n]));
-      double u = top > 0 ? std::clamp(std::log1p(v) / std::log1p(top), 0.0, 1.0) : 0;
-      cv::Vec3b c(uint8_t(255 * (1 - u)), uint8_t(255 * (1 - 0.75 * u)), 255);
-      if (w.solid[n]) c = cv::Vec3b(80, 80, 80);
-      colour.at<cv::Vec3b>(w.ny - 1 - j, i) = c;
-    }
-  }
+  // Free space white, the mean plume (log scale) from white to red, walls dark grey.
+  cv::Mat colour = plume_picture(w.nx, w.ny, w.solid, w.gas.time_average(), 80);
   cv::Mat base;
   cv::resize(colour, base, cv::Size(w.nx * scale, w.ny * scale), 0, 0, cv::INTER_NEAREST);
   auto pixel = [&](Vec2 p) {

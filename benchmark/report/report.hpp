@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "bench_runner.hpp"
-#include "statistics.hpp"
+#include "report/statistics.hpp"
 
 namespace autogdm {
 

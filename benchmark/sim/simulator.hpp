@@ -6,8 +6,8 @@
 #include <vector>
 
 #include "controller.hpp"
-#include "sensors.hpp"
-#include "world.hpp"
+#include "sim/sensors.hpp"
+#include "sim/world.hpp"
 
 namespace autogdm {
 

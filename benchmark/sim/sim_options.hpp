@@ -2,8 +2,8 @@
 
 #include "autogdm/pipeline/option_set.hpp"
 #include "controller_spec.hpp"
-#include "simulator.hpp"
-#include "world.hpp"
+#include "sim/simulator.hpp"
+#include "sim/world.hpp"
 
 namespace autogdm {
 

@@ -1,4 +1,4 @@
-#include "evolution.hpp"
+#include "evolution/evolution.hpp"
 
 #include <algorithm>
 #include <atomic>
