@@ -193,7 +193,10 @@ Json build_environment(const DatasetPlan& plan, int index,
     const Json& r = env["stages"];
     status["statistics"] = plume_statistics(env_dir, thumbnail_path(plan.dir, name));
     status["statistics"]["free_fraction"] = r["envgen"]["result"].value("free_fraction", 0.0);
-    status["statistics"]["inlet_speed"] = r["case"]["result"].value("inlet_speed", 0.0);
+    // The speed of the pair the solve ended with (a retry's, after a divergence), not the
+    // case stage's first pair.
+    status["statistics"]["inlet_speed"] =
+        r["solve"]["result"].value("inlet_speed", r["case"]["result"].value("inlet_speed", 0.0));
     status["statistics"]["cfd_cells"] = r["solve"]["result"].value("cfd_cells", 0);
     status["solve_state"] = solve_state(env_dir);
     Json files = Json::object();

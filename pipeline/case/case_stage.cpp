@@ -9,6 +9,7 @@
 #include "autogdm/formats/error.hpp"
 #include "autogdm/formats/number_format.hpp"
 #include "autogdm/formats/occupancy_image.hpp"
+#include "autogdm/pipeline/environment.hpp"
 #include "autogdm/pipeline/random.hpp"
 #include "openings.hpp"
 
@@ -54,6 +55,11 @@ void declare(OptionSet& o) {
   o.declare(
       {"length_scale", "inlet turbulence length scale L in m (epsilon = Cmu^0.75 k^1.5 / L)", 0.1},
       Bounds::above(0).at_most(10));
+  o.declare({"retry_pairs",
+             "further boundary pairs drawn now (seeded) for solve's retries after a divergence; "
+             "recorded in env.json, so the solve takes them without the case stage's code",
+             2LL},
+            Bounds::at_least(0).at_most(99));
   o.declare({"background_cell", "blockMesh cell size in m", 0.2},
             Bounds::at_least(0.02).at_most(2));
   o.declare({"surface_level", "snappyHexMesh refinement level at the vertical surfaces", 1LL},
@@ -133,11 +139,11 @@ std::array<double, 3> location_in_mesh(const OccupancyGrid& grid, double cell, d
 }  // namespace
 
 CaseChoice choose_case(const fs::path& dir, const OptionSet& o, int attempt) {
-  Json stl = stage_record(dir, "stl");
-  if (stl.is_null())
-    throw Error((dir / kEnvFileName).string() + ": no stl record; run autogdm stl first");
-  const Json& result = stl["result"];
-  double height = result["height_m"].get<double>(), cell = result["cell"].get<double>();
+  EnvironmentRecord env = EnvironmentRecord::read(dir);
+  const EnvironmentGrid& owned = env.require_grid("the case stage");
+  double height = owned.height_m, cell = owned.cell;
+  const Json result = env.result("stl");
+  if (result.is_null()) throw Error(env.file().string() + ": no stl record; run autogdm stl first");
   struct Candidate {
     std::string name;
     double area;
@@ -338,7 +344,15 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
        : choice.spec.snap
            ? " (the castellated mesh alone would be the exact flow volume: --snap auto skips it)"
            : " (walls and ceiling on the refined cell lattice: the castellated mesh is exact)"));
-  return choice.boundaries;
+  // The pairs a retry takes, in order: the solve stage replays them (issue 16: solve no longer
+  // calls into case).
+  Json result = choice.boundaries, retries = Json::array();
+  for (long long k = 1; k <= o.get<long long>("retry_pairs"); ++k) {
+    CaseChoice other = choose_case(dir, o, int(k));
+    retries.push_back({{"boundaries", other.boundaries}, {"backend_case", other.spec.to_json()}});
+  }
+  result["retries"] = retries;
+  return result;
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include "autogdm/formats/error.hpp"
 #include "autogdm/formats/field_file.hpp"
 #include "autogdm/formats/number_format.hpp"
+#include "autogdm/pipeline/environment.hpp"
 #include "autogdm/pipeline/parallel.hpp"
 #include "autogdm/pipeline/random.hpp"
 #include "filament_engine.hpp"
@@ -104,11 +105,10 @@ void resolve(OptionSet& o) {
 
 // The wind grid must be the environment's grid when env.json describes one.
 void check_against_environment(const fs::path& dir, const FieldMetadata& wind) {
-  Json envgen = stage_record(dir, "envgen");
-  if (envgen.is_null() || !envgen.contains("result")) return;
-  const Json& grid = envgen["result"]["grid"];
-  int width = grid["width"].get<int>(), height = grid["height"].get<int>();
-  double cell = grid["cell"].get<double>();
+  EnvironmentRecord env = EnvironmentRecord::read(dir);
+  if (!env.grid()) return;
+  int width = env.grid()->width, height = env.grid()->height;
+  double cell = env.grid()->cell;
   if (wind.grid.nx != width || wind.grid.ny != height || std::abs(wind.grid.cell - cell) > 1e-9) {
     throw Error((dir / "wind.h5").string() + ": grid " + std::to_string(wind.grid.nx) + " x " +
                 std::to_string(wind.grid.ny) + " cells of " + format_number(wind.grid.cell) +
@@ -196,7 +196,7 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
                   {"substeps", engine.substeps()},
                   {"buoyancy", p.buoyancy},
                   {"specific_gravity", p.specific_gravity}};
-  Json env = fs::exists(dir / kEnvFileName) ? read_json_file(dir / kEnvFileName) : Json::object();
+  Json env = EnvironmentRecord::read(dir).json();
   meta.provenance = {{"environment", env.value("stages", Json::object())},
                      {"wind", wind.meta().provenance},
                      {"disperse", o.to_json()},

@@ -6,6 +6,7 @@
 #include "autogdm/formats/atomic_file.hpp"
 #include "autogdm/formats/error.hpp"
 #include "autogdm/formats/number_format.hpp"
+#include "autogdm/pipeline/environment.hpp"
 #include "autogdm/pipeline/occupancy_ops.hpp"
 #include "image_import.hpp"
 #include "layout_generator.hpp"
@@ -249,12 +250,12 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
   result["free_cells"] = free_cells;
   result["free_fraction"] = double(free_cells) / double(grid.cells.size());
   result["free_area_m2"] = double(free_cells) * cell * cell;
-  result["grid"] = {{"cell", cell},
-                    {"width", grid.width},
-                    {"height", grid.height},
-                    {"origin", {0.0, 0.0, 0.0}},
-                    {"height_m", o.get<double>("height")},
-                    {"image_row_0", "top (largest y)"}};
+  EnvironmentGrid owned;  // envgen owns the grid (autogdm/pipeline/environment.hpp)
+  owned.cell = cell;
+  owned.width = grid.width;
+  owned.height = grid.height;
+  owned.height_m = o.get<double>("height");
+  result["grid"] = owned.to_json();
   write_file_atomic(dir / "occupancy.png", encode_occupancy_png(grid));
   log.info("wrote " + (dir / "occupancy.png").string());
   return result;

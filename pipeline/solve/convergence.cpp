@@ -215,46 +215,6 @@ Json ConvergenceMonitor::to_json() const {
   return out;
 }
 
-void ResidualLog::update(const std::string& text, bool finished) {
-  static const std::regex solving("Solving for ([A-Za-z]+), Initial residual = ([-+0-9.eE]+|nan)");
-  for (;;) {
-    size_t start = text.find("\nTime = ", parsed_);
-    if (start == std::string::npos) return;
-    size_t next = text.find("\nTime = ", start + 1);
-    std::string block =
-        text.substr(start, next == std::string::npos ? std::string::npos : next - start);
-    int iteration = std::atoi(block.c_str() + 8);
-    bool has_p = block.find("Solving for p") != std::string::npos;
-    if (next == std::string::npos && !finished) {
-      // The block being written: its pressure solve needs every rank, so all of them have
-      // finished writing the previous iteration's fields.
-      if (has_p) complete_ = std::max(complete_, iteration - 1);
-      return;
-    }
-    std::map<std::string, double> r;
-    for (auto it = std::sregex_iterator(block.begin(), block.end(), solving);
-         it != std::sregex_iterator(); ++it) {
-      std::string field = (*it)[1].str();
-      if (r.count(field)) continue;  // the first solve of the iteration
-      std::string v = (*it)[2].str();
-      r[field] = v == "nan" ? std::numeric_limits<double>::quiet_NaN() : std::stod(v);
-    }
-    residuals_[iteration] = r;
-    if (has_p) complete_ = std::max(complete_, iteration - 1);
-    if (next == std::string::npos) {
-      complete_ = std::max(complete_, iteration);  // the solver has ended: all is written
-      parsed_ = text.size();
-      return;
-    }
-    parsed_ = next;
-  }
-}
-
-std::map<std::string, double> ResidualLog::at(int iteration) const {
-  auto it = residuals_.find(iteration);
-  return it == residuals_.end() ? std::map<std::string, double>() : it->second;
-}
-
 void plot_convergence(const std::filesystem::path& path, const Json& convergence) {
   const Json& history = convergence["history"];
   int w = 760, h = 440, left = 70, right = 150, top = 36, bottom = 46;

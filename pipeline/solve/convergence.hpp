@@ -83,26 +83,6 @@ class ConvergenceMonitor {
   std::string state_ = "running";
 };
 
-// Initial residuals per iteration from a simpleFoam log ("Time = N" blocks, the first
-// "Solving for X, Initial residual = R" of each field in the block). Incremental: feed the whole
-// growing log each time; only new, complete blocks are parsed (`finished`: the solver has
-// exited, its last block is complete too).
-class ResidualLog {
- public:
-  void update(const std::string& log_text, bool finished = false);
-  // Residuals of iteration n; empty when that block is not complete yet.
-  std::map<std::string, double> at(int iteration) const;
-  // True once the block after `iteration` has reached its pressure solve: every rank has then
-  // finished writing `iteration`'s fields.
-  bool past(int iteration) const { return complete_ > iteration; }
-  int last_complete() const { return complete_; }
-
- private:
-  size_t parsed_ = 0;
-  int complete_ = 0;
-  std::map<int, std::map<std::string, double>> residuals_;
-};
-
 // A PNG of every check: the gated residuals, Uz and the field change on a log scale against
 // the iteration, with the tolerances drawn in.
 void plot_convergence(const std::filesystem::path& path, const Json& convergence);

@@ -2,10 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <csignal>
 #include <deque>
 #include <fstream>
-#include <regex>
 #include <sstream>
 #include <thread>
 
@@ -14,11 +12,10 @@
 #include "autogdm/formats/field_file.hpp"
 #include "autogdm/formats/number_format.hpp"
 #include "autogdm/formats/occupancy_image.hpp"
+#include "autogdm/pipeline/environment.hpp"
 #include "autogdm/pipeline/version.hpp"
-#include "case_stage.hpp"
 #include "convergence.hpp"
-#include "foam_fields.hpp"
-#include "process.hpp"
+#include "openfoam_backend.hpp"
 
 namespace autogdm {
 namespace fs = std::filesystem;
@@ -160,145 +157,9 @@ void resolve(OptionSet& o) {
   }
 }
 
-const std::map<std::string, std::string>& foam_env() {
-  static const std::map<std::string, std::string> env = {
-      {"WM_PROJECT_DIR", "/usr/share/openfoam"},
-      {"OMPI_ALLOW_RUN_AS_ROOT", "1"},
-      {"OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1"},
-      {"OMPI_MCA_rmaps_base_oversubscribe", "1"}};
-  return env;
-}
-
-// A typed failure: the reason goes into status.json and the error message.
-struct StepFailure {
-  std::string kind;  // mesh_failed, diverged, timed_out, failed
-  std::string reason;
-};
-
-std::string tail(const std::string& text, size_t lines) {
-  size_t at = text.size();
-  for (size_t n = 0; n <= lines && at > 0; ++n) at = text.rfind('\n', at - 1);
-  return at == std::string::npos ? text : text.substr(at + 1);
-}
-
-struct Runner {
-  fs::path case_dir, logs;
-  double budget;
-  Log& log;
-  Json steps = Json::array();
-
-  // Runs one OpenFOAM step; throws a StepFailure (as an Error with the kind in front) on failure.
-  std::string run(const std::string& name, std::vector<std::string> args,
-                  const std::string& kind_on_fail, const std::function<void()>& poll = {}) {
-    fs::path log_path = logs / (name + ".log");
-    fs::remove(log_path);
-    ProcessResult r = run_process(args, case_dir, log_path, budget, foam_env(), poll);
-    std::string text = read_file_bytes(log_path);
-    steps.push_back(
-        {{"step", name}, {"seconds", r.seconds}, {"exit_code", r.exit_code}, {"signal", r.signal}});
-    log.info(name + ": " + format_significant(r.seconds, 3) + " s");
-    if (r.timed_out) {
-      throw StepFailure{"timed_out", name + " ran past its budget of " + format_number(budget) +
-                                         " s and was killed (log: " + log_path.string() + ")"};
-    }
-    // The banner says "Floating point exception trapping enabled"; a trapped one prints the
-    // handler in its stack trace.
-    bool fpe = r.signal == SIGFPE || text.find("sigFpe::sigHandler") != std::string::npos;
-    bool nan =
-        std::regex_search(text, std::regex("residual = -?nan|= nan|\\bnan\\b", std::regex::icase));
-    if (fpe || nan) {
-      throw StepFailure{"diverged", name + " diverged (" +
-                                        (fpe ? "floating point exception" : "NaN in the solution") +
-                                        "; log: " + log_path.string() + ")"};
-    }
-    if (r.exit_code != 0) {
-      throw StepFailure{kind_on_fail,
-                        name + " failed with exit status " + std::to_string(r.exit_code) +
-                            (r.signal ? " (signal " + std::to_string(r.signal) + ")" : "") +
-                            "; last lines of " + log_path.string() + ":\n" + tail(text, 8)};
-    }
-    return text;
-  }
-};
-
-std::string latest_time(const fs::path& case_dir) {
-  double best = -1;
-  std::string name;
-  for (const auto& entry : fs::directory_iterator(case_dir)) {
-    if (!entry.is_directory()) continue;
-    std::string n = entry.path().filename().string();
-    char* end = nullptr;
-    double t = std::strtod(n.c_str(), &end);
-    if (end == n.c_str() || *end != '\0') continue;
-    if (t > best) {
-      best = t;
-      name = n;
-    }
-  }
-  if (name.empty() || best <= 0)
-    throw Error(case_dir.string() + ": no solution time folder (the solve wrote nothing)");
-  return name;
-}
-
-std::vector<std::string> time_folders(const fs::path& case_dir) {
-  std::vector<std::pair<double, std::string>> times;
-  for (const auto& entry : fs::directory_iterator(case_dir)) {
-    if (!entry.is_directory()) continue;
-    std::string n = entry.path().filename().string();
-    char* end = nullptr;
-    double t = std::strtod(n.c_str(), &end);
-    if (end == n.c_str() || *end != '\0' || t <= 0) continue;
-    times.push_back({t, n});
-  }
-  std::sort(times.begin(), times.end());
-  std::vector<std::string> out;
-  for (auto& t : times) out.push_back(t.second);
-  return out;
-}
-
-double patch_flow(const std::string& text, const std::string& patch) {
-  std::smatch m;
-  std::regex re("sum\\(" + patch + "\\) of phi = ([-+0-9.eE]+)");
-  double value = 0;
-  bool found = false;
-  for (auto it = std::sregex_iterator(text.begin(), text.end(), re); it != std::sregex_iterator();
-       ++it) {
-    value = std::stod((*it)[1].str());
-    found = true;
-  }
-  if (!found) throw Error("postProcess printed no flow rate for patch " + patch);
-  return value;
-}
-
-struct Residuals {
-  int iterations = 0;
-  double last_max = 0;
-};
-
-Residuals parse_residuals(const std::string& text) {
-  Residuals r;
-  std::regex time_re("\nTime = ([0-9.eE+-]+)");
-  for (auto it = std::sregex_iterator(text.begin(), text.end(), time_re);
-       it != std::sregex_iterator(); ++it)
-    ++r.iterations;
-  std::regex res_re("Initial residual = ([-+0-9.eE]+|nan)");
-  // The largest initial residual of the last iteration.
-  size_t last = text.rfind("\nTime = ");
-  std::string tail_text = last == std::string::npos ? text : text.substr(last);
-  for (auto it = std::sregex_iterator(tail_text.begin(), tail_text.end(), res_re);
-       it != std::sregex_iterator(); ++it) {
-    r.last_max = std::max(r.last_max, std::stod((*it)[1].str()));
-  }
-  return r;
-}
-
-Grid3 export_grid(const fs::path& dir, const OptionSet& o, OccupancyGrid& plan, double& height) {
-  Json envgen = stage_record(dir, "envgen");
-  if (envgen.is_null())
-    throw Error((dir / kEnvFileName).string() + ": no envgen record (grid and height)");
-  const Json& grid = envgen["result"]["grid"];
-  double cell = grid["cell"].get<double>();
-  height = grid["height_m"].get<double>();
+Grid3 export_grid(const fs::path& dir, const OptionSet& o, const EnvironmentGrid& owned,
+                  OccupancyGrid& plan) {
+  double cell = owned.cell, height = owned.height_m;
   plan = read_occupancy_png(dir / "occupancy.png");
   double export_cell = o.get<double>("cell") > 0 ? o.get<double>("cell") : cell;
   Grid3 g;
@@ -311,7 +172,7 @@ Grid3 export_grid(const fs::path& dir, const OptionSet& o, OccupancyGrid& plan, 
 
 // Extruded occupancy on the export grid, with the free cells along the outlet surface marked.
 std::vector<uint8_t> export_occupancy(const Grid3& g, const OccupancyGrid& plan, double plan_cell,
-                                      const Json& outlet) {
+                                      const std::optional<WallSurface>& outlet) {
   std::vector<uint8_t> occ(g.cells(), kCellSolid);
   for (int k = 0; k < g.nz; ++k)
     for (int j = 0; j < g.ny; ++j)
@@ -320,10 +181,9 @@ std::vector<uint8_t> export_occupancy(const Grid3& g, const OccupancyGrid& plan,
         int pj = std::min(plan.height - 1, int((j + 0.5) * g.cell / plan_cell));
         if (plan.is_free(pi, pj)) occ[g.index(i, j, k)] = kCellFree;
       }
-  if (outlet.is_object()) {
-    double x0 = outlet["from"][0], y0 = outlet["from"][1], x1 = outlet["to"][0],
-           y1 = outlet["to"][1];
-    double nx = outlet["outward_normal"][0], ny = outlet["outward_normal"][1];
+  if (outlet) {
+    double x0 = outlet->from[0], y0 = outlet->from[1], x1 = outlet->to[0], y1 = outlet->to[1];
+    double nx = outlet->outward_normal[0], ny = outlet->outward_normal[1];
     double length = std::hypot(x1 - x0, y1 - y0);
     int samples = std::max(1, int(std::ceil(length / (0.5 * g.cell))));
     for (int s = 0; s < samples; ++s) {
@@ -340,34 +200,23 @@ std::vector<uint8_t> export_occupancy(const Grid3& g, const OccupancyGrid& plan,
   return occ;
 }
 
-Json find_wall(const fs::path& dir, const std::string& name) {
-  Json stl = stage_record(dir, "stl");
-  if (stl.is_null()) return nullptr;
-  for (const Json& w : stl["result"]["walls"]) {
-    if (w["name"] == name) return w;
-  }
-  return nullptr;
-}
-
 // The export grid, its occupancy (outlet cells marked) and the provenance of wind.h5.
-FieldMetadata wind_metadata(const fs::path& dir, const OptionSet& o, const Json& boundaries) {
+FieldMetadata wind_metadata(const fs::path& dir, const OptionSet& o, const Json& boundaries,
+                            const SolverBackend& backend) {
+  EnvironmentRecord env = EnvironmentRecord::read(dir);
+  const EnvironmentGrid& owned = env.require_grid("the solve stage");
   OccupancyGrid plan;
-  double height = 0;
-  Grid3 g = export_grid(dir, o, plan, height);
-  double plan_cell = stage_record(dir, "envgen")["result"]["grid"]["cell"].get<double>();
+  Grid3 g = export_grid(dir, o, owned, plan);
   std::string outlet = boundaries.value("outlet", "");
   FieldMetadata meta;
   meta.kind = FieldKind::kWind;
   meta.grid = g;
-  meta.occupancy = export_occupancy(g, plan, plan_cell, find_wall(dir, outlet));
-  Json env = read_json_file(dir / kEnvFileName);
-  meta.provenance = {
-      {"environment", env.value("stages", Json::object())},
-      {"boundaries", boundaries},
-      {"solve", o.to_json()},
-      {"solver",
-       {{"name", "OpenFOAM"}, {"version", "v1912"}, {"application", o.get<std::string>("solver")}}},
-      {"tool", {{"name", "autogdm"}, {"version", kAutogdmVersion}}}};
+  meta.occupancy = export_occupancy(g, plan, owned.cell, env.wall(outlet));
+  meta.provenance = {{"environment", env.json().value("stages", Json::object())},
+                     {"boundaries", boundaries},
+                     {"solve", o.to_json()},
+                     {"solver", backend.describe()},
+                     {"tool", {{"name", "autogdm"}, {"version", kAutogdmVersion}}}};
   return meta;
 }
 
@@ -406,127 +255,15 @@ Json write_wind(const fs::path& dir, const FieldMetadata& meta,
   return {{"cfd_cells", cfd_cells}, {"frames", frames.size()}, {"max_speed", max_speed}};
 }
 
-// Cell centres and volumes of a case's mesh, from postProcess at `time`.
-struct CellGeometry {
-  std::vector<std::array<double, 3>> centres;
-  std::vector<double> volumes;
-};
-
-CellGeometry cell_geometry(const fs::path& case_dir, const std::string& time, Runner& runner) {
-  runner.run("cellGeometry",
-             {"postProcess", "-funcs", "(writeCellCentres writeCellVolumes)", "-time", time},
-             "failed");
-  CellGeometry geo;
-  geo.centres = read_foam_vectors(case_dir / time / "C");
-  geo.volumes = read_foam_scalars(case_dir / time / "V", geo.centres.size());
-  return geo;
+// The export-grid frames of the back-end's frames.
+std::vector<WindFrame> on_grid(const std::vector<VelocityFrame>& frames, const FieldMetadata& meta,
+                               const MeshCells& geo) {
+  std::vector<WindFrame> out;
+  for (const VelocityFrame& f : frames)
+    out.push_back({f.time, resample_to_grid(meta.grid, meta.occupancy, geo.centres, geo.volumes,
+                                            f.velocity)});
+  return out;
 }
-
-std::vector<std::array<double, 3>> read_velocity(const fs::path& file, size_t cells) {
-  auto velocity = read_foam_vectors(file, cells);
-  if (velocity.size() != cells) {
-    throw Error(file.string() + ": " + std::to_string(velocity.size()) + " values for " +
-                std::to_string(cells) + " cells");
-  }
-  return velocity;
-}
-
-// The export-grid frames of the given time folders, stamped with their times (`at_zero`: 0).
-std::vector<WindFrame> frames_at(const fs::path& case_dir, const std::vector<std::string>& times,
-                                 const FieldMetadata& meta, const CellGeometry& geo, bool at_zero) {
-  std::vector<WindFrame> frames;
-  for (const std::string& t : times) {
-    auto velocity = read_velocity(case_dir / t / "U", geo.centres.size());
-    frames.push_back(
-        {at_zero ? 0.0 : std::stod(t),
-         resample_to_grid(meta.grid, meta.occupancy, geo.centres, geo.volumes, velocity)});
-  }
-  return frames;
-}
-
-// Export of a finished case (the user's own, or a pimpleFoam run): every time folder of a
-// transient solve, the last one of a steady one.
-Json export_case(const fs::path& dir, const fs::path& case_dir, const OptionSet& o, Runner& runner,
-                 const Json& boundaries, Log& log) {
-  FieldMetadata meta = wind_metadata(dir, o, boundaries);
-  std::vector<std::string> times = time_folders(case_dir);
-  if (o.get<std::string>("solver") == "simpleFoam" || o.get<bool>("export_only"))
-    times = {latest_time(case_dir)};
-  if (times.empty()) throw Error(case_dir.string() + ": no solution time folder to export");
-  CellGeometry geo = cell_geometry(case_dir, times.back(), runner);
-  std::vector<WindFrame> frames = frames_at(case_dir, times, meta, geo, times.size() == 1);
-  return write_wind(dir, meta, frames, largest_speed(frames), geo.centres.size(), log);
-}
-
-// Watches a running simpleFoam: reads each U it writes (decomposed or not), resamples it on the
-// export grid and feeds the convergence monitor; asks the solver to stop once the monitor is
-// satisfied.
-struct SolveWatch {
-  fs::path case_dir, log_path;
-  const FieldMetadata& meta;
-  const CellGeometry& geo;
-  int processors = 1;
-  std::vector<std::vector<long long>> addressing;  // per processor: local cell -> global cell
-  ConvergenceMonitor& monitor;
-  ResidualLog residuals;
-  std::string log_text;  // the solver's log so far, read by appending
-  int last_read = 0;
-  bool stop_requested = false;
-
-  std::vector<std::array<double, 3>> velocity_at(const std::string& time) const {
-    size_t cells = geo.centres.size();
-    if (processors <= 1) return read_velocity(case_dir / time / "U", cells);
-    std::vector<std::array<double, 3>> global(cells);
-    for (int p = 0; p < processors; ++p) {
-      const auto& map = addressing[size_t(p)];
-      auto local =
-          read_velocity(case_dir / ("processor" + std::to_string(p)) / time / "U", map.size());
-      for (size_t c = 0; c < map.size(); ++c) {
-        if (size_t(map[c]) >= cells)
-          throw Error("cellProcAddressing of processor" + std::to_string(p) + " names cell " +
-                      std::to_string(map[c]) + " of " + std::to_string(cells));
-        global[size_t(map[c])] = local[c];
-      }
-    }
-    return global;
-  }
-
-  void scan(bool finished) {
-    std::ifstream in(log_path, std::ios::binary);
-    if (in) {
-      in.seekg(std::streamoff(log_text.size()));
-      log_text.append(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-    }
-    residuals.update(log_text, finished);
-    fs::path times_dir = processors > 1 ? case_dir / "processor0" : case_dir;
-    if (!fs::exists(times_dir)) return;
-    std::vector<int> ready;
-    for (const std::string& t : time_folders(times_dir)) {
-      char* end = nullptr;
-      long v = std::strtol(t.c_str(), &end, 10);
-      if (*end != '\0' || v <= last_read || v > residuals.last_complete()) continue;
-      ready.push_back(int(v));
-    }
-    std::sort(ready.begin(), ready.end());
-    for (int t : ready) {
-      std::vector<std::array<double, 3>> velocity;
-      try {
-        velocity = velocity_at(std::to_string(t));
-      } catch (const Error&) {
-        if (!finished) continue;  // purged before it was read, or half there: the next one
-        throw;
-      }
-      last_read = t;
-      bool stop = monitor.add(
-          t, resample_to_grid(meta.grid, meta.occupancy, geo.centres, geo.volumes, velocity),
-          residuals.at(t));
-      if (stop && !stop_requested && !finished) {
-        write_file_atomic(case_dir / "autogdm.stop", "stop requested by autogdm solve\n");
-        stop_requested = true;
-      }
-    }
-  }
-};
 
 ConvergenceSettings convergence_settings(const OptionSet& o) {
   ConvergenceSettings c;
@@ -547,6 +284,28 @@ int processors(const OptionSet& o) {
   return int(std::max(1u, std::thread::hardware_concurrency()));
 }
 
+SolverSettings solver_settings(const OptionSet& o) {
+  SolverSettings s;
+  s.application = o.get<std::string>("solver");
+  s.steady = s.application == "simpleFoam";
+  s.convection = o.get<std::string>("convection");
+  s.iterations = int(o.get<long long>("iterations"));
+  s.residual = o.get<double>("residual");
+  s.monitor_every = int(o.get<long long>("check_every"));
+  s.relax_u = o.get<double>("relax_u");
+  s.relax_turbulence = o.get<double>("relax_turbulence");
+  s.p_rel_tol = o.get<double>("p_rel_tol");
+  s.potential_init = o.get<std::string>("initial_field") == "potential";
+  s.end_time = o.get<double>("end_time");
+  s.write_interval = o.get<double>("wind_dt");
+  s.delta_t = o.get<double>("delta_t");
+  s.max_courant = o.get<double>("max_courant");
+  s.adjust_time_step = o.get<bool>("adjust_time_step");
+  s.processors = processors(o);
+  s.step_budget_s = o.get<double>("step_budget_s");
+  return s;
+}
+
 Json run(const fs::path& dir, const OptionSet& o, Log& log) {
   fs::path logs = dir / "logs";
   Json status = {{"attempts", Json::array()}};
@@ -554,7 +313,8 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
     status["outcome"] = outcome;
     write_json_file(dir / "status.json", status);
   };
-  double budget = o.get<double>("step_budget_s");
+  SolverSettings settings = solver_settings(o);
+  auto note = [&log](const std::string& line) { log.info(line); };
   fs::path case_dir =
       o.get<std::string>("case").empty() ? dir / "case" : fs::path(o.get<std::string>("case"));
   // A solve works in cfd.new/ and replaces cfd/ and wind.h5 only when it has succeeded, so a
@@ -565,119 +325,75 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
   if (o.get<bool>("export_only")) {
     // By default the solve stage's own finished copy, else case/.
     if (o.get<std::string>("case").empty() && fs::exists(dir / "cfd")) case_dir = dir / "cfd";
-    Runner runner{case_dir, logs, budget, log};
+    std::unique_ptr<SolverBackend> backend =
+        make_openfoam_backend(case_dir, logs, dir, settings, note);
     Json boundaries = fs::exists(dir / "boundaries.json") ? read_json_file(dir / "boundaries.json")
                                                           : Json::object();
-    Json result = export_case(dir, case_dir, o, runner, boundaries, log);
-    status["attempts"].push_back({{"outcome", "exported"}, {"steps", runner.steps}});
+    FieldMetadata meta = wind_metadata(dir, o, boundaries, *backend);
+    MeshCells geo = backend->cells();
+    std::vector<WindFrame> frames = on_grid(backend->frames(false), meta, geo);
+    Json result = write_wind(dir, meta, frames, largest_speed(frames), geo.centres.size(), log);
+    status["attempts"].push_back({{"outcome", "exported"}, {"steps", backend->steps()}});
     write_status("exported");
     return result;
   }
 
-  Json case_record = stage_record(dir, "case");
-  if (case_record.is_null())
+  // The boundary pairs to try, in order: the case stage's, then those it drew for retries.
+  Json case_result = EnvironmentRecord::read(dir).result("case");
+  if (case_result.is_null())
     throw Error((dir / kEnvFileName).string() + ": no case record; run autogdm case first");
-  OptionSet case_options("case");
-  case_stage().declare(case_options);
-  case_options.set("dir", dir.string(), OptionSource::kCommandLine);
-  case_options.apply_record(case_record);
+  std::vector<std::pair<Json, Json>> pairs = {{read_json_file(dir / "boundaries.json"), nullptr}};
+  for (const Json& r : case_result.value("retries", Json::array()))
+    pairs.push_back({r.at("boundaries"), r.at("backend_case")});
   long long attempts = o.get<long long>("attempts");
-  bool steady = o.get<std::string>("solver") == "simpleFoam";
-  int np = processors(o);
+  if (attempts > (long long)pairs.size()) {
+    log.info("--attempts " + std::to_string(attempts) + ": the case stage drew " +
+             std::to_string(pairs.size()) + " boundary pair(s) (case --retry-pairs " +
+             std::to_string(pairs.size() - 1) + "); at most that many attempts");
+    attempts = (long long)pairs.size();
+  }
+  bool steady = settings.steady;
+  int np = settings.processors;
   std::string last_reason;
   for (int attempt = 0; attempt < attempts; ++attempt) {
     // The solve works on its own copy, cfd/, so case/ stays as the case stage wrote it (and as a
     // user may have edited it); a retry writes the copy for another boundary pair.
-    CaseChoice choice = choose_case(dir, case_options, attempt);
-    FoamCaseSpec& spec = choice.spec;
+    const Json& boundaries = pairs[size_t(attempt)].first;
+    std::string inlet = boundaries.at("inlet"), outlet = boundaries.at("outlet");
+    double inlet_speed = boundaries.at("inlet_speed").get<double>();
     fs::path work = dir / "cfd.new";
-    spec.case_dir = work;
-    spec.solver = o.get<std::string>("solver");
-    spec.convection = o.get<std::string>("convection");
-    spec.iterations = int(o.get<long long>("iterations"));
-    spec.residual = o.get<double>("residual");
-    spec.end_time = o.get<double>("end_time");
-    spec.write_interval = o.get<double>("wind_dt");
-    spec.delta_t = o.get<double>("delta_t");
-    spec.max_courant = o.get<bool>("adjust_time_step") ? o.get<double>("max_courant") : 1e9;
-    spec.processors = np;
-    spec.monitor_every = steady ? int(o.get<long long>("check_every")) : 0;
-    spec.relax_u = o.get<double>("relax_u");
-    spec.relax_turbulence = o.get<double>("relax_turbulence");
-    spec.p_rel_tol = o.get<double>("p_rel_tol");
-    bool potential = o.get<std::string>("initial_field") == "potential";
-    spec.potential_init = potential;
-    fs::remove_all(work);
-    if (attempt == 0) {
-      fs::copy(case_dir, work, fs::copy_options::recursive);
-      write_solver_dictionaries(spec);
-    } else {
-      write_openfoam_case(spec);
-    }
-    if (!o.get<bool>("adjust_time_step")) {
-      std::string control = read_file_bytes(work / "system" / "controlDict");
-      control =
-          std::regex_replace(control, std::regex("adjustTimeStep  yes;"), "adjustTimeStep  no;");
-      write_file_atomic(work / "system" / "controlDict", control);
-    }
+    std::unique_ptr<SolverBackend> backend = make_openfoam_backend(work, logs, dir, settings, note);
+    backend->prepare(case_dir, pairs[size_t(attempt)].second);
     Json record = {{"attempt", attempt + 1},
-                   {"inlet", spec.inlet},
-                   {"outlet", spec.outlet},
-                   {"inlet_speed", spec.inlet_speed},
+                   {"inlet", inlet},
+                   {"outlet", outlet},
+                   {"inlet_speed", inlet_speed},
                    {"processors", np}};
     log.info("attempt " + std::to_string(attempt + 1) + " of " + std::to_string(attempts) +
-             ": inlet " + spec.inlet + ", outlet " + spec.outlet + ", " + std::to_string(np) +
+             ": inlet " + inlet + ", outlet " + outlet + ", " + std::to_string(np) +
              " process(es)");
-    Runner runner{work, logs, budget, log};
     try {
-      runner.run("blockMesh", {"blockMesh"}, "mesh_failed");
-      runner.run("surfaceFeatureExtract", {"surfaceFeatureExtract"}, "mesh_failed");
-      runner.run("snappyHexMesh", {"snappyHexMesh", "-overwrite"}, "mesh_failed");
-      std::string check = runner.run("checkMesh", {"checkMesh"}, "mesh_failed");
-      if (check.find("Mesh OK.") == std::string::npos) {
-        throw StepFailure{"mesh_failed", "checkMesh did not report the mesh OK (log: " +
-                                             (logs / "checkMesh.log").string() + ")"};
-      }
-      std::smatch cells;
-      std::regex_search(check, cells, std::regex("cells:\\s+([0-9]+)"));
-      record["cfd_cells"] = cells.size() > 1 ? std::stoll(cells[1].str()) : 0;
-      FieldMetadata meta = wind_metadata(dir, o, choice.boundaries);
-      // The mesh's cell centres and volumes, once, for the watcher and the export; moved out of
-      // 0/ so that the solver and decomposePar do not carry them.
-      CellGeometry geo = cell_geometry(work, "0", runner);
-      for (const char* f : {"C", "Cx", "Cy", "Cz", "V"}) fs::remove(work / "0" / f);
-      if (potential) runner.run("potentialFoam", {"potentialFoam"}, "failed");
-      std::vector<std::vector<long long>> addressing;
-      if (np > 1) {
-        runner.run("decomposePar", {"decomposePar", "-force"}, "failed");
-        for (int p = 0; p < np; ++p) {
-          addressing.push_back(read_foam_labels(work / ("processor" + std::to_string(p)) /
-                                                "constant" / "polyMesh" / "cellProcAddressing"));
-        }
-      }
-      std::vector<std::string> solver_args = {spec.solver};
-      if (np > 1) {
-        solver_args = {"mpirun", "-np", std::to_string(np), spec.solver, "-parallel"};
-      }
+      record["cfd_cells"] = backend->mesh();
+      FieldMetadata meta = wind_metadata(dir, o, boundaries, *backend);
+      MeshCells geo = backend->cells();
       std::vector<uint8_t> free_mask(meta.grid.cells());
       for (size_t c = 0; c < free_mask.size(); ++c) free_mask[c] = meta.occupancy[c] != kCellSolid;
       ConvergenceMonitor monitor(convergence_settings(o), std::move(free_mask));
-      SolveWatch watch{
-          work, logs / (spec.solver + ".log"), meta, geo, np, addressing, monitor, {}, {}, 0,
-          false};
-      std::function<void()> poll;
-      if (steady) poll = [&] { watch.scan(false); };
-      std::string solver_log = runner.run(spec.solver, solver_args, "failed", poll);
-      Residuals residuals = parse_residuals(solver_log);
-      record["iterations"] = residuals.iterations;
-      record["final_residual"] = residuals.last_max;
-      if (residuals.last_max > 1e2) {
-        throw StepFailure{"diverged", spec.solver + " diverged: residuals grew to " +
-                                          format_significant(residuals.last_max, 3)};
+      SolverBackend::Watch watch;
+      if (steady) {
+        watch = [&](int iteration, const CellVelocity& velocity,
+                    const std::map<std::string, double>& residuals) {
+          return monitor.add(
+              iteration,
+              resample_to_grid(meta.grid, meta.occupancy, geo.centres, geo.volumes, velocity),
+              residuals);
+        };
       }
+      SolverRun residuals = backend->solve(watch);
+      record["iterations"] = residuals.iterations;
+      record["final_residual"] = residuals.final_residual;
       std::string state = "transient";
       if (steady) {
-        watch.scan(true);
         monitor.finish();
         state = monitor.state();
         Json convergence = monitor.to_json();
@@ -685,31 +401,20 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
         record["converged"] = state == "converged";
         plot_convergence(dir / "convergence.png", convergence);
       }
-      if (np > 1) {
-        runner.run("reconstructPar", {"reconstructPar", steady ? "-latestTime" : "-newTimes"},
-                   "failed");
-      }
-      std::string last = latest_time(work);
-      std::string flows = runner.run(
-          "flowRates",
-          {"postProcess", "-funcs",
-           "(flowRatePatch(name=" + spec.inlet + ") flowRatePatch(name=" + spec.outlet + "))",
-           "-time", last},
-          "failed");
-      double q_in = patch_flow(flows, spec.inlet), q_out = patch_flow(flows, spec.outlet);
-      double area = choice.boundaries["inlet_area_m2"].get<double>();
+      FlowRates flows = backend->flow_rates(inlet, outlet);
+      double q_in = flows.inlet, q_out = flows.outlet;
+      double area = boundaries["inlet_area_m2"].get<double>();
       record["inlet_flow_m3_per_s"] = q_in;
       record["outlet_flow_m3_per_s"] = q_out;
       record["mean_inlet_normal_speed"] = area > 0 ? -q_in / area : 0;
-      std::vector<WindFrame> frames = steady
-                                          ? std::vector<WindFrame>{{0.0, monitor.result()}}
-                                          : frames_at(work, time_folders(work), meta, geo, false);
+      std::vector<WindFrame> frames = steady ? std::vector<WindFrame>{{0.0, monitor.result()}}
+                                             : on_grid(backend->frames(true), meta, geo);
       double max_speed = largest_speed(frames);
-      if (!std::isfinite(max_speed) || max_speed > 20 * spec.inlet_speed) {
-        throw StepFailure{"diverged", "the exported flow reaches " +
-                                          format_significant(max_speed, 3) +
-                                          " m/s, far above the inlet speed " +
-                                          format_number(spec.inlet_speed) + " m/s"};
+      if (!std::isfinite(max_speed) || max_speed > 20 * inlet_speed) {
+        throw SolverFailure{"diverged", "the exported flow reaches " +
+                                            format_significant(max_speed, 3) +
+                                            " m/s, far above the inlet speed " +
+                                            format_number(inlet_speed) + " m/s"};
       }
       Json exported = write_wind(dir, meta, frames, max_speed, geo.centres.size(), log);
       // The finished case replaces the previous one: renames, so a crash in between leaves
@@ -718,7 +423,7 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
       fs::rename(work, dir / "cfd");
       fs::remove_all(dir / "cfd.old");
       record["outcome"] = state;
-      record["steps"] = runner.steps;
+      record["steps"] = backend->steps();
       record["export"] = exported;
       status["attempts"].push_back(record);
       write_status(state);
@@ -746,10 +451,10 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
         result["convergence"].erase("settings");
       }
       return result;
-    } catch (const StepFailure& failure) {
+    } catch (const SolverFailure& failure) {
       record["outcome"] = failure.kind;
       record["reason"] = failure.reason;
-      record["steps"] = runner.steps;
+      record["steps"] = backend->steps();
       status["attempts"].push_back(record);
       write_status(failure.kind);
       last_reason = failure.kind + ": " + failure.reason;

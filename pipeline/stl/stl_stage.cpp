@@ -5,6 +5,7 @@
 #include "autogdm/formats/error.hpp"
 #include "autogdm/formats/number_format.hpp"
 #include "autogdm/formats/stl_file.hpp"
+#include "autogdm/pipeline/environment.hpp"
 #include "autogdm/pipeline/occupancy_ops.hpp"
 
 namespace autogdm {
@@ -60,25 +61,16 @@ void resolve(OptionSet& o) {
 
 // The grid's cell and height belong to envgen (occupancy.png's pixels are its cells): taken from
 // its record; given on the command line they must agree with it (without a record they stand).
-double from_env(const fs::path& dir, const OptionSet& o, const std::string& option,
-                const char* key) {
+double from_env(const EnvironmentRecord& env, const OptionSet& o, const std::string& option) {
   double given = o.get<double>(option);
-  Json envgen = stage_record(dir, "envgen");
-  bool recorded = !envgen.is_null() && envgen.contains("result") &&
-                  envgen["result"].contains("grid") && envgen["result"]["grid"].contains(key);
-  if (!recorded) {
+  if (!env.grid()) {
     if (given > 0) return given;
-    throw Error((dir / kEnvFileName).string() + ": no envgen record to take the " + option +
+    throw Error(env.file().string() + ": no envgen record to take the " + option +
                 " from; run autogdm envgen first or pass --" + option);
   }
-  double owned = envgen["result"]["grid"][key].get<double>();
-  if (given > 0 && std::abs(given - owned) > 1e-9 * std::max(1.0, owned)) {
-    throw Error("--" + option + " " + format_number(given) + " m conflicts with the " + option +
-                " of " + format_number(owned) + " m that envgen recorded in " +
-                (dir / kEnvFileName).string() + " (envgen owns the grid: occupancy.png's pixels " +
-                "are its cells); leave --" + option + " out, or run autogdm envgen again with it");
-  }
-  return owned;
+  double owned = option == "cell" ? env.grid()->cell : env.grid()->height_m;
+  return env.owned_value(given, owned, option, "envgen",
+                         "envgen owns the grid: occupancy.png's pixels are its cells");
 }
 
 Json to_json(const LatticePoint& p, double cell) {
@@ -88,8 +80,9 @@ Json to_json(const LatticePoint& p, double cell) {
 Json run(const fs::path& dir, const OptionSet& o, Log& log) {
   fs::path occupancy = dir / "occupancy.png";
   OccupancyGrid grid = read_occupancy_png(occupancy);
-  double cell = from_env(dir, o, "cell", "cell");
-  double height = from_env(dir, o, "height", "height_m");
+  EnvironmentRecord env = EnvironmentRecord::read(dir);
+  double cell = from_env(env, o, "cell");
+  double height = from_env(env, o, "height");
   FlowVolume flow = build_flow_volume(grid, cell, height, occupancy.string());
   if (flow.border_cells_closed > 0) {
     log.warn(occupancy.string() + ": free cells touched the image border; closed them with a wall");
@@ -139,8 +132,6 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
           {"wall_segments", walls.size()},
           {"walls", walls},
           {"walls_stl_triangles", flow.solids_report.triangles},
-          {"height_m", height},
-          {"cell", cell},
           {"pinches_closed", flow.pinches_closed},
           {"border_cells_closed", flow.border_cells_closed}};
 }

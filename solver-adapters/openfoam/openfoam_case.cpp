@@ -284,4 +284,58 @@ void write_openfoam_case(const FoamCaseSpec& s) {
           ", all other surfaces walls.\n");
 }
 
+Json FoamCaseSpec::to_json() const {
+  auto v3 = [](const std::array<double, 3>& a) { return Json::array({a[0], a[1], a[2]}); };
+  return {{"backend", "openfoam"},
+          {"stl", stl.filename().string()},
+          {"patches", patches},
+          {"inlet", inlet},
+          {"outlet", outlet},
+          {"inlet_speed", inlet_speed},
+          {"k_inlet", k_inlet},
+          {"epsilon_inlet", epsilon_inlet},
+          {"box_min", v3(box_min)},
+          {"box_max", v3(box_max)},
+          {"background_cell", background_cell},
+          {"surface_level", surface_level},
+          {"floor_level", floor_level},
+          {"cells_between_levels", cells_between_levels},
+          {"snap", snap},
+          {"exact_castellation", exact_castellation},
+          {"location_in_mesh", v3(location_in_mesh)},
+          {"nu", nu}};
+}
+
+FoamCaseSpec FoamCaseSpec::from_json(const Json& j, const fs::path& environment) {
+  FoamCaseSpec s;
+  auto v3 = [](const Json& a) {
+    return std::array<double, 3>{a.at(0).get<double>(), a.at(1).get<double>(),
+                                 a.at(2).get<double>()};
+  };
+  try {
+    if (j.value("backend", "") != "openfoam")
+      throw Error("not an OpenFOAM case description (backend " + j.value("backend", "?") + ")");
+    s.stl = environment / j.at("stl").get<std::string>();
+    s.patches = j.at("patches").get<std::vector<std::string>>();
+    s.inlet = j.at("inlet").get<std::string>();
+    s.outlet = j.at("outlet").get<std::string>();
+    s.inlet_speed = j.at("inlet_speed").get<double>();
+    s.k_inlet = j.at("k_inlet").get<double>();
+    s.epsilon_inlet = j.at("epsilon_inlet").get<double>();
+    s.box_min = v3(j.at("box_min"));
+    s.box_max = v3(j.at("box_max"));
+    s.background_cell = j.at("background_cell").get<double>();
+    s.surface_level = j.at("surface_level").get<int>();
+    s.floor_level = j.at("floor_level").get<int>();
+    s.cells_between_levels = j.at("cells_between_levels").get<int>();
+    s.snap = j.at("snap").get<bool>();
+    s.exact_castellation = j.at("exact_castellation").get<bool>();
+    s.location_in_mesh = v3(j.at("location_in_mesh"));
+    s.nu = j.at("nu").get<double>();
+  } catch (const Json::exception& e) {
+    throw Error(std::string("damaged OpenFOAM case description: ") + e.what());
+  }
+  return s;
+}
+
 }  // namespace autogdm

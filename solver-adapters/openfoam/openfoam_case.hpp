@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include "autogdm/formats/json_file.hpp"
+
 namespace autogdm {
 
 // Everything needed to write an OpenFOAM v1912 case for the flow volume: mesh (blockMesh +
@@ -41,6 +43,11 @@ struct FoamCaseSpec {
   bool potential_init = false;                   // fvSolution gets potentialFoam's dictionaries
   double end_time = 10, delta_t = 0.01, write_interval = 1, max_courant = 5;  // pimpleFoam
   int processors = 1;
+
+  // The mesh and boundary part (not the solver settings, which the solve sets): what the case
+  // stage records for another boundary pair. The STL is named relative to the environment.
+  Json to_json() const;
+  static FoamCaseSpec from_json(const Json& j, const std::filesystem::path& environment);
 };
 
 // Inlet turbulence from intensity I and length scale L: k = 1.5 (U I)^2,

@@ -8,9 +8,11 @@
 
 #include "autogdm/formats/error.hpp"
 #include "autogdm/formats/field_file.hpp"
+#include "autogdm/pipeline/environment.hpp"
 #include "case_stage.hpp"
 #include "envgen_stage.hpp"
 #include "foam_fields.hpp"
+#include "openfoam_backend.hpp"
 #include "solve_stage.hpp"
 #include "stl_stage.hpp"
 #include "test_support.hpp"
@@ -24,6 +26,20 @@ using test::has;
 void run(const Stage& stage, const std::filesystem::path& dir,
          std::initializer_list<std::pair<std::string, std::string>> extra = {}) {
   test::run_stage_on(stage, dir, extra);
+}
+
+// An absurd fixed time step under pimpleFoam: each attempt diverges; returns the error.
+std::string diverging_solve(const std::filesystem::path& dir, int attempts) {
+  return error_of([&] {
+    test::run_stage_on(solve_stage(), dir,
+                       {{"solver", "pimpleFoam"},
+                        {"delta_t", "20"},
+                        {"adjust_time_step", "false"},
+                        {"end_time", "400"},
+                        {"wind_dt", "100"},
+                        {"attempts", std::to_string(attempts)},
+                        {"step_budget_s", "120"}});
+  });
 }
 
 // A 4 x 3 x 2 m room with one box: about 12k CFD cells, solved in ~15 s.
@@ -390,17 +406,7 @@ TEST(Solve, DivergenceAndTimeoutsEndAsFailuresKeepingThePreviousFlow) {
   std::string old_wind = test::read_text(dir / "wind.h5");
   std::filesystem::create_directories(dir / "cfd" / "system");
   std::ofstream(dir / "cfd" / "system" / "controlDict") << "the previous case\n";
-  // An absurd fixed time step under pimpleFoam.
-  std::string message = error_of([&] {
-    run(solve_stage(), dir.path(),
-        {{"solver", "pimpleFoam"},
-         {"delta_t", "20"},
-         {"adjust_time_step", "false"},
-         {"end_time", "400"},
-         {"wind_dt", "100"},
-         {"attempts", "1"},
-         {"step_budget_s", "120"}});
-  });
+  std::string message = diverging_solve(dir.path(), 1);
   EXPECT_TRUE(has(message, "diverged")) << message;
   EXPECT_EQ(read_json_file(dir / "status.json")["outcome"], "diverged");
   EXPECT_EQ(test::read_text(dir / "wind.h5"), old_wind);
@@ -417,6 +423,85 @@ TEST(Solve, DivergenceAndTimeoutsEndAsFailuresKeepingThePreviousFlow) {
   EXPECT_EQ(test::read_text(dir / "cfd" / "system" / "controlDict"), "the previous case\n");
   Json status = read_json_file(dir / "status.json");
   EXPECT_EQ(status["outcome"], "timed_out");
+}
+
+}  // namespace autogdm
+
+namespace autogdm {
+namespace {
+
+std::map<std::string, std::string> files_under(const std::filesystem::path& root) {
+  std::map<std::string, std::string> out;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(root))
+    if (e.is_regular_file())
+      out[std::filesystem::relative(e.path(), root).string()] = test::read_text(e.path());
+  return out;
+}
+
+}  // namespace
+
+// The solve's retries replay the boundary pairs the case stage drew ahead, through the back-end,
+// without the case stage's code: the case a retry writes is the one the case stage would write
+// for that attempt, byte for byte.
+TEST(SolverBackend, ARetryReplaysTheCaseStagesNextPairExactly) {
+  test::TempDir dir;
+  tiny_environment(dir.path());
+  run(case_stage(), dir.path(), {{"seed", "5"}, {"retry_pairs", "2"}});
+  Json result = EnvironmentRecord::read(dir.path()).result("case");
+  ASSERT_EQ(result["retries"].size(), 2u);
+  const Json& retry = result["retries"][0];
+  EXPECT_EQ(retry["boundaries"]["attempt"], 1);
+  EXPECT_EQ(retry["backend_case"]["inlet"], retry["boundaries"]["inlet"]);
+
+  SolverSettings settings;
+  settings.processors = 2;
+  settings.monitor_every = 25;
+  settings.iterations = 777;
+  auto backend = make_openfoam_backend(dir / "replayed", dir / "logs", dir.path(), settings, {});
+  backend->prepare(dir / "case", retry["backend_case"]);
+
+  // What the case stage's own code writes for attempt 1, with the same solver settings.
+  OptionSet o("case");
+  case_stage().declare(o);
+  o.set_text("dir", dir.path().string(), OptionSource::kCommandLine);
+  o.set_text("seed", "5", OptionSource::kCommandLine);
+  CaseChoice direct = choose_case(dir.path(), o, 1);
+  EXPECT_EQ(direct.boundaries, retry["boundaries"]);
+  FoamCaseSpec spec = direct.spec;
+  spec.case_dir = dir / "direct";
+  spec.processors = 2;
+  spec.monitor_every = 25;
+  spec.iterations = 777;
+  write_openfoam_case(spec);
+  auto replayed = files_under(dir / "replayed"), expected = files_under(dir / "direct");
+  EXPECT_EQ(replayed.size(), expected.size());
+  for (const auto& [name, text] : expected) EXPECT_EQ(replayed[name], text) << name;
+
+  // The first attempt copies case/ as the case stage wrote it, with the solve's dictionaries.
+  backend->prepare(dir / "case", nullptr);
+  EXPECT_EQ(test::read_text(dir / "replayed" / "0" / "U"),
+            test::read_text(dir / "case" / "0" / "U"));
+  EXPECT_TRUE(
+      has(test::read_text(dir / "replayed" / "system" / "controlDict"), "endTime         777;"));
+
+  // A damaged description is named.
+  Json damaged = retry["backend_case"];
+  damaged.erase("patches");
+  std::string error = error_of([&] { backend->prepare(dir / "case", damaged); });
+  EXPECT_TRUE(has(error, "damaged OpenFOAM case description")) << error;
+  EXPECT_TRUE(has(error, "patches")) << error;
+}
+
+// A solve of a case recorded without pairs for retries (an older case stage, or --retry-pairs 0)
+// tries only its own pair.
+TEST(SolverBackend, AttemptsAreBoundedByThePairsTheCaseStageDrew) {
+  test::TempDir dir;
+  tiny_environment(dir.path());
+  run(case_stage(), dir.path(), {{"seed", "2"}, {"inlet_speed", "2"}, {"retry_pairs", "0"}});
+  std::string message = diverging_solve(dir.path(), 3);
+  EXPECT_TRUE(has(message, "diverged")) << message;
+  Json status = read_json_file(dir / "status.json");
+  EXPECT_EQ(status["attempts"].size(), 1u) << status.dump();
 }
 
 }  // namespace autogdm

@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "autogdm/formats/error.hpp"
+#include "openfoam_backend.hpp"
 #include "openings.hpp"
 #include "test_support.hpp"
 

@@ -11,6 +11,7 @@
 #include "autogdm/formats/error.hpp"
 #include "autogdm/formats/occupancy_image.hpp"
 #include "autogdm/formats/stl_file.hpp"
+#include "autogdm/pipeline/environment.hpp"
 #include "envgen_stage.hpp"
 #include "image_import.hpp"
 #include "test_support.hpp"
@@ -226,6 +227,59 @@ TEST(StlStage, BadOccupancyIsAnErrorAndWritesNothing) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("no envgen record"), std::string::npos) << e.what();
   }
+}
+
+}  // namespace autogdm
+
+namespace autogdm {
+
+// The environment's facts, typed and read in one place: envgen owns the grid, stl the wall
+// surfaces; a value given again must agree, and a missing or damaged record is named.
+TEST(EnvironmentRecord, OneOwnerPerFactAndConflictsNameBothValues) {
+  test::TempDir dir;
+  EnvironmentRecord empty = EnvironmentRecord::read(dir / "e");
+  EXPECT_FALSE(empty.grid().has_value());
+  std::string error = test::error_of([&] { empty.require_grid("the case stage"); });
+  EXPECT_TRUE(test::has(error, "env.json: no envgen record (grid and height) for the case stage"))
+      << error;
+
+  test::run_stage_on(envgen_stage(), dir / "e", {{"seed", "5"}, {"size", "6x4"}});
+  test::run_stage_on(stl_stage(), dir / "e");
+  EnvironmentRecord env = EnvironmentRecord::read(dir / "e");
+  ASSERT_TRUE(env.grid().has_value());
+  OccupancyGrid plan = read_occupancy_png(dir / "e" / "occupancy.png");
+  EXPECT_DOUBLE_EQ(env.grid()->cell, 0.1);
+  EXPECT_EQ(env.grid()->width, plan.width);
+  EXPECT_EQ(env.grid()->height, plan.height);
+  EXPECT_GT(env.grid()->height_m, 0);
+  // What envgen wrote reads back as written.
+  EnvironmentGrid again = EnvironmentGrid::from_json(env.grid()->to_json(), "test");
+  EXPECT_EQ(again.to_json(), env.result("envgen")["grid"]);
+  // stl records its surfaces, not the grid a second time.
+  EXPECT_FALSE(env.result("stl").contains("cell"));
+  EXPECT_FALSE(env.result("stl").contains("height_m"));
+  std::vector<WallSurface> walls = env.walls("a test");
+  ASSERT_GE(walls.size(), 4u);
+  EXPECT_EQ(walls[0].name, "wall_0");
+  EXPECT_GT(walls[0].area_m2, 0);
+  ASSERT_TRUE(env.wall("wall_1").has_value());
+  EXPECT_EQ(env.wall("wall_1")->json, env.result("stl")["walls"][1]);
+  EXPECT_FALSE(env.wall("no_such_wall").has_value());
+
+  EXPECT_DOUBLE_EQ(env.owned_value(0, 0.1, "cell", "envgen", "why"), 0.1);
+  EXPECT_DOUBLE_EQ(env.owned_value(0.1, 0.1, "cell", "envgen", "why"), 0.1);
+  error = test::error_of([&] { env.owned_value(0.05, 0.1, "cell", "envgen", "envgen owns it"); });
+  EXPECT_TRUE(test::has(error, "--cell 0.05 m conflicts with the cell of 0.1 m that envgen "
+                               "recorded in " + (dir / "e" / "env.json").string() +
+                               " (envgen owns it)"))
+      << error;
+
+  // A damaged grid record is named, not read as zeros.
+  Json raw = read_json_file(dir / "e" / "env.json");
+  raw["stages"]["envgen"]["result"]["grid"].erase("width");
+  write_json_file(dir / "e" / "env.json", raw);
+  error = test::error_of([&] { EnvironmentRecord::read(dir / "e"); });
+  EXPECT_TRUE(test::has(error, "env.json stages.envgen.result.grid: damaged grid record")) << error;
 }
 
 }  // namespace autogdm

@@ -16,6 +16,7 @@
 #include "autogdm/formats/field_file.hpp"
 #include "autogdm/formats/number_format.hpp"
 #include "autogdm/formats/sha256.hpp"
+#include "autogdm/pipeline/environment.hpp"
 #include "autogdm/pipeline/stage_catalog.hpp"
 #include "autogdm/pipeline/version.hpp"
 
@@ -23,43 +24,7 @@ namespace autogdm {
 namespace fs = std::filesystem;
 namespace {
 
-Json load_env(const fs::path& dir) {
-  fs::path path = dir / kEnvFileName;
-  if (!fs::exists(path)) return Json::object();
-  Json env = read_json_file(path);
-  if (!env.is_object()) throw Error(path.string() + ": expected a JSON object");
-  if (env.contains("format_version")) {
-    const Json& v = env["format_version"];
-    if (!v.is_number_integer() || v.get<long long>() < 1)
-      throw Error(path.string() + ": format_version must be a whole number from 1, not " +
-                  v.dump());
-    if (v.get<long long>() > kEnvFormatVersion)
-      throw Error(path.string() + ": format_version " + v.dump() +
-                  " is newer than this autogdm reads (" + std::to_string(kEnvFormatVersion) +
-                  "); use a newer autogdm");
-  }
-  // A cell size any stage's result recorded must make sense, or later stages would build a mirrored
-  // or absurd grid from it.
-  std::function<void(const Json&, const std::string&)> check_cells = [&](const Json& j,
-                                                                         const std::string& at) {
-    if (!j.is_object()) return;
-    for (const auto& [key, value] : j.items()) {
-      if (key == "cell" && value.is_number()) {
-        double cell = value.get<double>();
-        if (!(cell > 0 && cell <= 10))
-          throw Error(path.string() + ": " + at + "cell is " + value.dump() +
-                      " m; a cell size is positive and at most 10 m");
-      }
-      check_cells(value, at + key + ".");
-    }
-  };
-  if (env.contains("stages") && env["stages"].is_object()) {
-    for (const auto& [name, record] : env["stages"].items())  // results, not options (0: default)
-      if (record.is_object() && record.contains("result"))
-        check_cells(record["result"], "stages." + name + ".result.");
-  }
-  return env;
-}
+Json load_env(const fs::path& dir) { return EnvironmentRecord::read(dir).json(); }
 
 fs::path resolve_input(const fs::path& dir, const fs::path& input) {
   return input.is_absolute() ? input : dir / input;
