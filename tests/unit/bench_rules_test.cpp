@@ -12,8 +12,8 @@
 #include "sim/sim_options.hpp"
 #include "sim/simulator.hpp"
 #include "sim/synthetic_environment.hpp"
-#include "test_support.hpp"
 #include "sim/wall_map.hpp"
+#include "test_support.hpp"
 
 namespace autogdm {
 namespace {

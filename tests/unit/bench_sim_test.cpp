@@ -10,11 +10,11 @@
 #include "constant_controller.hpp"
 #include "controller_spec.hpp"
 #include "controllers/builtin.hpp"
-#include "sim/simulator.hpp"
 #include "report/statistics.hpp"
+#include "sim/simulator.hpp"
 #include "sim/synthetic_environment.hpp"
-#include "test_support.hpp"
 #include "sim/wall_map.hpp"
+#include "test_support.hpp"
 
 namespace autogdm {
 namespace {

@@ -15,9 +15,9 @@
 #include "controllers/builtin.hpp"
 #include "sim/sim_options.hpp"
 #include "sim/simulator.hpp"
+#include "sim/world.hpp"
 #include "swarmulator_import.hpp"
 #include "test_support.hpp"
-#include "sim/world.hpp"
 
 namespace autogdm {
 namespace {

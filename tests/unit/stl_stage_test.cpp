@@ -269,9 +269,10 @@ TEST(EnvironmentRecord, OneOwnerPerFactAndConflictsNameBothValues) {
   EXPECT_DOUBLE_EQ(env.owned_value(0, 0.1, "cell", "envgen", "why"), 0.1);
   EXPECT_DOUBLE_EQ(env.owned_value(0.1, 0.1, "cell", "envgen", "why"), 0.1);
   error = test::error_of([&] { env.owned_value(0.05, 0.1, "cell", "envgen", "envgen owns it"); });
-  EXPECT_TRUE(test::has(error, "--cell 0.05 m conflicts with the cell of 0.1 m that envgen "
-                               "recorded in " + (dir / "e" / "env.json").string() +
-                               " (envgen owns it)"))
+  EXPECT_TRUE(test::has(error,
+                        "--cell 0.05 m conflicts with the cell of 0.1 m that envgen "
+                        "recorded in " +
+                            (dir / "e" / "env.json").string() + " (envgen owns it)"))
       << error;
 
   // A damaged grid record is named, not read as zeros.

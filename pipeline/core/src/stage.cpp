@@ -24,7 +24,9 @@ namespace autogdm {
 namespace fs = std::filesystem;
 namespace {
 
-Json load_env(const fs::path& dir) { return EnvironmentRecord::read(dir).json(); }
+Json load_env(const fs::path& dir) {
+  return EnvironmentRecord::read(dir).json();
+}
 
 fs::path resolve_input(const fs::path& dir, const fs::path& input) {
   return input.is_absolute() ? input : dir / input;
