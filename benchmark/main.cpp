@@ -4,7 +4,7 @@
 #include <iostream>
 
 #include "autogdm/formats/number_format.hpp"
-#include "autogdm/pipeline/option_set.hpp"
+#include "autogdm/pipeline/option_binding.hpp"
 #include "bench_runner.hpp"
 #include "controllers/builtin.hpp"
 #include "report/report.hpp"
@@ -15,48 +15,89 @@ namespace {
 
 using namespace autogdm;
 
-void declare(OptionSet& o) {
-  o.declare({"dataset", "a dataset folder (environment folders holding gas.h5) or one environment",
-             std::string(), false, false, false});
-  o.declare({"controller",
-             "controller to score; repeat for several: NAME[:PRESET][:PARAMS.json], "
-             "lib:PATH.so[:PARAMS.json], exec:COMMAND, each optionally LABEL=...",
-             StringList{}});
-  o.declare({"out", "report folder (runs.csv, summary.json, summary.md, PNG plots)", std::string(),
-             false, false, false});
-  o.declare({"list", "list the built-in controllers and their parameters, then exit", false, false,
-             false, false});
-  o.declare({"suite",
-             "a named benchmark suite (or a suite .yaml): its dataset (built the first time) and "
-             "protocol; --list-suites shows them",
-             std::string()});
-  o.declare({"suite_dir",
-             "where suites' datasets are built and kept; empty: ~/.cache/autogdm/suites",
-             std::string()});
-  o.declare({"suite_jobs",
-             "environments built at once when a suite's dataset is built (autogdm dataset build "
-             "--jobs; each solve gets cores / jobs); the dataset is the same for any count",
-             1LL, false, false, false},
-            Bounds::at_least(1).at_most(256));
-  o.declare({"list_suites", "list the benchmark suites, then exit", false, false, false, false});
-  o.declare({"repeats", "runs per environment and controller (fresh spawns each)", 10LL},
-            Bounds::at_least(1).at_most(1000000));
-  declare_sim_options(o);
-  o.declare({"seed", "seed of spawns, headings and controllers' random draws", 1LL}, Bounds::any());
-  o.declare(
+// What one bench command asks for: the benchmark's configuration and what to do around it.
+struct BenchSettings {
+  BenchConfig config;
+  StringList controllers;
+  bool list = false, list_suites = false;
+  std::string suite, suite_dir;
+  int suite_jobs = 1, bootstrap = 10000;
+};
+using Binding = OptionBinding<BenchSettings>;
+
+template <class M>
+auto config(M BenchConfig::*m) {
+  return [m](BenchSettings & s) -> auto& {
+    return s.config.*m;
+  };
+}
+
+// The options before the simulation protocol's (in --help order).
+void bind_what(Binding& b) {
+  b.add({"dataset", "a dataset folder (environment folders holding gas.h5) or one environment",
+         std::string(), false, false, false},
+        config(&BenchConfig::dataset));
+  b.add({"controller",
+         "controller to score; repeat for several: NAME[:PRESET][:PARAMS.json], "
+         "lib:PATH.so[:PARAMS.json], exec:COMMAND, each optionally LABEL=...",
+         StringList{}},
+        &BenchSettings::controllers);
+  b.add({"out", "report folder (runs.csv, summary.json, summary.md, PNG plots)", std::string(),
+         false, false, false},
+        config(&BenchConfig::out));
+  b.add({"list", "list the built-in controllers and their parameters, then exit", false, false,
+         false, false},
+        &BenchSettings::list);
+  b.add({"suite",
+         "a named benchmark suite (or a suite .yaml): its dataset (built the first time) and "
+         "protocol; --list-suites shows them",
+         std::string()},
+        &BenchSettings::suite);
+  b.add({"suite_dir", "where suites' datasets are built and kept; empty: ~/.cache/autogdm/suites",
+         std::string()},
+        &BenchSettings::suite_dir);
+  b.add({"suite_jobs",
+         "environments built at once when a suite's dataset is built (autogdm dataset build "
+         "--jobs; each solve gets cores / jobs); the dataset is the same for any count",
+         1LL, false, false, false},
+        &BenchSettings::suite_jobs, Bounds::at_least(1).at_most(256));
+  b.add({"list_suites", "list the benchmark suites, then exit", false, false, false, false},
+        &BenchSettings::list_suites);
+  b.add({"repeats", "runs per environment and controller (fresh spawns each)", 10LL},
+        config(&BenchConfig::repeats), Bounds::at_least(1).at_most(1000000));
+}
+
+// The options after it: seeds, statistics, what the report records, how it runs.
+void bind_how(Binding& b) {
+  b.add({"seed", "seed of spawns, headings and controllers' random draws", 1LL},
+        config(&BenchConfig::seed), Bounds::any());
+  b.add(
       {"bootstrap", "bootstrap resamples for intervals and p-values (the paper: 100000)", 10000LL},
-      Bounds::at_least(10).at_most(10000000));
-  o.declare({"plot_runs", "trajectory plots of repeat 0 for this many environments", 3LL},
-            Bounds::at_least(0).at_most(10000));
-  o.declare({"tracks",
-             "plots (tracks of the plotted runs only) or all (every run's, in tracks.csv)",
-             std::string("plots")});
-  o.declare({"track_dt", "seconds between recorded track points", 0.2},
-            Bounds::above(0).at_most(10000));
-  o.declare({"threads", "worker threads; 0 = all cores (results are the same for any count)", 0LL,
-             false, false, false},
-            Bounds::at_least(0).at_most(1024));
-  o.declare({"quiet", "no progress on stderr", false, false, false, false});
+      &BenchSettings::bootstrap, Bounds::at_least(10).at_most(10000000));
+  b.add({"plot_runs", "trajectory plots of repeat 0 for this many environments", 3LL},
+        config(&BenchConfig::plot_runs), Bounds::at_least(0).at_most(10000));
+  b.add_choice(
+      {"tracks", "plots (tracks of the plotted runs only) or all (every run's, in tracks.csv)",
+       std::string("plots")},
+      config(&BenchConfig::tracks), {"plots", "all"});
+  b.add({"track_dt", "seconds between recorded track points", 0.2}, config(&BenchConfig::track_dt),
+        Bounds::above(0).at_most(10000));
+  b.add({"threads", "worker threads; 0 = all cores (results are the same for any count)", 0LL,
+         false, false, false},
+        config(&BenchConfig::threads), Bounds::at_least(0).at_most(1024));
+  b.add({"quiet", "no progress on stderr", false, false, false, false},
+        config(&BenchConfig::quiet));
+}
+
+void bind(Binding& b) {
+  bind_what(b);
+  bind_how(b);
+}
+
+void declare(OptionSet& o) {
+  Binding::declare(o, bind_what);
+  declare_sim_options(o);
+  Binding::declare(o, bind_how);
 }
 
 void list_controllers() {
@@ -125,64 +166,56 @@ int main(int argc, char** argv) {
                               "autogdm bench: score gas-source-localization controllers on gas "
                               "tensors (a dataset or one environment)"))
       return 0;
-    if (o.get<bool>("list")) {
+    BenchSettings settings = Binding::read(o, bind);
+    if (settings.list) {
       list_controllers();
       return 0;
     }
-    if (o.get<bool>("list_suites")) {
+    if (settings.list_suites) {
       for (const Suite& s : list_suites())
         std::cout << s.name << " (version " << s.version << "): " << s.description << "\n  "
                   << s.file.string() << "\n";
       return 0;
     }
     Json suite_record;
-    if (!o.get<std::string>("suite").empty()) {
-      if (!o.get<std::string>("dataset").empty())
+    if (!settings.suite.empty()) {
+      if (!settings.config.dataset.empty())
         throw Error("--dataset and --suite exclude each other: a suite brings its own dataset");
-      if (o.get<std::string>("out").empty()) throw Error("--out is required");
-      if (o.get<StringList>("controller").items.empty())
+      if (settings.config.out.empty()) throw Error("--out is required");
+      if (settings.controllers.items.empty())
         throw Error("--controller is required (autogdm bench --list shows the built-ins)");
-      Suite suite = load_suite(o.get<std::string>("suite"));
+      Suite suite = load_suite(settings.suite);
       apply_suite_protocol(suite, o);
       sim_options(o);  // the protocol's values checked before any environment is built
-      std::filesystem::path root = o.get<std::string>("suite_dir").empty()
+      std::filesystem::path root = settings.suite_dir.empty()
                                        ? default_suite_root()
-                                       : std::filesystem::path(o.get<std::string>("suite_dir"));
-      std::filesystem::path dir = ensure_suite_dataset(suite, root, o.get<bool>("quiet"),
-                                                       int(o.get<long long>("suite_jobs")));
+                                       : std::filesystem::path(settings.suite_dir);
+      std::filesystem::path dir =
+          ensure_suite_dataset(suite, root, settings.config.quiet, settings.suite_jobs);
       o.set("dataset", dir.string(), OptionSource::kConfig);
       suite_record = {{"name", suite.name},
                       {"version", suite.version},
                       {"file", suite.file.string()},
                       {"sha256", suite.sha256},
                       {"dataset", dir.string()}};
+      settings = Binding::read(o, bind);  // with the suite's protocol and dataset
     }
-    for (const char* name : {"dataset", "out"})
-      if (o.get<std::string>(name).empty()) throw Error(std::string("--") + name + " is required");
-    if (o.get<StringList>("controller").items.empty())
+    BenchConfig& c = settings.config;
+    if (c.dataset.empty()) throw Error("--dataset is required");
+    if (c.out.empty()) throw Error("--out is required");
+    c.controllers = settings.controllers.items;
+    if (c.controllers.empty())
       throw Error("--controller is required (autogdm bench --list shows the built-ins)");
-    BenchConfig c;
-    c.dataset = o.get<std::string>("dataset");
-    c.out = o.get<std::string>("out");
-    c.controllers = o.get<StringList>("controller").items;
-    c.repeats = int(o.get<long long>("repeats"));
-    c.seed = uint64_t(o.get<long long>("seed"));
-    c.threads = int(o.get<long long>("threads"));
-    c.plot_runs = int(o.get<long long>("plot_runs"));
-    c.tracks = o.get<std::string>("tracks");
-    c.track_dt = o.get<double>("track_dt");
-    if (c.tracks != "plots" && c.tracks != "all")
-      throw Error("--tracks must be plots or all, not '" + c.tracks + "'");
     if (o.get<double>("run_length") / c.track_dt > 1e6)
       throw Error("--track-dt " + format_number(c.track_dt) + " s records " +
                   format_significant(o.get<double>("run_length") / c.track_dt, 3) +
                   " points per agent and run; at most 1e6 (a larger --track-dt)");
-    c.quiet = o.get<bool>("quiet");
     apply_rules(o);
-    c.sim = sim_options(o);
-    c.world = world_options(o);
-    c.limits = run_limits(o);
-    int resamples = int(o.get<long long>("bootstrap"));
+    SimProtocol protocol = sim_protocol(o);
+    c.sim = protocol.sim;
+    c.world = protocol.world;
+    c.limits = protocol.limits;
+    int resamples = settings.bootstrap;
 
     BenchResults results = run_benchmark(c, [&](const World& w, size_t e, const BenchResults& r) {
       if (int(e) < c.plot_runs) write_trajectory_plots(c.out, w, e, r);

@@ -1,18 +1,13 @@
 #include "suite.hpp"
 
-#include <sys/prctl.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <algorithm>
-#include <csignal>
 #include <cstdlib>
-#include <cstring>
 #include <set>
 
 #include "autogdm/formats/atomic_file.hpp"
 #include "autogdm/formats/error.hpp"
 #include "autogdm/formats/sha256.hpp"
+#include "autogdm/pipeline/child_process.hpp"
 #include "autogdm/pipeline/yaml_json.hpp"
 
 #ifndef AUTOGDM_SOURCE_SUITES
@@ -62,27 +57,6 @@ long long integer(const Json& node, const std::string& key, const std::string& w
   } catch (const std::exception&) {
   }
   throw Error(where + ": '" + key + "' must be a whole number, not '" + text + "'");
-}
-
-// Runs args with stdout onto stderr (bench keeps stdout for its table); returns the exit status.
-int run_child(const std::vector<std::string>& args) {
-  pid_t parent = getpid();
-  pid_t pid = fork();
-  if (pid < 0) throw Error(std::string("cannot fork: ") + std::strerror(errno));
-  if (pid == 0) {
-    prctl(PR_SET_PDEATHSIG, SIGKILL);
-    if (getppid() != parent) _exit(127);
-    dup2(STDERR_FILENO, STDOUT_FILENO);
-    std::vector<char*> argv;
-    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    execvp(argv[0], argv.data());
-    _exit(127);
-  }
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
 }
 
 // Done environments in a dataset's manifest; -1 when there is none.
@@ -234,7 +208,7 @@ fs::path ensure_suite_dataset(const Suite& s, const fs::path& root, bool quiet, 
     std::fprintf(stderr,
                  "bench: suite %s version %d: building its dataset in %s (%d environments)\n",
                  s.name.c_str(), s.version, dir.c_str(), s.count);
-  int rc = run_child(args);
+  int rc = run_child(args);  // stdout onto stderr: bench keeps stdout for its table
   int done = done_environments(dir);
   if (rc != 0 || done != s.count) {
     throw Error(

@@ -1,12 +1,5 @@
-#include <fcntl.h>
-#include <signal.h>
-#include <sys/prctl.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <chrono>
-#include <cstring>
 #include <fstream>
 #include <opencv2/imgproc.hpp>
 
@@ -15,6 +8,7 @@
 #include "autogdm/formats/error.hpp"
 #include "autogdm/formats/png_file.hpp"
 #include "autogdm/formats/sha256.hpp"
+#include "autogdm/pipeline/child_process.hpp"
 #include "dataset.hpp"
 #include "dataset_files.hpp"
 
@@ -52,50 +46,6 @@ Json plume_statistics(const fs::path& env_dir, const fs::path& thumbnail) {
 }
 
 }  // namespace
-
-int run_streaming(const std::vector<std::string>& args,
-                  const std::function<void(const std::string&)>& on_line) {
-  int fds[2];
-  if (pipe2(fds, O_CLOEXEC) != 0)
-    throw Error(std::string("cannot create a pipe: ") + std::strerror(errno));
-  pid_t parent = getpid();
-  pid_t pid = fork();
-  if (pid < 0) throw Error(std::string("cannot fork: ") + std::strerror(errno));
-  if (pid == 0) {
-    prctl(PR_SET_PDEATHSIG, SIGKILL);
-    if (getppid() != parent) _exit(127);
-    dup2(fds[1], STDOUT_FILENO);
-    dup2(fds[1], STDERR_FILENO);
-    int null = open("/dev/null", O_RDONLY);
-    if (null >= 0) dup2(null, STDIN_FILENO);
-    std::vector<char*> argv;
-    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    execvp(argv[0], argv.data());
-    std::string message = std::string("cannot run ") + argv[0] + ": " + std::strerror(errno) + "\n";
-    (void)!write(STDERR_FILENO, message.data(), message.size());
-    _exit(127);
-  }
-  close(fds[1]);
-  std::string buffer;
-  char chunk[4096];
-  for (;;) {
-    ssize_t n = read(fds[0], chunk, sizeof chunk);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) break;
-    buffer.append(chunk, size_t(n));
-    for (size_t nl; (nl = buffer.find('\n')) != std::string::npos;) {
-      on_line(buffer.substr(0, nl));
-      buffer.erase(0, nl + 1);
-    }
-  }
-  if (!buffer.empty()) on_line(buffer);
-  close(fds[0]);
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-}
 
 // The solve's verdict: converged, unsteady, capped, or transient (pimpleFoam); "unknown" for
 // an environment solved before verdicts were recorded.
@@ -147,22 +97,22 @@ Json build_environment(const DatasetPlan& plan, int index,
           std::chrono::duration<double>(std::chrono::steady_clock::now() - stage_started).count();
       current.clear();
     };
-    int rc = run_streaming(
-        {autogdm_executable(), "run", env_dir.string(), "--config", config_path.string()},
-        [&](const std::string& line) {
-          log << line << '\n';
-          log.flush();
-          size_t at = line.find("] ");
-          if (line.rfind("autogdm run: [", 0) == 0 && at != std::string::npos) {
-            close_stage();
-            if (line.find(": running") != std::string::npos) {
-              current = line.substr(at + 2, line.find(':', at) - at - 2);
-              stage_started = std::chrono::steady_clock::now();
-              if (on_stage) on_stage(current);
-            }
-          }
-          if (line.find("error") != std::string::npos) last_error = line;
-        });
+    int rc =
+        run_child({autogdm_executable(), "run", env_dir.string(), "--config", config_path.string()},
+                  [&](const std::string& line) {
+                    log << line << '\n';
+                    log.flush();
+                    size_t at = line.find("] ");
+                    if (line.rfind("autogdm run: [", 0) == 0 && at != std::string::npos) {
+                      close_stage();
+                      if (line.find(": running") != std::string::npos) {
+                        current = line.substr(at + 2, line.find(':', at) - at - 2);
+                        stage_started = std::chrono::steady_clock::now();
+                        if (on_stage) on_stage(current);
+                      }
+                    }
+                    if (line.find("error") != std::string::npos) last_error = line;
+                  });
     close_stage();
     if (rc == 0 && fs::exists(env_dir / "gas.h5")) {
       std::string state = solve_state(env_dir);

@@ -12,6 +12,7 @@
 #include "autogdm/formats/field_file.hpp"
 #include "autogdm/formats/number_format.hpp"
 #include "autogdm/formats/png_file.hpp"
+#include "autogdm/pipeline/child_process.hpp"
 #include "autogdm/pipeline/version.hpp"
 #include "dataset.hpp"
 #include "dataset_files.hpp"
@@ -22,7 +23,7 @@ namespace {
 
 std::string version_of_package(const std::string& package) {
   std::string version;
-  run_streaming({"dpkg-query", "-W", "-f=${Version}", package}, [&](const std::string& line) {
+  run_child({"dpkg-query", "-W", "-f=${Version}", package}, [&](const std::string& line) {
     if (version.empty()) version = line;
   });
   return version.find("no packages") != std::string::npos ? "" : version;

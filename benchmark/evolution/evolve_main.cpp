@@ -4,71 +4,83 @@
 #include <iostream>
 
 #include "autogdm/formats/number_format.hpp"
-#include "autogdm/pipeline/option_set.hpp"
+#include "autogdm/pipeline/option_binding.hpp"
 #include "evolution/evolution.hpp"
 #include "sim/sim_options.hpp"
+
+namespace {
+
+using autogdm::Bounds;
+using autogdm::EvolveConfig;
+using Binding = autogdm::OptionBinding<EvolveConfig>;
+
+// The search's options (before the simulation protocol's, in --help and in the record).
+void bind_search(Binding& b) {
+  b.add({"dataset", "a dataset folder (environment folders holding gas.h5)", std::string(), false,
+         true, false},
+        &EvolveConfig::dataset);
+  b.add({"controller",
+         "NAME[:PRESET][:PARAMS.json] or lib:PATH.so; its declared parameters are the genes",
+         std::string("sniffy-bug")},
+        &EvolveConfig::controller);
+  b.add({"out",
+         "the best parameters (JSON); -history.csv/.png, -doping.csv/.png and "
+         ".checkpoint.json beside it",
+         std::string(), false, true, false},
+        &EvolveConfig::out);
+  b.add({"population", "genomes per generation", 50LL}, &EvolveConfig::population,
+        Bounds::at_least(2).at_most(100000));
+  b.add({"generations", "generations (the paper: 400)", 400LL}, &EvolveConfig::generations,
+        Bounds::at_least(1).at_most(1000000));
+  b.add({"environments", "environments drawn per generation", 10LL}, &EvolveConfig::environments,
+        Bounds::at_least(1).at_most(100000));
+  b.add({"doping", "draw hard environments more often (Eq. 7); else uniformly", false},
+        &EvolveConfig::doping);
+  b.add({"collision_penalty",
+         "cost added per agent that collided (the paper's prose: 1.0; its code: 0, "
+         "commented out; --rules swarmulator sets 0, autogdm-1 1)",
+         0.0},
+        &EvolveConfig::collision_penalty, Bounds::at_least(0).at_most(1000000));
+  b.add({"crossover", "exponential crossover probability", 0.9}, &EvolveConfig::crossover,
+        Bounds::at_least(0).at_most(1));
+  b.add({"mutation", "polynomial mutation probability", 0.1}, &EvolveConfig::mutation,
+        Bounds::at_least(0).at_most(1));
+  b.add(
+      {"mutation_index", "polynomial mutation distribution index (pagmo's param_m, 1 .. 100)", 1.0},
+      &EvolveConfig::mutation_index, Bounds::at_least(1).at_most(100));
+  b.add({"tournament", "tournament size of the selection", 2LL}, &EvolveConfig::tournament,
+        Bounds::at_least(1).at_most(1000));
+  b.add({"seed", "seed of the initial population, draws, spawns and the algorithm", 1LL},
+        &EvolveConfig::seed, Bounds::any());
+}
+
+// How it runs (not part of the result).
+void bind_run(Binding& b) {
+  b.add({"threads", "worker threads; 0 = all cores (results are the same for any count)", 0LL,
+         false, false, false},
+        &EvolveConfig::threads, Bounds::at_least(0).at_most(1024));
+  b.add({"quiet", "no progress on stderr", false, false, false, false}, &EvolveConfig::quiet);
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   using namespace autogdm;
   signal(SIGPIPE, SIG_IGN);
   OptionSet o("evolve");
   try {
-    o.declare({"dataset", "a dataset folder (environment folders holding gas.h5)", std::string(),
-               false, true, false});
-    o.declare({"controller",
-               "NAME[:PRESET][:PARAMS.json] or lib:PATH.so; its declared parameters are the genes",
-               std::string("sniffy-bug")});
-    o.declare({"out",
-               "the best parameters (JSON); -history.csv/.png, -doping.csv/.png and "
-               ".checkpoint.json beside it",
-               std::string(), false, true, false});
-    o.declare({"population", "genomes per generation", 50LL}, Bounds::at_least(2).at_most(100000));
-    o.declare({"generations", "generations (the paper: 400)", 400LL},
-              Bounds::at_least(1).at_most(1000000));
-    o.declare({"environments", "environments drawn per generation", 10LL},
-              Bounds::at_least(1).at_most(100000));
-    o.declare({"doping", "draw hard environments more often (Eq. 7); else uniformly", false});
-    o.declare({"collision_penalty",
-               "cost added per agent that collided (the paper's prose: 1.0; its code: 0, "
-               "commented out; --rules swarmulator sets 0, autogdm-1 1)",
-               0.0},
-              Bounds::at_least(0).at_most(1000000));
-    o.declare({"crossover", "exponential crossover probability", 0.9},
-              Bounds::at_least(0).at_most(1));
-    o.declare({"mutation", "polynomial mutation probability", 0.1}, Bounds::at_least(0).at_most(1));
-    o.declare({"mutation_index",
-               "polynomial mutation distribution index (pagmo's param_m, 1 .. 100)", 1.0},
-              Bounds::at_least(1).at_most(100));
-    o.declare({"tournament", "tournament size of the selection", 2LL},
-              Bounds::at_least(1).at_most(1000));
-    o.declare({"seed", "seed of the initial population, draws, spawns and the algorithm", 1LL},
-              Bounds::any());
+    Binding::declare(o, bind_search);
     declare_sim_options(o);
-    o.declare({"threads", "worker threads; 0 = all cores (results are the same for any count)", 0LL,
-               false, false, false},
-              Bounds::at_least(0).at_most(1024));
-    o.declare({"quiet", "no progress on stderr", false, false, false, false});
+    Binding::declare(o, bind_run);
     if (!o.parse_command_line(
             argc, argv,
             "autogdm evolve: evolve a controller's parameters with pagmo's simple "
             "genetic algorithm on a dataset (paper section III-D)"))
       return 0;
-    EvolveConfig c;
-    c.dataset = o.get<std::string>("dataset");
-    c.out = o.get<std::string>("out");
-    c.controller = o.get<std::string>("controller");
-    c.population = int(o.get<long long>("population"));
-    c.generations = int(o.get<long long>("generations"));
-    c.environments = int(o.get<long long>("environments"));
-    c.doping = o.get<bool>("doping");
-    c.collision_penalty = o.get<double>("collision_penalty");
-    c.crossover = o.get<double>("crossover");
-    c.mutation = o.get<double>("mutation");
-    c.mutation_index = o.get<double>("mutation_index");
-    c.tournament = int(o.get<long long>("tournament"));
-    c.seed = uint64_t(o.get<long long>("seed"));
-    c.threads = int(o.get<long long>("threads"));
-    c.quiet = o.get<bool>("quiet");
+    EvolveConfig c = Binding::read(o, bind_search);
+    EvolveConfig run = Binding::read(o, bind_run);
+    c.threads = run.threads;
+    c.quiet = run.quiet;
     apply_rules(o);
     c.sim = sim_options(o);
     c.world = world_options(o);

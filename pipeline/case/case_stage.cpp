@@ -10,6 +10,7 @@
 #include "autogdm/formats/number_format.hpp"
 #include "autogdm/formats/occupancy_image.hpp"
 #include "autogdm/pipeline/environment.hpp"
+#include "autogdm/pipeline/option_binding.hpp"
 #include "autogdm/pipeline/random.hpp"
 #include "openings.hpp"
 
@@ -17,90 +18,120 @@ namespace autogdm {
 namespace fs = std::filesystem;
 namespace {
 
-void declare(OptionSet& o) {
-  o.declare(
-      {"dir", "environment folder holding flow_volume.stl", std::string(), true, true, false});
-  o.declare({"seed", "random seed of the boundary choice and inlet speed", 1LL}, Bounds::any());
-  o.declare(
-      {"candidates", "inlet/outlet candidates: the n largest vertical surfaces by area", 10LL},
-      Bounds::at_least(2).at_most(1000));
-  o.declare({"inlet", "surface to use as inlet (e.g. wall_3); empty = drawn", std::string()});
-  o.declare({"outlet", "surface to use as outlet; empty = drawn", std::string()});
-  o.declare({"inlet_speed", "inlet speed in m/s, or MIN:MAX drawn per environment",
-             DoubleRange{1.0, 1.0}},
-            Bounds::above(0).at_most(100));
-  o.declare({"inlet_flow",
-             "inlet volumetric flow in m^3/s instead of --inlet-speed (speed = flow / inlet area); "
-             "0 = use --inlet-speed",
-             0.0},
-            Bounds::at_least(0).at_most(10000));
-  o.declare({"air_changes",
-             "air changes per hour instead of --inlet-speed (flow = ACH x volume / 3600); 0 = use "
-             "--inlet-speed",
-             0.0},
-            Bounds::at_least(0).at_most(1000));
-  o.declare({"max_speed_ratio",
-             "refuse pairs whose narrowest passage would carry more than this x the inlet speed "
-             "(inlet area / passage area); another pair is drawn",
-             5.0},
-            Bounds::at_least(1).at_most(1000));
-  o.declare({"min_opening_width", "inlet/outlet candidates are at least this long in m", 1.0},
-            Bounds::at_least(0).at_most(1000));
-  o.declare({"boundary_pool",
-             "inlet/outlet candidates: all (every vertical surface) or envelope (the building's "
-             "outer walls only)",
-             std::string("all")});
-  o.declare({"turbulence_intensity", "inlet turbulence intensity I (k = 1.5 (U I)^2)", 0.05},
-            Bounds::above(0).at_most(1));
-  o.declare(
+// Every option of the stage, typed (bound in bind()).
+struct CaseSettings {
+  std::string dir{};
+  long long seed{};
+  long long candidates{};
+  std::string inlet{};
+  std::string outlet{};
+  DoubleRange inlet_speed{};
+  double inlet_flow{};
+  double air_changes{};
+  double max_speed_ratio{};
+  double min_opening_width{};
+  std::string boundary_pool{};
+  double turbulence_intensity{};
+  double length_scale{};
+  long long retry_pairs{};
+  double background_cell{};
+  long long surface_level{};
+  long long floor_level{};
+  long long cells_between_levels{};
+  std::string snap{};
+};
+
+void bind(OptionBinding<CaseSettings>& b) {
+  b.add({"dir", "environment folder holding flow_volume.stl", std::string(), true, true, false},
+        &CaseSettings::dir);
+  b.add({"seed", "random seed of the boundary choice and inlet speed", 1LL}, &CaseSettings::seed,
+        Bounds::any());
+  b.add({"candidates", "inlet/outlet candidates: the n largest vertical surfaces by area", 10LL},
+        &CaseSettings::candidates, Bounds::at_least(2).at_most(1000));
+  b.add({"inlet", "surface to use as inlet (e.g. wall_3); empty = drawn", std::string()},
+        &CaseSettings::inlet);
+  b.add({"outlet", "surface to use as outlet; empty = drawn", std::string()},
+        &CaseSettings::outlet);
+  b.add({"inlet_speed", "inlet speed in m/s, or MIN:MAX drawn per environment",
+         DoubleRange{1.0, 1.0}},
+        &CaseSettings::inlet_speed, Bounds::above(0).at_most(100));
+  b.add({"inlet_flow",
+         "inlet volumetric flow in m^3/s instead of --inlet-speed (speed = flow / inlet area); "
+         "0 = use --inlet-speed",
+         0.0},
+        &CaseSettings::inlet_flow, Bounds::at_least(0).at_most(10000));
+  b.add({"air_changes",
+         "air changes per hour instead of --inlet-speed (flow = ACH x volume / 3600); 0 = use "
+         "--inlet-speed",
+         0.0},
+        &CaseSettings::air_changes, Bounds::at_least(0).at_most(1000));
+  b.add({"max_speed_ratio",
+         "refuse pairs whose narrowest passage would carry more than this x the inlet speed "
+         "(inlet area / passage area); another pair is drawn",
+         5.0},
+        &CaseSettings::max_speed_ratio, Bounds::at_least(1).at_most(1000));
+  b.add({"min_opening_width", "inlet/outlet candidates are at least this long in m", 1.0},
+        &CaseSettings::min_opening_width, Bounds::at_least(0).at_most(1000));
+  b.add({"boundary_pool",
+         "inlet/outlet candidates: all (every vertical surface) or envelope (the building's "
+         "outer walls only)",
+         std::string("all")},
+        &CaseSettings::boundary_pool);
+  b.add({"turbulence_intensity", "inlet turbulence intensity I (k = 1.5 (U I)^2)", 0.05},
+        &CaseSettings::turbulence_intensity, Bounds::above(0).at_most(1));
+  b.add(
       {"length_scale", "inlet turbulence length scale L in m (epsilon = Cmu^0.75 k^1.5 / L)", 0.1},
-      Bounds::above(0).at_most(10));
-  o.declare({"retry_pairs",
-             "further boundary pairs drawn now (seeded) for solve's retries after a divergence; "
-             "recorded in env.json, so the solve takes them without the case stage's code",
-             2LL},
-            Bounds::at_least(0).at_most(99));
-  o.declare({"background_cell", "blockMesh cell size in m", 0.2},
-            Bounds::at_least(0.02).at_most(2));
-  o.declare({"surface_level", "snappyHexMesh refinement level at the vertical surfaces", 1LL},
-            Bounds::at_least(0).at_most(4));
-  o.declare({"floor_level",
-             "snappyHexMesh refinement level at the floor and ceiling; -1 = --surface-level "
-             "(0 is 35 % cheaper but less steady and less mesh-independent: docs/solve.md)",
-             -1LL},
-            Bounds::at_least(0).at_most(4).or_value(-1));
-  o.declare({"cells_between_levels", "snappyHexMesh nCellsBetweenLevels", 2LL},
-            Bounds::at_least(1).at_most(8));
-  o.declare({"snap",
-             "snappyHexMesh snapping: on, off, or auto (off where the castellated mesh is already "
-             "the exact flow volume: walls and ceiling on the refined cell lattice)",
-             std::string("on")});
+      &CaseSettings::length_scale, Bounds::above(0).at_most(10));
+  b.add({"retry_pairs",
+         "further boundary pairs drawn now (seeded) for solve's retries after a divergence; "
+         "recorded in env.json, so the solve takes them without the case stage's code",
+         2LL},
+        &CaseSettings::retry_pairs, Bounds::at_least(0).at_most(99));
+  b.add({"background_cell", "blockMesh cell size in m", 0.2}, &CaseSettings::background_cell,
+        Bounds::at_least(0.02).at_most(2));
+  b.add({"surface_level", "snappyHexMesh refinement level at the vertical surfaces", 1LL},
+        &CaseSettings::surface_level, Bounds::at_least(0).at_most(4));
+  b.add({"floor_level",
+         "snappyHexMesh refinement level at the floor and ceiling; -1 = --surface-level "
+         "(0 is 35 % cheaper but less steady and less mesh-independent: docs/solve.md)",
+         -1LL},
+        &CaseSettings::floor_level, Bounds::at_least(0).at_most(4).or_value(-1));
+  b.add({"cells_between_levels", "snappyHexMesh nCellsBetweenLevels", 2LL},
+        &CaseSettings::cells_between_levels, Bounds::at_least(1).at_most(8));
+  b.add({"snap",
+         "snappyHexMesh snapping: on, off, or auto (off where the castellated mesh is already "
+         "the exact flow volume: walls and ceiling on the refined cell lattice)",
+         std::string("on")},
+        &CaseSettings::snap);
+}
+
+void declare(OptionSet& o) {
+  OptionBinding<CaseSettings>::declare(o, bind);
 }
 
 void resolve(OptionSet& o) {
-  if (o.get<long long>("candidates") < 2)
-    throw Error("--candidates must be at least 2 (an inlet and an outlet)");
-  if (o.get<DoubleRange>("inlet_speed").min <= 0) throw Error("--inlet-speed must be positive");
-  if (o.get<double>("inlet_flow") < 0 || o.get<double>("air_changes") < 0)
+  const CaseSettings args = OptionBinding<CaseSettings>::read(o, bind);
+  if (args.candidates < 2) throw Error("--candidates must be at least 2 (an inlet and an outlet)");
+  if (args.inlet_speed.min <= 0) throw Error("--inlet-speed must be positive");
+  if (args.inlet_flow < 0 || args.air_changes < 0)
     throw Error("--inlet-flow and --air-changes must not be negative");
-  if (o.get<double>("inlet_flow") > 0 && o.get<double>("air_changes") > 0)
+  if (args.inlet_flow > 0 && args.air_changes > 0)
     throw Error("give either --inlet-flow or --air-changes, not both");
-  if ((o.get<double>("inlet_flow") > 0 || o.get<double>("air_changes") > 0) &&
+  if ((args.inlet_flow > 0 || args.air_changes > 0) &&
       o.source("inlet_speed") != OptionSource::kDefault)
     throw Error("--inlet-speed and --inlet-flow/--air-changes both set the inlet speed; give one");
-  if (!(o.get<double>("max_speed_ratio") >= 1)) throw Error("--max-speed-ratio must be at least 1");
-  const std::string& pool = o.get<std::string>("boundary_pool");
+  if (!(args.max_speed_ratio >= 1)) throw Error("--max-speed-ratio must be at least 1");
+  const std::string& pool = args.boundary_pool;
   if (pool != "all" && pool != "envelope")
     throw Error("--boundary-pool must be all or envelope, not '" + pool + "'");
-  const std::string& snap = o.get<std::string>("snap");
+  const std::string& snap = args.snap;
   if (snap != "auto" && snap != "on" && snap != "off")
     throw Error("--snap must be auto, on or off, not '" + snap + "'");
-  if (o.get<long long>("floor_level") > o.get<long long>("surface_level")) {
+  if (args.floor_level > args.surface_level) {
     throw Error("--floor-level must be -1 (as --surface-level) or within 0..--surface-level");
   }
-  if (!o.get<std::string>("inlet").empty() &&
-      o.get<std::string>("inlet") == o.get<std::string>("outlet")) {
-    throw Error("--inlet and --outlet name the same surface '" + o.get<std::string>("inlet") + "'");
+  if (!args.inlet.empty() && args.inlet == args.outlet) {
+    throw Error("--inlet and --outlet name the same surface '" + args.inlet + "'");
   }
 }
 
@@ -139,6 +170,7 @@ std::array<double, 3> location_in_mesh(const OccupancyGrid& grid, double cell, d
 }  // namespace
 
 CaseChoice choose_case(const fs::path& dir, const OptionSet& o, int attempt) {
+  const CaseSettings args = OptionBinding<CaseSettings>::read(o, bind);
   EnvironmentRecord env = EnvironmentRecord::read(dir);
   const EnvironmentGrid& owned = env.require_grid("the case stage");
   double height = owned.height_m, cell = owned.cell;
@@ -150,8 +182,8 @@ CaseChoice choose_case(const fs::path& dir, const OptionSet& o, int attempt) {
   };
   std::vector<Candidate> walls;
   OccupancyGrid grid = read_occupancy_png(dir / "occupancy.png");
-  double min_width = o.get<double>("min_opening_width");
-  bool envelope = o.get<std::string>("boundary_pool") == "envelope";
+  double min_width = args.min_opening_width;
+  bool envelope = args.boundary_pool == "envelope";
   std::map<std::string, Json> wall_by_name;
   for (const Json& w : result["walls"]) wall_by_name[w["name"].get<std::string>()] = w;
   int too_narrow = 0, interior = 0;
@@ -170,7 +202,7 @@ CaseChoice choose_case(const fs::path& dir, const OptionSet& o, int attempt) {
   // Largest first; equal areas in name order, so the ranking is deterministic.
   std::stable_sort(walls.begin(), walls.end(),
                    [](const Candidate& a, const Candidate& b) { return a.area > b.area; });
-  size_t n = std::min<size_t>(walls.size(), size_t(o.get<long long>("candidates")));
+  size_t n = std::min<size_t>(walls.size(), size_t(args.candidates));
   if (n < 2)
     throw Error((dir / "flow_volume.stl").string() + ": fewer than two vertical surfaces of at " +
                 "least --min-opening-width " + format_number(min_width) + " m" +
@@ -179,10 +211,10 @@ CaseChoice choose_case(const fs::path& dir, const OptionSet& o, int attempt) {
                 (envelope ? ", " + std::to_string(interior) + " interior" : "") + ")");
   std::vector<Candidate> candidates(walls.begin(), walls.begin() + long(n));
 
-  uint64_t seed = uint64_t(o.get<long long>("seed"));
+  uint64_t seed = uint64_t(args.seed);
   Rng rng(mix_seed(seed, 0xb0da + uint64_t(attempt)));
   auto known = [&](const std::string& name) { return wall_by_name.count(name) > 0; };
-  std::string inlet = o.get<std::string>("inlet"), outlet = o.get<std::string>("outlet");
+  std::string inlet = args.inlet, outlet = args.outlet;
   for (const std::string& name : {inlet, outlet}) {
     if (!name.empty() && !known(name)) {
       throw Error("--inlet/--outlet '" + name +
@@ -205,7 +237,7 @@ CaseChoice choose_case(const fs::path& dir, const OptionSet& o, int attempt) {
     throw Error("no inlet/outlet pair: --inlet/--outlet leave no other candidate surface");
   for (size_t i = pairs.size(); i > 1; --i)
     std::swap(pairs[i - 1], pairs[size_t(rng.uniform_int(0, int64_t(i) - 1))]);
-  double limit = o.get<double>("max_speed_ratio");
+  double limit = args.max_speed_ratio;
   auto area_of = [&](const std::string& name) {
     return wall_by_name[name]["area_m2"].get<double>();
   };
@@ -241,11 +273,10 @@ CaseChoice choose_case(const fs::path& dir, const OptionSet& o, int attempt) {
     throw Error((dir / "occupancy.png").string() + ": surfaces " + inlet + " and " + outlet +
                 " are not connected through free cells");
   double inlet_area = area_of(inlet);
-  DoubleRange speeds = o.get<DoubleRange>("inlet_speed");
+  DoubleRange speeds = args.inlet_speed;
   double speed = speeds.min == speeds.max ? speeds.min : rng.uniform(speeds.min, speeds.max);
-  double flow = o.get<double>("inlet_flow");
-  if (o.get<double>("air_changes") > 0)
-    flow = o.get<double>("air_changes") * result["volume_m3"].get<double>() / 3600.0;
+  double flow = args.inlet_flow;
+  if (args.air_changes > 0) flow = args.air_changes * result["volume_m3"].get<double>() / 3600.0;
   if (flow > 0) speed = flow / inlet_area;
   double passage_m2 = cut * cell * height;
   Json opening = {{"narrowest_passage_m2", passage_m2},
@@ -257,7 +288,7 @@ CaseChoice choose_case(const fs::path& dir, const OptionSet& o, int attempt) {
                   {"pairs_tried", tried},
                   {"pairs", pairs.size()},
                   {"min_opening_width_m", min_width},
-                  {"pool", o.get<std::string>("boundary_pool")}};
+                  {"pool", args.boundary_pool}};
 
   FoamCaseSpec spec;
   spec.case_dir = dir / "case";
@@ -267,8 +298,8 @@ CaseChoice choose_case(const fs::path& dir, const OptionSet& o, int attempt) {
   spec.inlet = inlet;
   spec.outlet = outlet;
   spec.inlet_speed = speed;
-  set_inlet_turbulence(spec, o.get<double>("turbulence_intensity"), o.get<double>("length_scale"));
-  double b = o.get<double>("background_cell");
+  set_inlet_turbulence(spec, args.turbulence_intensity, args.length_scale);
+  double b = args.background_cell;
   // The background box starts one background cell outside the volume, on the cell lattice, so
   // refined cells line up with the walls.
   spec.box_min = {-b, -b, -b};
@@ -283,10 +314,9 @@ CaseChoice choose_case(const fs::path& dir, const OptionSet& o, int attempt) {
     throw Error("--background-cell " + format_number(b) + " m makes a " +
                 format_significant(background_cells, 3) +
                 "-cell background mesh before any refinement; at most 2e7 (use a larger cell)");
-  spec.surface_level = int(o.get<long long>("surface_level"));
-  spec.floor_level = o.get<long long>("floor_level") < 0 ? spec.surface_level
-                                                         : int(o.get<long long>("floor_level"));
-  spec.cells_between_levels = int(o.get<long long>("cells_between_levels"));
+  spec.surface_level = int(args.surface_level);
+  spec.floor_level = args.floor_level < 0 ? spec.surface_level : int(args.floor_level);
+  spec.cells_between_levels = int(args.cells_between_levels);
   spec.location_in_mesh = location_in_mesh(grid, cell, height);
   // The walls lie on multiples of the environment's cell and the floor and ceiling at 0 and the
   // height, and the background box starts on the lattice at -b: where those are whole numbers of
@@ -300,7 +330,7 @@ CaseChoice choose_case(const fs::path& dir, const OptionSet& o, int attempt) {
   double wall_cell = b / std::pow(2.0, spec.surface_level);
   double floor_cell = b / std::pow(2.0, spec.floor_level);
   spec.exact_castellation = whole(cell, wall_cell) && whole(height, floor_cell);
-  const std::string& snap = o.get<std::string>("snap");
+  const std::string& snap = args.snap;
   spec.snap = snap == "on" || (snap == "auto" && !spec.exact_castellation);
 
   Json list = Json::array();
@@ -329,6 +359,7 @@ CaseChoice choose_case(const fs::path& dir, const OptionSet& o, int attempt) {
 namespace {
 
 Json run(const fs::path& dir, const OptionSet& o, Log& log) {
+  const CaseSettings args = OptionBinding<CaseSettings>::read(o, bind);
   CaseChoice choice = choose_case(dir, o, 0);
   fs::remove_all(dir / "case");
   write_openfoam_case(choice.spec);
@@ -347,7 +378,7 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
   // The pairs a retry takes, in order: the solve stage replays them (issue 16: solve no longer
   // calls into case).
   Json result = choice.boundaries, retries = Json::array();
-  for (long long k = 1; k <= o.get<long long>("retry_pairs"); ++k) {
+  for (long long k = 1; k <= args.retry_pairs; ++k) {
     CaseChoice other = choose_case(dir, o, int(k));
     retries.push_back({{"boundaries", other.boundaries}, {"backend_case", other.spec.to_json()}});
   }

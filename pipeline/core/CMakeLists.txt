@@ -1,5 +1,6 @@
 configure_file(src/version.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/version.cpp @ONLY)
 add_library(autogdm_pipeline_core
+  src/child_process.cpp
   src/environment.cpp
   src/log.cpp
   src/occupancy_ops.cpp

@@ -8,6 +8,7 @@
 #include "autogdm/formats/field_file.hpp"
 #include "autogdm/formats/number_format.hpp"
 #include "autogdm/pipeline/environment.hpp"
+#include "autogdm/pipeline/option_binding.hpp"
 #include "autogdm/pipeline/parallel.hpp"
 #include "autogdm/pipeline/random.hpp"
 #include "filament_engine.hpp"
@@ -25,78 +26,120 @@ const std::map<std::string, double>& gases() {
   return table;
 }
 
-void declare(OptionSet& o) {
-  o.declare({"dir", "environment folder holding wind.h5", std::string(), true, true, false});
-  o.declare({"seed", "random seed (release, noise, random sources)", 1LL}, Bounds::any());
-  o.declare(
+// Every option of the stage, typed (bound in bind()).
+struct DisperseSettings {
+  std::string dir{};
+  long long seed{};
+  double dt{};
+  double sim_time{};
+  double save_dt{};
+  DoubleRange filaments_per_s{};
+  bool poisson_release{};
+  double ppm0{};
+  double sigma0_cm{};
+  double gamma_cm2_per_s{};
+  double diffusivity{};
+  double cutoff_sigmas{};
+  double temperature_k{};
+  double pressure_atm{};
+  std::string gas{};
+  bool buoyancy{};
+  double buoyancy_time_s{};
+  std::string wind_interpolation{};
+  bool wind_loop{};
+  std::string sources{};
+  double source_height{};
+  double source_clearance{};
+  long long threads{};
+  long long zstd_level{};
+};
+
+void bind(OptionBinding<DisperseSettings>& b) {
+  b.add({"dir", "environment folder holding wind.h5", std::string(), true, true, false},
+        &DisperseSettings::dir);
+  b.add({"seed", "random seed (release, noise, random sources)", 1LL}, &DisperseSettings::seed,
+        Bounds::any());
+  b.add(
       {"dt", "time step in seconds (sub-stepped so an advective move stays within one cell)", 0.1},
-      Bounds::above(0).at_most(10));
-  o.declare({"sim_time", "simulated seconds", 70.0}, Bounds::above(0).at_most(100000));
-  o.declare({"save_dt", "seconds between concentration frames (a whole number of steps)", 1.0},
-            Bounds::above(0).at_most(100000));
-  o.declare({"filaments_per_s", "release rate; MIN:MAX draws one rate per run (AutoGDM)",
-             DoubleRange{100, 100}},
-            Bounds::above(0).at_most(100000));
-  o.declare({"poisson_release", "random filament count per step (Poisson) instead of a steady rate",
-             false});
-  o.declare({"ppm0", "concentration at a new filament's centre, ppm", 100.0},
-            Bounds::above(0).at_most(1000000));
-  o.declare({"sigma0_cm", "initial filament width in cm", 10.0}, Bounds::above(0).at_most(1000));
-  o.declare({"gamma_cm2_per_s", "growth of sigma^2 in cm^2 per second", 10.0},
-            Bounds::at_least(0).at_most(10000));
-  o.declare({"diffusivity",
-             "turbulent diffusivity K in m^2/s: random walk of std sqrt(2 K dt) per axis; "
-             "GADEN's noise_std s at its dt d maps to K = (10 s)^2 d / 2 (0.002 for 0.02, 0.1 s)",
-             0.002},
-            Bounds::at_least(0).at_most(10));
-  o.declare({"cutoff_sigmas", "a filament adds only within this many sigma per axis", 3.0},
-            Bounds::above(0).at_most(10));
-  o.declare({"temperature_k", "air temperature", 298.0}, Bounds::above(0).at_most(1000));
-  o.declare({"pressure_atm", "air pressure", 1.0}, Bounds::above(0).at_most(100));
-  o.declare({"gas",
-             "ethanol, methane, acetone, ammonia, hydrogen, carbon_dioxide, propane, nitrogen",
-             std::string("ethanol")});
-  o.declare({"buoyancy",
-             "vertical drift from the gas's density (off, as the GADEN 2.x runs of AutoGDM)",
-             false});
-  o.declare(
+      &DisperseSettings::dt, Bounds::above(0).at_most(10));
+  b.add({"sim_time", "simulated seconds", 70.0}, &DisperseSettings::sim_time,
+        Bounds::above(0).at_most(100000));
+  b.add({"save_dt", "seconds between concentration frames (a whole number of steps)", 1.0},
+        &DisperseSettings::save_dt, Bounds::above(0).at_most(100000));
+  b.add({"filaments_per_s", "release rate; MIN:MAX draws one rate per run (AutoGDM)",
+         DoubleRange{100, 100}},
+        &DisperseSettings::filaments_per_s, Bounds::above(0).at_most(100000));
+  b.add({"poisson_release", "random filament count per step (Poisson) instead of a steady rate",
+         false},
+        &DisperseSettings::poisson_release);
+  b.add({"ppm0", "concentration at a new filament's centre, ppm", 100.0}, &DisperseSettings::ppm0,
+        Bounds::above(0).at_most(1000000));
+  b.add({"sigma0_cm", "initial filament width in cm", 10.0}, &DisperseSettings::sigma0_cm,
+        Bounds::above(0).at_most(1000));
+  b.add({"gamma_cm2_per_s", "growth of sigma^2 in cm^2 per second", 10.0},
+        &DisperseSettings::gamma_cm2_per_s, Bounds::at_least(0).at_most(10000));
+  b.add({"diffusivity",
+         "turbulent diffusivity K in m^2/s: random walk of std sqrt(2 K dt) per axis; "
+         "GADEN's noise_std s at its dt d maps to K = (10 s)^2 d / 2 (0.002 for 0.02, 0.1 s)",
+         0.002},
+        &DisperseSettings::diffusivity, Bounds::at_least(0).at_most(10));
+  b.add({"cutoff_sigmas", "a filament adds only within this many sigma per axis", 3.0},
+        &DisperseSettings::cutoff_sigmas, Bounds::above(0).at_most(10));
+  b.add({"temperature_k", "air temperature", 298.0}, &DisperseSettings::temperature_k,
+        Bounds::above(0).at_most(1000));
+  b.add({"pressure_atm", "air pressure", 1.0}, &DisperseSettings::pressure_atm,
+        Bounds::above(0).at_most(100));
+  b.add({"gas", "ethanol, methane, acetone, ammonia, hydrogen, carbon_dioxide, propane, nitrogen",
+         std::string("ethanol")},
+        &DisperseSettings::gas);
+  b.add({"buoyancy",
+         "vertical drift from the gas's density (off, as the GADEN 2.x runs of AutoGDM)", false},
+        &DisperseSettings::buoyancy);
+  b.add(
       {"buoyancy_time_s", "buoyancy: time over which reduced gravity accelerates a filament", 1.0},
-      Bounds::above(0).at_most(10000));
-  o.declare(
-      {"wind_interpolation", "trilinear, or nearest (GADEN's lookup)", std::string("trilinear")});
-  o.declare({"wind_loop", "a time-varying wind loops (else holds its last frame)", true});
-  o.declare({"sources",
-             "random, random:N, or ;-separated point:x,y,z sphere:x,y,z,r box:x,y,z,sx,sy,sz",
-             std::string("random")});
-  o.declare({"source_height", "random sources: height in metres", 0.5},
-            Bounds::at_least(0).at_most(50));
-  o.declare(
-      {"source_clearance", "random sources: least horizontal distance to a wall, metres", 0.3},
-      Bounds::at_least(0).at_most(100));
-  o.declare({"threads", "worker threads; 0 = all cores (results are the same for any count)", 0LL,
-             false, false, false},
-            Bounds::at_least(0).at_most(1024));
-  o.declare({"zstd_level", "compression level of gas.h5", 3LL}, Bounds::at_least(1).at_most(22));
+      &DisperseSettings::buoyancy_time_s, Bounds::above(0).at_most(10000));
+  b.add({"wind_interpolation", "trilinear, or nearest (GADEN's lookup)", std::string("trilinear")},
+        &DisperseSettings::wind_interpolation);
+  b.add({"wind_loop", "a time-varying wind loops (else holds its last frame)", true},
+        &DisperseSettings::wind_loop);
+  b.add(
+      {"sources", "random, random:N, or ;-separated point:x,y,z sphere:x,y,z,r box:x,y,z,sx,sy,sz",
+       std::string("random")},
+      &DisperseSettings::sources);
+  b.add({"source_height", "random sources: height in metres", 0.5},
+        &DisperseSettings::source_height, Bounds::at_least(0).at_most(50));
+  b.add({"source_clearance", "random sources: least horizontal distance to a wall, metres", 0.3},
+        &DisperseSettings::source_clearance, Bounds::at_least(0).at_most(100));
+  b.add({"threads", "worker threads; 0 = all cores (results are the same for any count)", 0LL,
+         false, false, false},
+        &DisperseSettings::threads, Bounds::at_least(0).at_most(1024));
+  b.add({"zstd_level", "compression level of gas.h5", 3LL}, &DisperseSettings::zstd_level,
+        Bounds::at_least(1).at_most(22));
+}
+
+void declare(OptionSet& o) {
+  OptionBinding<DisperseSettings>::declare(o, bind);
 }
 
 void resolve(OptionSet& o) {
-  if (!gases().count(o.get<std::string>("gas"))) {
-    throw Error("--gas '" + o.get<std::string>("gas") +
+  const DisperseSettings args = OptionBinding<DisperseSettings>::read(o, bind);
+  if (!gases().count(args.gas)) {
+    throw Error("--gas '" + args.gas +
                 "' is unknown; known: ethanol, methane, acetone, ammonia, "
                 "hydrogen, carbon_dioxide, propane, nitrogen");
   }
-  const std::string& interpolation = o.get<std::string>("wind_interpolation");
+  const std::string& interpolation = args.wind_interpolation;
   if (interpolation != "trilinear" && interpolation != "nearest") {
     throw Error("--wind-interpolation must be trilinear or nearest, not '" + interpolation + "'");
   }
-  double dt = o.get<double>("dt"), save = o.get<double>("save_dt"), sim = o.get<double>("sim_time");
+  double dt = args.dt, save = args.save_dt, sim = args.sim_time;
   double ratio = save / dt;
   if (std::abs(ratio - std::round(ratio)) > 1e-6 || ratio < 1) {
     throw Error("--save-dt " + format_number(save) + " s must be a whole number of --dt " +
                 format_number(dt) + " s");
   }
   // Filaments are held in memory (about 40 bytes each) and rendered every frame.
-  double most = o.get<DoubleRange>("filaments_per_s").max;
+  double most = args.filaments_per_s.max;
   if (!(most * sim <= 5e7))
     throw Error("--filaments-per-s " + format_number(most) + " for --sim-time " +
                 format_number(sim) + " s would release " + format_significant(most * sim, 3) +
@@ -118,6 +161,7 @@ void check_against_environment(const fs::path& dir, const FieldMetadata& wind) {
 }
 
 Json run(const fs::path& dir, const OptionSet& o, Log& log) {
+  const DisperseSettings args = OptionBinding<DisperseSettings>::read(o, bind);
   fs::path wind_path = dir / "wind.h5";
   FieldFile wind(wind_path);
   if (wind.meta().kind != FieldKind::kWind)
@@ -144,32 +188,30 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
     wind_frames.push_back(std::move(frame));
   }
 
-  uint64_t seed = uint64_t(o.get<long long>("seed"));
+  uint64_t seed = uint64_t(args.seed);
   FilamentParams p;
-  p.dt_s = o.get<double>("dt");
-  p.ppm0 = o.get<double>("ppm0");
-  p.sigma0_cm = o.get<double>("sigma0_cm");
-  p.gamma_cm2_per_s = o.get<double>("gamma_cm2_per_s");
-  p.diffusivity_m2_per_s = o.get<double>("diffusivity");
-  p.cutoff_sigmas = o.get<double>("cutoff_sigmas");
-  p.temperature_k = o.get<double>("temperature_k");
-  p.pressure_atm = o.get<double>("pressure_atm");
-  p.trilinear_wind = o.get<std::string>("wind_interpolation") == "trilinear";
-  p.buoyancy = o.get<bool>("buoyancy");
-  p.specific_gravity = gases().at(o.get<std::string>("gas"));
-  p.buoyancy_time_s = o.get<double>("buoyancy_time_s");
+  p.dt_s = args.dt;
+  p.ppm0 = args.ppm0;
+  p.sigma0_cm = args.sigma0_cm;
+  p.gamma_cm2_per_s = args.gamma_cm2_per_s;
+  p.diffusivity_m2_per_s = args.diffusivity;
+  p.cutoff_sigmas = args.cutoff_sigmas;
+  p.temperature_k = args.temperature_k;
+  p.pressure_atm = args.pressure_atm;
+  p.trilinear_wind = args.wind_interpolation == "trilinear";
+  p.buoyancy = args.buoyancy;
+  p.specific_gravity = gases().at(args.gas);
+  p.buoyancy_time_s = args.buoyancy_time_s;
   p.seed = seed;
-  p.threads =
-      o.get<long long>("threads") > 0 ? int(o.get<long long>("threads")) : default_threads();
+  p.threads = args.threads > 0 ? int(args.threads) : default_threads();
 
-  DoubleRange rates = o.get<DoubleRange>("filaments_per_s");
+  DoubleRange rates = args.filaments_per_s;
   Rng rate_rng(mix_seed(seed, 0x7a7e));
   double rate = rates.min == rates.max ? rates.min : rate_rng.uniform(rates.min, rates.max);
   std::vector<GasSource> shapes =
-      place_sources(o.get<std::string>("sources"), wind.meta(), o.get<double>("source_height"),
-                    o.get<double>("source_clearance"), seed);
+      place_sources(args.sources, wind.meta(), args.source_height, args.source_clearance, seed);
   std::vector<ReleaseSource> sources;
-  for (const GasSource& s : shapes) sources.push_back({s, rate, o.get<bool>("poisson_release")});
+  for (const GasSource& s : shapes) sources.push_back({s, rate, args.poisson_release});
 
   FilamentEngine engine(wind.meta(), p, sources);
   engine.plan_substeps(max_speed);
@@ -182,10 +224,10 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
 
   FieldMetadata meta = wind.meta();
   meta.kind = FieldKind::kGas;
-  meta.gas = o.get<std::string>("gas");
+  meta.gas = args.gas;
   meta.sources = shapes;
   meta.release = {{"filaments_per_s", rate},
-                  {"poisson_release", o.get<bool>("poisson_release")},
+                  {"poisson_release", args.poisson_release},
                   {"ppm0", p.ppm0},
                   {"sigma0_cm", p.sigma0_cm},
                   {"gamma_cm2_per_s", p.gamma_cm2_per_s},
@@ -202,15 +244,15 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
                      {"disperse", o.to_json()},
                      {"tool", env.value("tool", Json::object())}};
 
-  double sim_time = o.get<double>("sim_time");
+  double sim_time = args.sim_time;
   long long steps = std::llround(sim_time / p.dt_s);
-  long long per_save = std::llround(o.get<double>("save_dt") / p.dt_s);
+  long long per_save = std::llround(args.save_dt / p.dt_s);
   const std::vector<double>& wind_times = wind.times();
   double wind_span = wind_times.back() - wind_times.front();
   auto wind_frame_at = [&](double t) -> const std::vector<float>& {
     if (wind_frames.size() == 1) return wind_frames[0];
     double local = t - wind_times.front();
-    if (o.get<bool>("wind_loop") && wind_span > 0) {
+    if (args.wind_loop && wind_span > 0) {
       double period = wind_span + (wind_times[1] - wind_times[0]);
       local = std::fmod(local, period);
     }
@@ -222,8 +264,7 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
 
   // With more than one thread, frames are compressed and written on a thread of their own while
   // the filaments move on; one thread does it all itself.
-  QueuedFieldWriter writer(dir / "gas.h5", meta, int(o.get<long long>("zstd_level")),
-                           p.threads > 1);
+  QueuedFieldWriter writer(dir / "gas.h5", meta, int(args.zstd_level), p.threads > 1);
   auto start = std::chrono::steady_clock::now();
   double render_s = 0;
   writer.append_frame(0, engine.render());

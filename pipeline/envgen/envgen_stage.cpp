@@ -8,6 +8,7 @@
 #include "autogdm/formats/number_format.hpp"
 #include "autogdm/pipeline/environment.hpp"
 #include "autogdm/pipeline/occupancy_ops.hpp"
+#include "autogdm/pipeline/option_binding.hpp"
 #include "image_import.hpp"
 #include "layout_generator.hpp"
 
@@ -51,112 +52,151 @@ const std::map<std::string, Preset>& presets() {
   return table;
 }
 
+// Every option of the stage, typed (bound in bind()).
+struct EnvgenSettings {
+  std::string out{};
+  long long seed{};
+  std::string preset{};
+  Size2 size{};
+  double cell{};
+  double height{};
+  IntRange rooms{};
+  double min_room{};
+  DoubleRange door_width{};
+  DoubleRange wall_fraction{};
+  DoubleRange corridor_width{};
+  double wall_thickness{};
+  IntRange extra_connections{};
+  IntRange boxes{};
+  DoubleRange box_size{};
+  IntRange short_walls{};
+  DoubleRange short_wall_length{};
+  double min_gap{};
+  double min_free_fraction{};
+  long long max_attempts{};
+  std::string image{};
+  long long threshold{};
+  bool invert{};
+  std::string floor{};
+  double scale{};
+  double speck_area{};
+};
+
+void bind(OptionBinding<EnvgenSettings>& b) {
+  b.add({"out", "environment folder to write (created if missing)", std::string(), false, true,
+         false},
+        &EnvgenSettings::out);
+  b.add({"seed", "random seed; the same seed and options give byte-identical files", 1LL},
+        &EnvgenSettings::seed, Bounds::any());
+  b.add({"preset", "classic, cluttered or office", std::string("classic")},
+        &EnvgenSettings::preset);
+  b.add({"size", "floor size in metres, WxH", Size2{10, 10}}, &EnvgenSettings::size,
+        Bounds::above(0).at_most(1000));
+  b.add({"cell", "cell size in metres (1 px of occupancy.png)", 0.1}, &EnvgenSettings::cell,
+        Bounds::above(0).at_most(2));
+  b.add({"height", "room height in metres (extrusion)", 2.0}, &EnvgenSettings::height,
+        Bounds::above(0).at_most(50));
+  b.add({"rooms", "number of rooms, N or MIN:MAX (preset default)", IntRange{1, 5}},
+        &EnvgenSettings::rooms, Bounds::at_least(1).at_most(100));
+  b.add({"min_room", "smallest room side in metres", 2.0}, &EnvgenSettings::min_room,
+        Bounds::above(0).at_most(1000));
+  b.add({"door_width", "door width range in metres (>= 0.8)", DoubleRange{0.8, 1.2}},
+        &EnvgenSettings::door_width, Bounds::at_least(0.8).at_most(100));
+  b.add({"wall_fraction",
+         "share of each partition wall that stands: 1 = whole walls with a door; below 1 a "
+         "spur from one end, the rest open (AutoGDM's look)",
+         DoubleRange{1, 1}},
+        &EnvgenSettings::wall_fraction, Bounds::above(0).at_most(1));
+  b.add({"corridor_width", "office corridor width range in metres (>= 0.8)", DoubleRange{1.2, 1.8}},
+        &EnvgenSettings::corridor_width, Bounds::at_least(0.8).at_most(100));
+  b.add({"wall_thickness", "wall thickness in metres (a whole number of cells, >= 1)", 0.1},
+        &EnvgenSettings::wall_thickness, Bounds::above(0).at_most(2));
+  b.add({"extra_connections", "extra doors between rooms beyond a spanning tree", IntRange{0, 2}},
+        &EnvgenSettings::extra_connections, Bounds::at_least(0).at_most(100));
+  b.add({"boxes", "number of free-standing boxes", IntRange{0, 2}}, &EnvgenSettings::boxes,
+        Bounds::at_least(0).at_most(1000));
+  b.add({"box_size", "box side range in metres", DoubleRange{0.4, 1.0}}, &EnvgenSettings::box_size,
+        Bounds::above(0).at_most(100));
+  b.add({"short_walls", "number of free-standing short walls", IntRange{0, 2}},
+        &EnvgenSettings::short_walls, Bounds::at_least(0).at_most(1000));
+  b.add({"short_wall_length", "short wall length range in metres", DoubleRange{1.0, 2.0}},
+        &EnvgenSettings::short_wall_length, Bounds::above(0).at_most(1000));
+  b.add({"min_gap", "least free space around an obstacle in metres (>= 0.8)", 0.8},
+        &EnvgenSettings::min_gap, Bounds::at_least(0.8).at_most(10));
+  b.add({"min_free_fraction", "least fraction of the floor the flow region must cover", 0.4},
+        &EnvgenSettings::min_free_fraction, Bounds::at_least(0).at_most(1));
+  b.add({"max_attempts", "generator attempts before giving up", 50LL},
+        &EnvgenSettings::max_attempts, Bounds::at_least(1).at_most(100000));
+  b.add({"image", "import this floor plan (PNG, JPEG, PGM) instead of generating", std::string()},
+        &EnvgenSettings::image);
+  b.add({"threshold", "image: gray level 0-255 between solid and free; -1 = Otsu", -1LL},
+        &EnvgenSettings::threshold, Bounds::at_least(0).at_most(255).or_value(-1));
+  b.add({"invert", "image: dark pixels are free (the same as --floor dark)", false},
+        &EnvgenSettings::invert);
+  b.add({"floor",
+         "image: light (free is lighter), dark, or auto (the majority inside the border is "
+         "the floor)",
+         std::string("auto")},
+        &EnvgenSettings::floor);
+  b.add({"scale", "image: metres per pixel; 0 = one pixel per cell", 0.0}, &EnvgenSettings::scale,
+        Bounds::at_least(0).at_most(100));
+  b.add({"speck_area", "image: free or solid islands smaller than this (m^2) are removed", 0.05},
+        &EnvgenSettings::speck_area, Bounds::at_least(0).at_most(10000));
+}
+
 void declare(OptionSet& o) {
-  o.declare({"out", "environment folder to write (created if missing)", std::string(), false, true,
-             false});
-  o.declare({"seed", "random seed; the same seed and options give byte-identical files", 1LL},
-            Bounds::any());
-  o.declare({"preset", "classic, cluttered or office", std::string("classic")});
-  o.declare({"size", "floor size in metres, WxH", Size2{10, 10}}, Bounds::above(0).at_most(1000));
-  o.declare({"cell", "cell size in metres (1 px of occupancy.png)", 0.1},
-            Bounds::above(0).at_most(2));
-  o.declare({"height", "room height in metres (extrusion)", 2.0}, Bounds::above(0).at_most(50));
-  o.declare({"rooms", "number of rooms, N or MIN:MAX (preset default)", IntRange{1, 5}},
-            Bounds::at_least(1).at_most(100));
-  o.declare({"min_room", "smallest room side in metres", 2.0}, Bounds::above(0).at_most(1000));
-  o.declare({"door_width", "door width range in metres (>= 0.8)", DoubleRange{0.8, 1.2}},
-            Bounds::at_least(0.8).at_most(100));
-  o.declare({"wall_fraction",
-             "share of each partition wall that stands: 1 = whole walls with a door; below 1 a "
-             "spur from one end, the rest open (AutoGDM's look)",
-             DoubleRange{1, 1}},
-            Bounds::above(0).at_most(1));
-  o.declare(
-      {"corridor_width", "office corridor width range in metres (>= 0.8)", DoubleRange{1.2, 1.8}},
-      Bounds::at_least(0.8).at_most(100));
-  o.declare({"wall_thickness", "wall thickness in metres (a whole number of cells, >= 1)", 0.1},
-            Bounds::above(0).at_most(2));
-  o.declare(
-      {"extra_connections", "extra doors between rooms beyond a spanning tree", IntRange{0, 2}},
-      Bounds::at_least(0).at_most(100));
-  o.declare({"boxes", "number of free-standing boxes", IntRange{0, 2}},
-            Bounds::at_least(0).at_most(1000));
-  o.declare({"box_size", "box side range in metres", DoubleRange{0.4, 1.0}},
-            Bounds::above(0).at_most(100));
-  o.declare({"short_walls", "number of free-standing short walls", IntRange{0, 2}},
-            Bounds::at_least(0).at_most(1000));
-  o.declare({"short_wall_length", "short wall length range in metres", DoubleRange{1.0, 2.0}},
-            Bounds::above(0).at_most(1000));
-  o.declare({"min_gap", "least free space around an obstacle in metres (>= 0.8)", 0.8},
-            Bounds::at_least(0.8).at_most(10));
-  o.declare({"min_free_fraction", "least fraction of the floor the flow region must cover", 0.4},
-            Bounds::at_least(0).at_most(1));
-  o.declare({"max_attempts", "generator attempts before giving up", 50LL},
-            Bounds::at_least(1).at_most(100000));
-  o.declare(
-      {"image", "import this floor plan (PNG, JPEG, PGM) instead of generating", std::string()});
-  o.declare({"threshold", "image: gray level 0-255 between solid and free; -1 = Otsu", -1LL},
-            Bounds::at_least(0).at_most(255).or_value(-1));
-  o.declare({"invert", "image: dark pixels are free (the same as --floor dark)", false});
-  o.declare({"floor",
-             "image: light (free is lighter), dark, or auto (the majority inside the border is "
-             "the floor)",
-             std::string("auto")});
-  o.declare({"scale", "image: metres per pixel; 0 = one pixel per cell", 0.0},
-            Bounds::at_least(0).at_most(100));
-  o.declare(
-      {"speck_area", "image: free or solid islands smaller than this (m^2) are removed", 0.05},
-      Bounds::at_least(0).at_most(10000));
+  OptionBinding<EnvgenSettings>::declare(o, bind);
 }
 
 void resolve(OptionSet& o) {
-  const std::string& preset = o.get<std::string>("preset");
+  const std::string preset = OptionBinding<EnvgenSettings>::read(o, bind).preset;
   auto it = presets().find(preset);
   if (it == presets().end()) {
     throw Error("--preset '" + preset + "' is unknown; choose classic, cluttered or office");
   }
   for (const auto& [name, value] : it->second.defaults) o.set_preset_default(name, value);
+  const EnvgenSettings args = OptionBinding<EnvgenSettings>::read(o, bind);  // with the preset's
   // The raster's size before any work (each later stage holds grids of it in memory).
-  const Size2& size = o.get<Size2>("size");
-  double cells =
-      std::ceil(size.x / o.get<double>("cell")) * std::ceil(size.y / o.get<double>("cell"));
-  if (o.get<std::string>("image").empty() && cells > 1e8) {
-    throw Error("--size " + option_to_text(size) + " at --cell " +
-                format_number(o.get<double>("cell")) + " m is " + format_significant(cells, 3) +
+  const Size2& size = args.size;
+  double cells = std::ceil(size.x / args.cell) * std::ceil(size.y / args.cell);
+  if (args.image.empty() && cells > 1e8) {
+    throw Error("--size " + option_to_text(size) + " at --cell " + format_number(args.cell) +
+                " m is " + format_significant(cells, 3) +
                 " cells; at most 1e8 fit (a larger --cell, or a smaller floor)");
   }
-  if (!o.get<std::string>("image").empty()) {
-    o.set("image", fs::absolute(o.get<std::string>("image")).lexically_normal().string(),
-          o.source("image"));
+  if (!args.image.empty()) {
+    o.set("image", fs::absolute(args.image).lexically_normal().string(), o.source("image"));
   }
 }
 
 LayoutParams layout_params(const OptionSet& o) {
+  const EnvgenSettings args = OptionBinding<EnvgenSettings>::read(o, bind);
   LayoutParams p;
-  p.layout = presets().at(o.get<std::string>("preset")).layout;
-  p.size = o.get<Size2>("size");
-  p.cell = o.get<double>("cell");
-  p.wall_thickness = o.get<double>("wall_thickness");
-  p.rooms = o.get<IntRange>("rooms");
-  p.min_room = o.get<double>("min_room");
-  p.door_width = o.get<DoubleRange>("door_width");
-  p.wall_fraction = o.get<DoubleRange>("wall_fraction");
-  p.corridor_width = o.get<DoubleRange>("corridor_width");
-  p.extra_connections = o.get<IntRange>("extra_connections");
-  p.boxes = o.get<IntRange>("boxes");
-  p.box_size = o.get<DoubleRange>("box_size");
-  p.short_walls = o.get<IntRange>("short_walls");
-  p.short_wall_length = o.get<DoubleRange>("short_wall_length");
-  p.min_gap = o.get<double>("min_gap");
+  p.layout = presets().at(args.preset).layout;
+  p.size = args.size;
+  p.cell = args.cell;
+  p.wall_thickness = args.wall_thickness;
+  p.rooms = args.rooms;
+  p.min_room = args.min_room;
+  p.door_width = args.door_width;
+  p.wall_fraction = args.wall_fraction;
+  p.corridor_width = args.corridor_width;
+  p.extra_connections = args.extra_connections;
+  p.boxes = args.boxes;
+  p.box_size = args.box_size;
+  p.short_walls = args.short_walls;
+  p.short_wall_length = args.short_wall_length;
+  p.min_gap = args.min_gap;
   return p;
 }
 
 Json generate(const OptionSet& o, Log& log, OccupancyGrid& grid) {
+  const EnvgenSettings args = OptionBinding<EnvgenSettings>::read(o, bind);
   LayoutParams params = layout_params(o);
   check_layout_params(params);
-  uint64_t seed = uint64_t(o.get<long long>("seed"));
-  double min_fraction = o.get<double>("min_free_fraction");
-  long long attempts = o.get<long long>("max_attempts");
+  uint64_t seed = uint64_t(args.seed);
+  double min_fraction = args.min_free_fraction;
+  long long attempts = args.max_attempts;
   std::string last_problem;
   for (long long attempt = 0; attempt < attempts; ++attempt) {
     Rng rng(mix_seed(seed, uint64_t(attempt)));
@@ -172,11 +212,11 @@ Json generate(const OptionSet& o, Log& log, OccupancyGrid& grid) {
       last_problem = "the flow region covered " + format_number(fraction) + " of the floor";
       continue;
     }
-    log.info("preset " + o.get<std::string>("preset") + ", seed " + std::to_string(seed) +
-             ", attempt " + std::to_string(attempt + 1) + ": " + std::to_string(layout.rooms) +
-             " rooms, " + std::to_string(layout.doors) + " doors, " +
-             std::to_string(layout.openings) + " open walls, " + std::to_string(layout.boxes) +
-             " boxes, " + std::to_string(layout.short_walls) + " short walls; flow region " +
+    log.info("preset " + args.preset + ", seed " + std::to_string(seed) + ", attempt " +
+             std::to_string(attempt + 1) + ": " + std::to_string(layout.rooms) + " rooms, " +
+             std::to_string(layout.doors) + " doors, " + std::to_string(layout.openings) +
+             " open walls, " + std::to_string(layout.boxes) + " boxes, " +
+             std::to_string(layout.short_walls) + " short walls; flow region " +
              format_number(std::round(fraction * 1000) / 10) + " % of the floor");
     grid = std::move(layout.grid);
     return {{"attempt", attempt + 1},   {"rooms", layout.rooms},
@@ -184,32 +224,32 @@ Json generate(const OptionSet& o, Log& log, OccupancyGrid& grid) {
             {"boxes", layout.boxes},    {"short_walls", layout.short_walls},
             {"pinches_closed", pinches}};
   }
-  throw Error("could not generate a " + o.get<std::string>("preset") +
-              " environment meeting the options in " + std::to_string(attempts) +
-              " attempts (last: " + last_problem +
+  throw Error("could not generate a " + args.preset + " environment meeting the options in " +
+              std::to_string(attempts) + " attempts (last: " + last_problem +
               "); relax --min-free-fraction, --rooms or the obstacle counts");
 }
 
 Json run(const fs::path& dir, const OptionSet& o, Log& log) {
+  const EnvgenSettings args = OptionBinding<EnvgenSettings>::read(o, bind);
   OccupancyGrid grid;
   Json result;
-  const std::string& image = o.get<std::string>("image");
-  double cell = o.get<double>("cell");
+  const std::string& image = args.image;
+  double cell = args.cell;
   if (image.empty()) {
     result = generate(o, log, grid);
   } else {
     ImageImportParams params;
     params.image = image;
-    params.threshold = int(o.get<long long>("threshold"));
-    params.invert = o.get<bool>("invert");
-    params.scale = o.get<double>("scale");
-    params.floor = o.get<std::string>("floor");
+    params.threshold = int(args.threshold);
+    params.invert = args.invert;
+    params.scale = args.scale;
+    params.floor = args.floor;
     if (o.source("size") != OptionSource::kDefault) {
-      params.width_m = o.get<Size2>("size").x;
-      params.height_m = o.get<Size2>("size").y;
+      params.width_m = args.size.x;
+      params.height_m = args.size.y;
     }
     params.cell = cell;
-    params.speck_area = o.get<double>("speck_area");
+    params.speck_area = args.speck_area;
     ImportedPlan plan = import_floor_plan(params);
     grid = std::move(plan.grid);
     result = plan.report;
@@ -218,13 +258,13 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
                std::to_string(result["border_cells_closed"].get<int64_t>()) + " cells)");
     }
     double fraction = double(grid.count_free()) / double(grid.cells.size());
-    if (fraction < o.get<double>("min_free_fraction")) {
+    if (fraction < args.min_free_fraction) {
       // Say why it may be so small: the floor read the wrong way round, or lines and labels
       // cutting the plan into pieces of which only the largest is kept.
       double before = result["free_cells_before_region"].get<double>() / double(grid.cells.size());
       std::string why = image + ": the flow region covers only " + format_significant(fraction, 3) +
                         " of the image, below --min-free-fraction " +
-                        format_number(o.get<double>("min_free_fraction")) +
+                        format_number(args.min_free_fraction) +
                         " (free pixels: " + format_significant(before, 3) + ", in " +
                         std::to_string(result["free_components"].get<int>()) + " pieces)";
       if (result["floor"] == "light")
@@ -254,7 +294,7 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
   owned.cell = cell;
   owned.width = grid.width;
   owned.height = grid.height;
-  owned.height_m = o.get<double>("height");
+  owned.height_m = args.height;
   result["grid"] = owned.to_json();
   write_file_atomic(dir / "occupancy.png", encode_occupancy_png(grid));
   log.info("wrote " + (dir / "occupancy.png").string());
@@ -272,8 +312,9 @@ const Stage& envgen_stage() {
       declare,
       resolve,
       [](const OptionSet& o) {
+        const EnvgenSettings args = OptionBinding<EnvgenSettings>::read(o, bind);
         std::vector<fs::path> inputs;
-        if (!o.get<std::string>("image").empty()) inputs.emplace_back(o.get<std::string>("image"));
+        if (!args.image.empty()) inputs.emplace_back(args.image);
         return inputs;
       },
       {"occupancy.png"},

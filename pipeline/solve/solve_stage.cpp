@@ -13,6 +13,7 @@
 #include "autogdm/formats/number_format.hpp"
 #include "autogdm/formats/occupancy_image.hpp"
 #include "autogdm/pipeline/environment.hpp"
+#include "autogdm/pipeline/option_binding.hpp"
 #include "autogdm/pipeline/version.hpp"
 #include "convergence.hpp"
 #include "openfoam_backend.hpp"
@@ -63,95 +64,137 @@ std::vector<float> resample_to_grid(const Grid3& g, const std::vector<uint8_t>& 
 
 namespace {
 
-void declare(OptionSet& o) {
-  o.declare({"dir", "environment folder holding case/", std::string(), true, true, false});
-  o.declare(
+// Every option of the stage, typed (bound in bind()).
+struct SolveSettings {
+  std::string dir{};
+  long long np{};
+  std::string solver{};
+  long long iterations{};
+  long long check_every{};
+  long long field_window{};
+  double field_tolerance{};
+  long long unsteady_after{};
+  std::string unsteady{};
+  long long average_iterations{};
+  std::string initial_field{};
+  double relax_u{};
+  double relax_turbulence{};
+  double p_rel_tol{};
+  std::string convection{};
+  double residual{};
+  double end_time{};
+  double wind_dt{};
+  double delta_t{};
+  double max_courant{};
+  bool adjust_time_step{};
+  double step_budget_s{};
+  long long attempts{};
+  bool export_only{};
+  std::string case_path{};  // --case
+  double cell{};
+};
+
+void bind(OptionBinding<SolveSettings>& b) {
+  b.add({"dir", "environment folder holding case/", std::string(), true, true, false},
+        &SolveSettings::dir);
+  b.add(
       {"np", "processes (decomposePar + mpirun -np N + reconstructPar when > 1); 0 = one per core",
        0LL},
-      Bounds::at_least(0).at_most(1024));
-  o.declare({"solver", "simpleFoam (steady, default) or pimpleFoam (time-resolved)",
-             std::string("simpleFoam")});
-  o.declare({"iterations", "simpleFoam: most iterations (then recorded capped)", 1000LL},
-            Bounds::at_least(1).at_most(1000000));
-  o.declare({"check_every", "simpleFoam: iterations between convergence checks (U written)", 25LL},
-            Bounds::at_least(1).at_most(100000));
-  o.declare(
+      &SolveSettings::np, Bounds::at_least(0).at_most(1024));
+  b.add({"solver", "simpleFoam (steady, default) or pimpleFoam (time-resolved)",
+         std::string("simpleFoam")},
+        &SolveSettings::solver);
+  b.add({"iterations", "simpleFoam: most iterations (then recorded capped)", 1000LL},
+        &SolveSettings::iterations, Bounds::at_least(1).at_most(1000000));
+  b.add({"check_every", "simpleFoam: iterations between convergence checks (U written)", 25LL},
+        &SolveSettings::check_every, Bounds::at_least(1).at_most(100000));
+  b.add(
       {"field_window", "simpleFoam: the field change is measured over this many iterations", 50LL},
-      Bounds::at_least(1).at_most(100000));
-  o.declare({"field_tolerance",
-             "simpleFoam: converged when the exported wind is within this relative RMS change of "
-             "every field of the last --field-window iterations and the gated residuals (p, Ux, "
-             "Uy, k, epsilon) are below --residual",
-             0.005},
-            Bounds::above(0).below(1));
-  o.declare(
-      {"unsteady_after",
-       "simpleFoam: from this iteration on, a field change that stops shrinking (above 0.85 x "
-       "its value --field-window iterations before, two checks in a row) marks the flow "
-       "unsteady",
-       100LL},
-      Bounds::at_least(0).at_most(1000000));
-  o.declare({"unsteady",
-             "simpleFoam, unsteady flow: average (the mean field over "
-             "--average-iterations) or stop (keep the last field)",
-             std::string("average")});
-  o.declare({"average_iterations", "simpleFoam: iterations averaged for an unsteady flow", 100LL},
-            Bounds::at_least(1).at_most(1000000));
-  o.declare({"initial_field", "simpleFoam: uniform (the case's 0/) or potential (potentialFoam)",
-             std::string("uniform")});
-  o.declare({"relax_u", "simpleFoam (SIMPLEC): under-relaxation of U", 0.9},
-            Bounds::above(0).at_most(1));
-  o.declare({"relax_turbulence", "simpleFoam (SIMPLEC): under-relaxation of k and epsilon", 0.7},
-            Bounds::above(0).at_most(1));
-  o.declare({"p_rel_tol", "relative tolerance of the GAMG pressure solve per iteration", 0.2},
-            Bounds::at_least(0).below(1));
-  o.declare({"convection",
-             "momentum convection scheme: upwind (first order; converges in these room flows) or "
-             "linearUpwind (second order; often stalls above 1e-3 at the default mesh)",
-             std::string("upwind")});
-  o.declare({"residual",
-             "simpleFoam: gate for the initial residuals of p, Ux, Uy, k and epsilon (Uz is "
-             "reported, not a gate); case/ as written by the case stage stops on all of them",
-             1e-3},
-            Bounds::above(0).below(1));
-  o.declare({"end_time", "pimpleFoam: simulated seconds", 10.0}, Bounds::above(0).at_most(100000));
-  o.declare({"wind_dt", "pimpleFoam: seconds between exported wind frames", 1.0},
-            Bounds::above(0).at_most(100000));
-  o.declare({"delta_t", "pimpleFoam: first time step in seconds", 0.01},
-            Bounds::above(0).at_most(100));
-  o.declare({"max_courant", "pimpleFoam: largest Courant number of the adjustable time step", 5.0},
-            Bounds::above(0).at_most(100));
-  o.declare({"adjust_time_step", "pimpleFoam: adjust the time step to max_courant", true});
-  o.declare(
+      &SolveSettings::field_window, Bounds::at_least(1).at_most(100000));
+  b.add({"field_tolerance",
+         "simpleFoam: converged when the exported wind is within this relative RMS change of "
+         "every field of the last --field-window iterations and the gated residuals (p, Ux, "
+         "Uy, k, epsilon) are below --residual",
+         0.005},
+        &SolveSettings::field_tolerance, Bounds::above(0).below(1));
+  b.add({"unsteady_after",
+         "simpleFoam: from this iteration on, a field change that stops shrinking (above 0.85 x "
+         "its value --field-window iterations before, two checks in a row) marks the flow "
+         "unsteady",
+         100LL},
+        &SolveSettings::unsteady_after, Bounds::at_least(0).at_most(1000000));
+  b.add({"unsteady",
+         "simpleFoam, unsteady flow: average (the mean field over "
+         "--average-iterations) or stop (keep the last field)",
+         std::string("average")},
+        &SolveSettings::unsteady);
+  b.add({"average_iterations", "simpleFoam: iterations averaged for an unsteady flow", 100LL},
+        &SolveSettings::average_iterations, Bounds::at_least(1).at_most(1000000));
+  b.add({"initial_field", "simpleFoam: uniform (the case's 0/) or potential (potentialFoam)",
+         std::string("uniform")},
+        &SolveSettings::initial_field);
+  b.add({"relax_u", "simpleFoam (SIMPLEC): under-relaxation of U", 0.9}, &SolveSettings::relax_u,
+        Bounds::above(0).at_most(1));
+  b.add({"relax_turbulence", "simpleFoam (SIMPLEC): under-relaxation of k and epsilon", 0.7},
+        &SolveSettings::relax_turbulence, Bounds::above(0).at_most(1));
+  b.add({"p_rel_tol", "relative tolerance of the GAMG pressure solve per iteration", 0.2},
+        &SolveSettings::p_rel_tol, Bounds::at_least(0).below(1));
+  b.add({"convection",
+         "momentum convection scheme: upwind (first order; converges in these room flows) or "
+         "linearUpwind (second order; often stalls above 1e-3 at the default mesh)",
+         std::string("upwind")},
+        &SolveSettings::convection);
+  b.add({"residual",
+         "simpleFoam: gate for the initial residuals of p, Ux, Uy, k and epsilon (Uz is "
+         "reported, not a gate); case/ as written by the case stage stops on all of them",
+         1e-3},
+        &SolveSettings::residual, Bounds::above(0).below(1));
+  b.add({"end_time", "pimpleFoam: simulated seconds", 10.0}, &SolveSettings::end_time,
+        Bounds::above(0).at_most(100000));
+  b.add({"wind_dt", "pimpleFoam: seconds between exported wind frames", 1.0},
+        &SolveSettings::wind_dt, Bounds::above(0).at_most(100000));
+  b.add({"delta_t", "pimpleFoam: first time step in seconds", 0.01}, &SolveSettings::delta_t,
+        Bounds::above(0).at_most(100));
+  b.add({"max_courant", "pimpleFoam: largest Courant number of the adjustable time step", 5.0},
+        &SolveSettings::max_courant, Bounds::above(0).at_most(100));
+  b.add({"adjust_time_step", "pimpleFoam: adjust the time step to max_courant", true},
+        &SolveSettings::adjust_time_step);
+  b.add(
       {"step_budget_s", "wall-time limit of each OpenFOAM step; the step is killed past it", 600.0},
-      Bounds::above(0).at_most(1000000));
-  o.declare({"attempts", "boundary pairs to try when the solve diverges", 3LL},
-            Bounds::at_least(1).at_most(100));
-  o.declare({"export_only", "only export an existing, finished case (see --case)", false});
-  o.declare({"case",
-             "with --export-only: the OpenFOAM case folder (default DIR/cfd, else DIR/case)",
-             std::string(), false, false, false});
-  o.declare({"cell", "export grid cell in m; 0 = the environment's cell", 0.0},
-            Bounds::at_least(0).at_most(2));
+      &SolveSettings::step_budget_s, Bounds::above(0).at_most(1000000));
+  b.add({"attempts", "boundary pairs to try when the solve diverges", 3LL},
+        &SolveSettings::attempts, Bounds::at_least(1).at_most(100));
+  b.add({"export_only", "only export an existing, finished case (see --case)", false},
+        &SolveSettings::export_only);
+  b.add({"case", "with --export-only: the OpenFOAM case folder (default DIR/cfd, else DIR/case)",
+         std::string(), false, false, false},
+        &SolveSettings::case_path);
+  b.add({"cell", "export grid cell in m; 0 = the environment's cell", 0.0}, &SolveSettings::cell,
+        Bounds::at_least(0).at_most(2));
+}
+
+void declare(OptionSet& o) {
+  OptionBinding<SolveSettings>::declare(o, bind);
 }
 
 void resolve(OptionSet& o) {
-  const std::string& solver = o.get<std::string>("solver");
+  const SolveSettings args = OptionBinding<SolveSettings>::read(o, bind);
+  const std::string& solver = args.solver;
   if (solver != "simpleFoam" && solver != "pimpleFoam") {
     throw Error("--solver must be simpleFoam or pimpleFoam, not '" + solver + "'");
   }
-  const std::string& unsteady = o.get<std::string>("unsteady");
+  const std::string& unsteady = args.unsteady;
   if (unsteady != "average" && unsteady != "stop")
     throw Error("--unsteady must be average or stop, not '" + unsteady + "'");
-  const std::string& init = o.get<std::string>("initial_field");
+  const std::string& init = args.initial_field;
   if (init != "uniform" && init != "potential")
     throw Error("--initial-field must be uniform or potential, not '" + init + "'");
-  long long every = o.get<long long>("check_every"), window = o.get<long long>("field_window");
+  long long every = args.check_every, window = args.field_window;
   if (window < every || window % every != 0)
     throw Error("--field-window must be a multiple of --check-every");
-  if (o.get<long long>("average_iterations") < every)
+  if (args.average_iterations < every)
     throw Error("--average-iterations must be at least --check-every");
-  const std::string& convection = o.get<std::string>("convection");
+  const std::string& convection = args.convection;
   if (convection != "upwind" && convection != "linearUpwind") {
     throw Error("--convection must be upwind or linearUpwind, not '" + convection + "'");
   }
@@ -159,9 +202,10 @@ void resolve(OptionSet& o) {
 
 Grid3 export_grid(const fs::path& dir, const OptionSet& o, const EnvironmentGrid& owned,
                   OccupancyGrid& plan) {
+  const SolveSettings args = OptionBinding<SolveSettings>::read(o, bind);
   double cell = owned.cell, height = owned.height_m;
   plan = read_occupancy_png(dir / "occupancy.png");
-  double export_cell = o.get<double>("cell") > 0 ? o.get<double>("cell") : cell;
+  double export_cell = args.cell > 0 ? args.cell : cell;
   Grid3 g;
   g.cell = export_cell;
   g.nx = int(std::lround(plan.width * cell / export_cell));
@@ -266,47 +310,51 @@ std::vector<WindFrame> on_grid(const std::vector<VelocityFrame>& frames, const F
 }
 
 ConvergenceSettings convergence_settings(const OptionSet& o) {
+  const SolveSettings args = OptionBinding<SolveSettings>::read(o, bind);
   ConvergenceSettings c;
-  c.check_every = int(o.get<long long>("check_every"));
-  c.window = int(o.get<long long>("field_window"));
-  c.field_tolerance = o.get<double>("field_tolerance");
-  c.residual = o.get<double>("residual");
-  c.max_iterations = int(o.get<long long>("iterations"));
-  c.unsteady_after = int(o.get<long long>("unsteady_after"));
-  c.average_iterations = int(o.get<long long>("average_iterations"));
-  c.average_unsteady = o.get<std::string>("unsteady") == "average";
+  c.check_every = int(args.check_every);
+  c.window = int(args.field_window);
+  c.field_tolerance = args.field_tolerance;
+  c.residual = args.residual;
+  c.max_iterations = int(args.iterations);
+  c.unsteady_after = int(args.unsteady_after);
+  c.average_iterations = int(args.average_iterations);
+  c.average_unsteady = args.unsteady == "average";
   return c;
 }
 
 int processors(const OptionSet& o) {
-  long long np = o.get<long long>("np");
+  const SolveSettings args = OptionBinding<SolveSettings>::read(o, bind);
+  long long np = args.np;
   if (np > 0) return int(np);
   return int(std::max(1u, std::thread::hardware_concurrency()));
 }
 
 SolverSettings solver_settings(const OptionSet& o) {
+  const SolveSettings args = OptionBinding<SolveSettings>::read(o, bind);
   SolverSettings s;
-  s.application = o.get<std::string>("solver");
+  s.application = args.solver;
   s.steady = s.application == "simpleFoam";
-  s.convection = o.get<std::string>("convection");
-  s.iterations = int(o.get<long long>("iterations"));
-  s.residual = o.get<double>("residual");
-  s.monitor_every = int(o.get<long long>("check_every"));
-  s.relax_u = o.get<double>("relax_u");
-  s.relax_turbulence = o.get<double>("relax_turbulence");
-  s.p_rel_tol = o.get<double>("p_rel_tol");
-  s.potential_init = o.get<std::string>("initial_field") == "potential";
-  s.end_time = o.get<double>("end_time");
-  s.write_interval = o.get<double>("wind_dt");
-  s.delta_t = o.get<double>("delta_t");
-  s.max_courant = o.get<double>("max_courant");
-  s.adjust_time_step = o.get<bool>("adjust_time_step");
+  s.convection = args.convection;
+  s.iterations = int(args.iterations);
+  s.residual = args.residual;
+  s.monitor_every = int(args.check_every);
+  s.relax_u = args.relax_u;
+  s.relax_turbulence = args.relax_turbulence;
+  s.p_rel_tol = args.p_rel_tol;
+  s.potential_init = args.initial_field == "potential";
+  s.end_time = args.end_time;
+  s.write_interval = args.wind_dt;
+  s.delta_t = args.delta_t;
+  s.max_courant = args.max_courant;
+  s.adjust_time_step = args.adjust_time_step;
   s.processors = processors(o);
-  s.step_budget_s = o.get<double>("step_budget_s");
+  s.step_budget_s = args.step_budget_s;
   return s;
 }
 
 Json run(const fs::path& dir, const OptionSet& o, Log& log) {
+  const SolveSettings args = OptionBinding<SolveSettings>::read(o, bind);
   fs::path logs = dir / "logs";
   Json status = {{"attempts", Json::array()}};
   auto write_status = [&](const std::string& outcome) {
@@ -315,16 +363,15 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
   };
   SolverSettings settings = solver_settings(o);
   auto note = [&log](const std::string& line) { log.info(line); };
-  fs::path case_dir =
-      o.get<std::string>("case").empty() ? dir / "case" : fs::path(o.get<std::string>("case"));
+  fs::path case_dir = args.case_path.empty() ? dir / "case" : fs::path(args.case_path);
   // A solve works in cfd.new/ and replaces cfd/ and wind.h5 only when it has succeeded, so a
   // failure or Ctrl-C keeps the previous complete flow; leftovers of a killed run go first.
   fs::remove_all(dir / "cfd.new");
   fs::remove_all(dir / "cfd.old");
 
-  if (o.get<bool>("export_only")) {
+  if (args.export_only) {
     // By default the solve stage's own finished copy, else case/.
-    if (o.get<std::string>("case").empty() && fs::exists(dir / "cfd")) case_dir = dir / "cfd";
+    if (args.case_path.empty() && fs::exists(dir / "cfd")) case_dir = dir / "cfd";
     std::unique_ptr<SolverBackend> backend =
         make_openfoam_backend(case_dir, logs, dir, settings, note);
     Json boundaries = fs::exists(dir / "boundaries.json") ? read_json_file(dir / "boundaries.json")
@@ -345,7 +392,7 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
   std::vector<std::pair<Json, Json>> pairs = {{read_json_file(dir / "boundaries.json"), nullptr}};
   for (const Json& r : case_result.value("retries", Json::array()))
     pairs.push_back({r.at("boundaries"), r.at("backend_case")});
-  long long attempts = o.get<long long>("attempts");
+  long long attempts = args.attempts;
   if (attempts > (long long)pairs.size()) {
     log.info("--attempts " + std::to_string(attempts) + ": the case stage drew " +
              std::to_string(pairs.size()) + " boundary pair(s) (case --retry-pairs " +
@@ -477,7 +524,8 @@ const Stage& solve_stage() {
       declare,
       resolve,
       [](const OptionSet& o) {
-        if (o.get<bool>("export_only")) return std::vector<fs::path>{};
+        const SolveSettings args = OptionBinding<SolveSettings>::read(o, bind);
+        if (args.export_only) return std::vector<fs::path>{};
         return std::vector<fs::path>{"case/system/snappyHexMeshDict", "case/system/controlDict",
                                      "case/0/U", "boundaries.json"};
       },

@@ -7,6 +7,7 @@
 #include "autogdm/formats/stl_file.hpp"
 #include "autogdm/pipeline/environment.hpp"
 #include "autogdm/pipeline/occupancy_ops.hpp"
+#include "autogdm/pipeline/option_binding.hpp"
 
 namespace autogdm {
 namespace fs = std::filesystem;
@@ -44,25 +45,32 @@ FlowVolume build_flow_volume(OccupancyGrid grid, double cell, double height,
 
 namespace {
 
-void declare(OptionSet& o) {
-  o.declare({"dir", "environment folder holding occupancy.png", std::string(), true, true, false});
-  o.declare({"binary", "write binary STL through assimp (loses the solid names)", false});
-  o.declare({"cell", "cell size in metres; 0 = from env.json (given, it must match it)", 0.0},
-            Bounds::at_least(0).at_most(2));
-  o.declare({"height", "extrusion height in metres; 0 = from env.json (given, it must match)", 0.0},
-            Bounds::at_least(0).at_most(50));
+struct StlSettings {
+  std::string dir;
+  bool binary = false;
+  double cell = 0, height = 0;  // 0: envgen's
+};
+
+void bind(OptionBinding<StlSettings>& b) {
+  b.add({"dir", "environment folder holding occupancy.png", std::string(), true, true, false},
+        &StlSettings::dir);
+  b.add({"binary", "write binary STL through assimp (loses the solid names)", false},
+        &StlSettings::binary);
+  b.add({"cell", "cell size in metres; 0 = from env.json (given, it must match it)", 0.0},
+        &StlSettings::cell, Bounds::at_least(0).at_most(2));
+  b.add({"height", "extrusion height in metres; 0 = from env.json (given, it must match)", 0.0},
+        &StlSettings::height, Bounds::at_least(0).at_most(50));
 }
 
-void resolve(OptionSet& o) {
-  if (o.get<double>("cell") < 0 || o.get<double>("height") < 0) {
-    throw Error("--cell and --height cannot be negative");
-  }
+void declare(OptionSet& o) {
+  OptionBinding<StlSettings>::declare(o, bind);
 }
+
+void resolve(OptionSet&) {}  // the bounds say it all
 
 // The grid's cell and height belong to envgen (occupancy.png's pixels are its cells): taken from
 // its record; given on the command line they must agree with it (without a record they stand).
-double from_env(const EnvironmentRecord& env, const OptionSet& o, const std::string& option) {
-  double given = o.get<double>(option);
+double from_env(const EnvironmentRecord& env, double given, const std::string& option) {
   if (!env.grid()) {
     if (given > 0) return given;
     throw Error(env.file().string() + ": no envgen record to take the " + option +
@@ -80,9 +88,10 @@ Json to_json(const LatticePoint& p, double cell) {
 Json run(const fs::path& dir, const OptionSet& o, Log& log) {
   fs::path occupancy = dir / "occupancy.png";
   OccupancyGrid grid = read_occupancy_png(occupancy);
+  StlSettings settings = OptionBinding<StlSettings>::read(o, bind);
   EnvironmentRecord env = EnvironmentRecord::read(dir);
-  double cell = from_env(env, o, "cell");
-  double height = from_env(env, o, "height");
+  double cell = from_env(env, settings.cell, "cell");
+  double height = from_env(env, settings.height, "height");
   FlowVolume flow = build_flow_volume(grid, cell, height, occupancy.string());
   if (flow.border_cells_closed > 0) {
     log.warn(occupancy.string() + ": free cells touched the image border; closed them with a wall");
@@ -95,7 +104,7 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
     log.warn(occupancy.string() + ": closed " + std::to_string(flow.pinches_closed) +
              " cells where free cells met only at a corner");
   }
-  if (o.get<bool>("binary")) {
+  if (settings.binary) {
     write_binary_stl(dir / "flow_volume.stl", flow.volume.model);
     write_binary_stl(dir / "walls.stl", flow.solids.model);
   } else {
@@ -123,7 +132,7 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
                      {"area_m2", length * height},
                      {"outward_normal", {nx / norm + 0.0, ny / norm + 0.0, 0.0}}});
   }
-  return {{"format", o.get<bool>("binary") ? "binary" : "ascii"},
+  return {{"format", settings.binary ? "binary" : "ascii"},
           {"triangles", flow.volume_report.triangles},
           {"vertices", flow.volume_report.vertices},
           {"volume_m3", flow.volume_report.volume},

@@ -4,6 +4,7 @@
 #include <fstream>
 
 #include "autogdm/formats/error.hpp"
+#include "autogdm/pipeline/option_binding.hpp"
 #include "autogdm/pipeline/option_set.hpp"
 #include "autogdm/pipeline/stage_catalog.hpp"
 #include "stage_registry.hpp"
@@ -234,6 +235,67 @@ TEST(OptionSet, RecordReappliesOnlyExplicitOptions) {
 namespace autogdm {
 
 // One list of commands: `autogdm run`'s stages follow it, config sections come from it.
+struct Sensor {
+  double lag_s = 0;
+};
+struct Bound {
+  std::filesystem::path out;
+  uint64_t seed = 0;
+  int rooms = 0;
+  bool bilinear = false;
+  std::string walls;
+  Sensor sensor;
+};
+
+void bind_sample(OptionBinding<Bound>& b) {
+  b.add({"out", "folder", std::string(), false, true, false}, &Bound::out);
+  b.add({"seed", "seed", 1LL}, &Bound::seed, Bounds::any());
+  b.add({"rooms", "rooms", 2LL}, &Bound::rooms, Bounds::at_least(1).at_most(100));
+  b.add(
+      {"lag", "sensor lag, s", 0.5}, [](Bound& s) -> double& { return s.sensor.lag_s; },
+      Bounds::at_least(0).at_most(10));
+  b.add_choice({"sampling", "cell or bilinear", std::string("cell")}, &Bound::bilinear,
+               {"cell", "bilinear"}, "bilinear");
+  b.add_choice({"walls", "auto, cells or lines", std::string("auto")}, &Bound::walls,
+               {"auto", "cells", "lines"});
+}
+
+// One list binds each option to its member: declared with its bounds, read back typed, nested
+// members through a function, words checked against their list naming the option.
+TEST(OptionBinding, DeclaresOnceAndReadsTypedMembers) {
+  OptionSet q("test");
+  OptionBinding<Bound>::declare(q, bind_sample);
+  ASSERT_TRUE(parse(q, {"--out", "x/y", "--seed", "-1", "--rooms", "7", "--lag", "2.5",
+                        "--sampling", "bilinear", "--walls", "lines"}));
+  Bound b = OptionBinding<Bound>::read(q, bind_sample);
+  EXPECT_EQ(b.out, std::filesystem::path("x/y"));
+  EXPECT_EQ(b.seed, uint64_t(-1));  // a negative seed wraps as it always did
+  EXPECT_EQ(b.rooms, 7);
+  EXPECT_EQ(b.sensor.lag_s, 2.5);
+  EXPECT_TRUE(b.bilinear);
+  EXPECT_EQ(b.walls, "lines");
+
+  OptionSet d("test");
+  OptionBinding<Bound>::declare(d, bind_sample);
+  ASSERT_TRUE(parse(d, {"--out", "x"}));
+  Bound defaults = OptionBinding<Bound>::read(d, bind_sample);
+  EXPECT_EQ(defaults.rooms, 2);
+  EXPECT_EQ(defaults.sensor.lag_s, 0.5);
+  EXPECT_FALSE(defaults.bilinear);
+  EXPECT_EQ(defaults.walls, "auto");
+
+  OptionSet bad("test");
+  OptionBinding<Bound>::declare(bad, bind_sample);
+  ASSERT_TRUE(parse(bad, {"--out", "x", "--walls", "line"}));
+  std::string e = error_of([&] { OptionBinding<Bound>::read(bad, bind_sample); });
+  EXPECT_TRUE(has(e, "--walls must be one of auto, cells, lines, not 'line'")) << e;
+
+  OptionSet out_of_range("test");
+  OptionBinding<Bound>::declare(out_of_range, bind_sample);
+  e = error_of([&] { parse(out_of_range, {"--out", "x", "--lag", "11"}); });
+  EXPECT_TRUE(has(e, "lag")) << e;
+}
+
 TEST(StageCatalog, PipelineStagesFollowTheCatalogAndConfigSectionsComeFromIt) {
   std::vector<std::string> linked;
   for (const Stage* s : pipeline_stages()) linked.push_back(s->name);
