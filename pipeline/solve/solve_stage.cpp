@@ -444,6 +444,20 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
         monitor.finish();
         state = monitor.state();
         Json convergence = monitor.to_json();
+        // The record holds what the exported field rests on, the same on every run: the last
+        // judged iteration and its residuals. The solver runs on a few iterations until the stop
+        // reaches it (how many depends on the machine's timing): solver_iterations.
+        if (monitor.iterations() > 0) {
+          record["solver_iterations"] = residuals.iterations;
+          record["iterations"] = monitor.iterations();
+          const Json& history = convergence["history"];
+          if (!history.empty()) {
+            double largest = 0;
+            for (const auto& [name, value] : history.back()["residuals"].items())
+              largest = std::max(largest, value.get<double>());
+            record["final_residual"] = largest;
+          }
+        }
         record["convergence"] = convergence;
         record["converged"] = state == "converged";
         plot_convergence(dir / "convergence.png", convergence);
