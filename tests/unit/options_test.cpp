@@ -260,14 +260,19 @@ void bind_sample(OptionBinding<Bound>& b) {
                {"auto", "cells", "lines"});
 }
 
+// The sample's options parsed from args and read back (throws as parsing or reading does).
+Bound read_bound(const std::vector<std::string>& args) {
+  OptionSet o("test");
+  OptionBinding<Bound>::declare(o, bind_sample);
+  if (!parse(o, args)) throw Error("parse stopped");
+  return OptionBinding<Bound>::read(o, bind_sample);
+}
+
 // One list binds each option to its member: declared with its bounds, read back typed, nested
 // members through a function, words checked against their list naming the option.
 TEST(OptionBinding, DeclaresOnceAndReadsTypedMembers) {
-  OptionSet q("test");
-  OptionBinding<Bound>::declare(q, bind_sample);
-  ASSERT_TRUE(parse(q, {"--out", "x/y", "--seed", "-1", "--rooms", "7", "--lag", "2.5",
-                        "--sampling", "bilinear", "--walls", "lines"}));
-  Bound b = OptionBinding<Bound>::read(q, bind_sample);
+  Bound b = read_bound({"--out", "x/y", "--seed", "-1", "--rooms", "7", "--lag", "2.5",
+                        "--sampling", "bilinear", "--walls", "lines"});
   EXPECT_EQ(b.out, std::filesystem::path("x/y"));
   EXPECT_EQ(b.seed, uint64_t(-1));  // a negative seed wraps as it always did
   EXPECT_EQ(b.rooms, 7);
@@ -275,25 +280,16 @@ TEST(OptionBinding, DeclaresOnceAndReadsTypedMembers) {
   EXPECT_TRUE(b.bilinear);
   EXPECT_EQ(b.walls, "lines");
 
-  OptionSet d("test");
-  OptionBinding<Bound>::declare(d, bind_sample);
-  ASSERT_TRUE(parse(d, {"--out", "x"}));
-  Bound defaults = OptionBinding<Bound>::read(d, bind_sample);
+  Bound defaults = read_bound({"--out", "x"});
   EXPECT_EQ(defaults.rooms, 2);
   EXPECT_EQ(defaults.sensor.lag_s, 0.5);
   EXPECT_FALSE(defaults.bilinear);
   EXPECT_EQ(defaults.walls, "auto");
 
-  OptionSet bad("test");
-  OptionBinding<Bound>::declare(bad, bind_sample);
-  ASSERT_TRUE(parse(bad, {"--out", "x", "--walls", "line"}));
-  std::string e = error_of([&] { OptionBinding<Bound>::read(bad, bind_sample); });
+  std::string e = error_of([] { read_bound({"--out", "x", "--walls", "line"}); });
   EXPECT_TRUE(has(e, "--walls must be one of auto, cells, lines, not 'line'")) << e;
-
-  OptionSet out_of_range("test");
-  OptionBinding<Bound>::declare(out_of_range, bind_sample);
-  e = error_of([&] { parse(out_of_range, {"--out", "x", "--lag", "11"}); });
-  EXPECT_TRUE(has(e, "lag")) << e;
+  e = error_of([] { read_bound({"--out", "x", "--lag", "11"}); });
+  EXPECT_TRUE(has(e, "--lag 11 is out of range")) << e;
 }
 
 TEST(StageCatalog, PipelineStagesFollowTheCatalogAndConfigSectionsComeFromIt) {
