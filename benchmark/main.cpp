@@ -206,15 +206,15 @@ int main(int argc, char** argv) {
     c.controllers = settings.controllers.items;
     if (c.controllers.empty())
       throw Error("--controller is required (autogdm bench --list shows the built-ins)");
-    if (o.get<double>("run_length") / c.track_dt > 1e6)
-      throw Error("--track-dt " + format_number(c.track_dt) + " s records " +
-                  format_significant(o.get<double>("run_length") / c.track_dt, 3) +
-                  " points per agent and run; at most 1e6 (a larger --track-dt)");
     apply_rules(o);
     SimProtocol protocol = sim_protocol(o);
     c.sim = protocol.sim;
     c.world = protocol.world;
     c.limits = protocol.limits;
+    if (c.sim.run_length / c.track_dt > 1e6)
+      throw Error("--track-dt " + format_number(c.track_dt) + " s records " +
+                  format_significant(c.sim.run_length / c.track_dt, 3) +
+                  " points per agent and run; at most 1e6 (a larger --track-dt)");
     int resamples = settings.bootstrap;
 
     BenchResults results = run_benchmark(c, [&](const World& w, size_t e, const BenchResults& r) {
