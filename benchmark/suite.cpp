@@ -25,11 +25,6 @@ fs::path self_dir() {
   return ec ? fs::path() : self.parent_path();
 }
 
-std::string dashed(std::string name) {
-  std::replace(name.begin(), name.end(), '_', '-');
-  return "--" + name;
-}
-
 void only_keys(const Json& node, const std::set<std::string>& allowed, const std::string& where) {
   if (!node.is_object()) throw Error(where + " must be a map");
   for (const auto& item : node.items()) {
@@ -162,7 +157,7 @@ void apply_suite_protocol(const Suite& s, OptionSet& o) {
     if (!o.has(name))
       throw Error(s.file.string() + ": protocol key '" + name + "' is not an option of bench");
     if (o.source(name) == OptionSource::kCommandLine)
-      throw Error(dashed(name) + " is fixed by suite " + s.name + " version " +
+      throw Error(option_flag(name) + " is fixed by suite " + s.name + " version " +
                   std::to_string(s.version) + " (" + s.file.string() +
                   "); drop it, or run without --suite");
     o.set_text(name, value, OptionSource::kConfig);

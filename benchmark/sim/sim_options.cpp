@@ -11,43 +11,39 @@ namespace {
 
 using Binding = OptionBinding<SimProtocol>;
 
-// Targets inside the protocol's parts.
-template <class M>
-auto sim(M SimOptions::*m) {
-  return [m](SimProtocol & p) -> auto& {
-    return p.sim.*m;
+// Targets inside the protocol's parts: in(part)(&Part::member) binds that member of the part.
+template <class Part>
+auto in(Part& (*part)(SimProtocol&)) {
+  return [part](auto member) {
+    return [ part, member ](SimProtocol & p) -> auto& {
+      return part(p).*member;
+    };
   };
 }
-template <class M>
-auto world(M WorldOptions::*m) {
-  return [m](SimProtocol & p) -> auto& {
-    return p.world.*m;
-  };
+SimOptions& sim_part(SimProtocol& p) {
+  return p.sim;
 }
-template <class M>
-auto limits(M RunContext::*m) {
-  return [m](SimProtocol & p) -> auto& {
-    return p.limits.*m;
-  };
+WorldOptions& world_part(SimProtocol& p) {
+  return p.world;
 }
-template <class M>
-auto process(M ProcessLimits::*m) {
-  return [m](SimProtocol & p) -> auto& {
-    return p.limits.limits.*m;
-  };
+RunContext& limits_part(SimProtocol& p) {
+  return p.limits;
 }
-template <class M>
-auto sensor(M GasSensorSpec::*m) {
-  return [m](SimProtocol & p) -> auto& {
-    return p.sim.gas_sensor.*m;
-  };
+ProcessLimits& process_part(SimProtocol& p) {
+  return p.limits.limits;
 }
-template <class M>
-auto anemometer(M AnemometerSpec::*m) {
-  return [m](SimProtocol & p) -> auto& {
-    return p.sim.anemometer.*m;
-  };
+GasSensorSpec& sensor_part(SimProtocol& p) {
+  return p.sim.gas_sensor;
 }
+AnemometerSpec& anemometer_part(SimProtocol& p) {
+  return p.sim.anemometer;
+}
+const auto sim = in(sim_part);
+const auto world = in(world_part);
+const auto limits = in(limits_part);
+const auto process = in(process_part);
+const auto sensor = in(sensor_part);
+const auto anemometer = in(anemometer_part);
 
 // Every option of the protocol, in --help order, each bound to its field.
 void bind(Binding& b) {

@@ -345,4 +345,8 @@ std::vector<const OptionSpec*> OptionSet::specs() const {
   return out;
 }
 
+std::string option_flag(const std::string& name) {
+  return "--" + dashed(name);
+}
+
 }  // namespace autogdm

@@ -75,10 +75,7 @@ class OptionBinding {
       }
       list += (list.empty() ? "" : ", ") + std::string(w);
     }
-    std::string dashed = spec.name;
-    for (char& c : dashed)
-      if (c == '_') c = '-';
-    throw Error("--" + dashed + " must be one of " + list + ", not '" + word + "'");
+    throw Error(option_flag(spec.name) + " must be one of " + list + ", not '" + word + "'");
   }
 
  private:

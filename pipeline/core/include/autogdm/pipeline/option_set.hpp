@@ -99,4 +99,8 @@ class OptionSet {
   std::vector<std::string> order_;
 };
 
+// How an option named in its config form (`run_length`) is typed on the command line
+// (`--run-length`), for messages.
+std::string option_flag(const std::string& name);
+
 }  // namespace autogdm
