@@ -422,13 +422,23 @@ void FilamentEngine::render(std::vector<float>& frame) const {
   frame.resize(g.cells());  // zeroed band by band in pass 2, by the thread that fills the band
   double now = time_s();
 
-  // Pass 1, per filament: its box, separable Gaussian weights and, near walls, what it sees.
-  // Kept between frames, so the per-filament buffers keep their capacity.
+  // Pass 1, per filament: its box, separable Gaussian weights and, near walls, what it sees;
+  // each thread takes a contiguous run of filaments and lists them in the bands of rows they
+  // meet, so pass 2 reads a band's members lane by lane in filament order. Kept between frames,
+  // so the lanes keep their capacity.
+  constexpr int kBand = 4;
+  int bands = (g.ny + kBand - 1) / kBand;
   std::vector<Stamp>& stamps = stamps_;
   stamps.resize(filaments_.size());
   size_t n = filaments_.size();
   bool parallel = n >= kParallelStamps;
+  int lanes = parallel ? std::max(1, p_.threads) : 1;
+  if (lanes_.size() < size_t(lanes)) lanes_.resize(size_t(lanes));
   in_parts(parallel, [&](int t, int threads) {
+    RenderLane& lane = lanes_[size_t(t)];
+    lane.weights.clear();
+    lane.bands.resize(size_t(bands));
+    for (auto& members : lane.bands) members.clear();
     size_t begin = n * size_t(t) / size_t(threads), end = n * size_t(t + 1) / size_t(threads);
     for (size_t index = begin; index < end; ++index) {
       const Filament& f = filaments_[index];
@@ -452,25 +462,28 @@ void FilamentEngine::render(std::vector<float>& frame) const {
       double h = g.cell, q = std::exp(-2 * h * h * inv);
       // exp(-d^2 inv) at cell centres a cell apart, by the ratio of neighbours: w(d + h) = w(d) r,
       // r(d + h) = r(d) q; three exponentials an axis instead of one a cell (relative error about
-      // 1e-15 a cell, far under a float's).
-      auto weights = [&](std::vector<float>& w, int lo, int hi, double centre, double origin) {
-        w.resize(size_t(hi - lo + 1));
+      // 1e-15 a cell, far under a float's). Appended to the lane, `stored` floats in all.
+      auto weights = [&](int lo, int hi, int stored, double centre, double origin) {
         double d = origin + (lo + 0.5) * h - centre;
         double value = std::exp(-d * d * inv), ratio = std::exp(-(2 * d * h + h * h) * inv);
-        for (size_t c = 0; c < w.size(); ++c) {
-          w[c] = float(value);
+        for (int c = 0; c <= hi - lo; ++c) {
+          lane.weights.push_back(float(value));
           value *= ratio;
           ratio *= q;
         }
+        lane.weights.resize(lane.weights.size() + size_t(stored - (hi - lo + 1)), 0.0f);
       };
-      weights(st.ex, st.i0, st.i1, f.x, g.origin[0]);
       // Rows padded with zero weights to a multiple of 8 cells where the grid row allows: whole
       // vectors, no remainder loop; adding 0 to a cell of the same row (same band, same thread)
       // changes nothing.
       st.padded = std::min(((st.i1 - st.i0 + 1) + 7) / 8 * 8, g.nx - st.i0);
-      st.ex.resize(size_t(st.padded), 0.0f);
-      weights(st.ey, st.j0, st.j1, f.y, g.origin[1]);
-      weights(st.ez, st.k0, st.k1, f.z, g.origin[2]);
+      st.lane = uint32_t(t);
+      st.weights = lane.weights.size();
+      weights(st.i0, st.i1, st.padded, f.x, g.origin[0]);
+      weights(st.j0, st.j1, st.j1 - st.j0 + 1, f.y, g.origin[1]);
+      weights(st.k0, st.k1, st.k1 - st.k0 + 1, f.z, g.origin[2]);
+      for (int band = st.j0 / kBand; band <= st.j1 / kBand; ++band)
+        lane.bands[size_t(band)].push_back(uint32_t(index));
       double shrink = p_.sigma0_cm / 100.0 / sigma;
       st.peak = float(p_.ppm0 * shrink * shrink * shrink);
       st.masked = box_has_solid(st.i0, st.i1, st.j0, st.j1, st.k0, st.k1);
@@ -511,21 +524,9 @@ void FilamentEngine::render(std::vector<float>& frame) const {
     });
   }
 
-  // Pass 2: rows of y are dealt to threads in bands; each thread lists, once, the filaments that
-  // meet each of its bands, then adds them band by band in filament order, so every cell's sum
-  // is the same whatever the thread count.
-  constexpr int kBand = 4;
-  int bands = (g.ny + kBand - 1) / kBand;
-  band_members_.resize(size_t(bands));
+  // Pass 2: bands of rows are dealt to threads; each adds the members of its bands, lane by lane,
+  // in filament order, so every cell's sum is the same whatever the thread count.
   in_parts(parallel, [&](int t, int threads) {
-    for (int band = t; band < bands; band += threads) band_members_[size_t(band)].clear();
-    for (size_t index = 0; index < n; ++index) {
-      const Stamp& st = stamps[index];
-      if (st.j1 < st.j0) continue;
-      int first = st.j0 / kBand, last = st.j1 / kBand;
-      int band = first + ((t - first) % threads + threads) % threads;
-      for (; band <= last; band += threads) band_members_[size_t(band)].push_back(uint32_t(index));
-    }
     std::vector<float> masked_x;
     for (int band = t; band < bands; band += threads) {
       int row0 = band * kBand, row1 = std::min(g.ny, row0 + kBand) - 1;
@@ -533,43 +534,48 @@ void FilamentEngine::render(std::vector<float>& frame) const {
         float* rows = &frame[g.index(0, row0, k)];
         std::fill(rows, rows + size_t(row1 - row0 + 1) * g.nx, 0.0f);
       }
-      for (uint32_t index : band_members_[size_t(band)]) {
-        const Stamp& st = stamps[index];
-        int width = st.i1 - st.i0 + 1;
-        int j0 = std::max(st.j0, row0), j1 = std::min(st.j1, row1);
-        int padded = st.padded;
-        float* origin = &frame[g.index(st.i0, j0, st.k0)];
-        const float* ey = &st.ey[size_t(j0 - st.j0)];
-        if (!st.masked) {
-          add_separable(origin, g.nx, size_t(g.nx) * g.ny, padded, j1 - j0 + 1, st.k1 - st.k0 + 1,
-                        st.peak, st.ex.data(), 0, ey, st.ez.data());
-        } else if (extruded_) {
-          // The plan mask folded into the x weights, a row of them per y.
-          const Sight& sight = sights_[size_t(sight_of_column_[size_t(st.cj) * g.nx + st.ci])];
-          int side = 2 * sight.reach + 1;
-          masked_x.assign(size_t(padded) * size_t(j1 - j0 + 1), 0.0f);
-          for (int j = j0; j <= j1; ++j) {
-            const uint8_t* seen =
-                &sight.seen[size_t(j - st.cj + sight.reach) * side + (st.i0 - st.ci + sight.reach)];
-            float* out = &masked_x[size_t(j - j0) * padded];
-            for (int i = 0; i < width; ++i) out[i] = seen[i] ? st.ex[size_t(i)] : 0.0f;
-          }
-          add_separable(origin, g.nx, size_t(g.nx) * g.ny, padded, j1 - j0 + 1, st.k1 - st.k0 + 1,
-                        st.peak, masked_x.data(), size_t(padded), ey, st.ez.data());
-        } else {
-          const Filament& f = filaments_[index];
-          int fi = std::clamp(int(std::floor((f.x - g.origin[0]) / g.cell)), 0, g.nx - 1);
-          int fj = std::clamp(int(std::floor((f.y - g.origin[1]) / g.cell)), 0, g.ny - 1);
-          int fk = std::clamp(int(std::floor((f.z - g.origin[2]) / g.cell)), 0, g.nz - 1);
-          for (int j = j0; j <= j1; ++j) {
-            float wy = st.peak * st.ey[size_t(j - st.j0)];
-            for (int k = st.k0; k <= st.k1; ++k) {
-              float w = wy * st.ez[size_t(k - st.k0)];
-              float* row = &frame[g.index(st.i0, j, k)];
-              const uint8_t* occ = &occupancy_[g.index(st.i0, j, k)];
-              for (int i = 0; i < width; ++i) {
-                if (occ[i] == kCellSolid || !visible(fi, fj, fk, st.i0 + i, j, k)) continue;
-                row[i] += w * st.ex[size_t(i)];
+      for (int from = 0; from < lanes; ++from) {
+        for (uint32_t index : lanes_[size_t(from)].bands[size_t(band)]) {
+          const Stamp& st = stamps[index];
+          const float* ex = &lanes_[st.lane].weights[st.weights];
+          const float* ey_all = ex + st.padded;
+          const float* ez = ey_all + (st.j1 - st.j0 + 1);
+          int width = st.i1 - st.i0 + 1;
+          int j0 = std::max(st.j0, row0), j1 = std::min(st.j1, row1);
+          int padded = st.padded;
+          float* origin = &frame[g.index(st.i0, j0, st.k0)];
+          const float* ey = ey_all + (j0 - st.j0);
+          if (!st.masked) {
+            add_separable(origin, g.nx, size_t(g.nx) * g.ny, padded, j1 - j0 + 1, st.k1 - st.k0 + 1,
+                          st.peak, ex, 0, ey, ez);
+          } else if (extruded_) {
+            // The plan mask folded into the x weights, a row of them per y.
+            const Sight& sight = sights_[size_t(sight_of_column_[size_t(st.cj) * g.nx + st.ci])];
+            int side = 2 * sight.reach + 1;
+            masked_x.assign(size_t(padded) * size_t(j1 - j0 + 1), 0.0f);
+            for (int j = j0; j <= j1; ++j) {
+              const uint8_t* seen = &sight.seen[size_t(j - st.cj + sight.reach) * side +
+                                                (st.i0 - st.ci + sight.reach)];
+              float* out = &masked_x[size_t(j - j0) * padded];
+              for (int i = 0; i < width; ++i) out[i] = seen[i] ? ex[i] : 0.0f;
+            }
+            add_separable(origin, g.nx, size_t(g.nx) * g.ny, padded, j1 - j0 + 1, st.k1 - st.k0 + 1,
+                          st.peak, masked_x.data(), size_t(padded), ey, ez);
+          } else {
+            const Filament& f = filaments_[index];
+            int fi = std::clamp(int(std::floor((f.x - g.origin[0]) / g.cell)), 0, g.nx - 1);
+            int fj = std::clamp(int(std::floor((f.y - g.origin[1]) / g.cell)), 0, g.ny - 1);
+            int fk = std::clamp(int(std::floor((f.z - g.origin[2]) / g.cell)), 0, g.nz - 1);
+            for (int j = j0; j <= j1; ++j) {
+              float wy = st.peak * ey_all[j - st.j0];
+              for (int k = st.k0; k <= st.k1; ++k) {
+                float w = wy * ez[k - st.k0];
+                float* row = &frame[g.index(st.i0, j, k)];
+                const uint8_t* occ = &occupancy_[g.index(st.i0, j, k)];
+                for (int i = 0; i < width; ++i) {
+                  if (occ[i] == kCellSolid || !visible(fi, fj, fk, st.i0 + i, j, k)) continue;
+                  row[i] += w * ex[i];
+                }
               }
             }
           }

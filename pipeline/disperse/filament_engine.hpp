@@ -133,14 +133,24 @@ class FilamentEngine {
   double moles_per_filament_ = 0;
   std::unique_ptr<ThreadPool> pool_;
   // render()'s per-filament work: box, separable weights and, near walls, its column and reach.
+  // The weights live in the lane of the thread that computed them (ex at `weights`, then ey,
+  // then ez), so no two threads write the same cache line or call malloc for a filament.
   struct Stamp {
     int i0 = 0, i1 = -1, j0 = 0, j1 = -1, k0 = 0, k1 = -1;
     float peak = 0;
     bool masked = false;
     int padded = 0;                 // x weights stored, zeros past the box
     int ci = 0, cj = 0, reach = 0;  // only when masked
-    std::vector<float> ex, ey, ez;
+    uint32_t lane = 0;
+    size_t weights = 0;
   };
+  // What one thread of render() writes in pass 1: the weights of its filaments and, per band of
+  // rows, which of its filaments meet it (in filament order). Its own cache lines.
+  struct alignas(64) RenderLane {
+    std::vector<float> weights;
+    std::vector<std::vector<uint32_t>> bands;
+  };
+  mutable std::vector<RenderLane> lanes_;
   mutable std::vector<Stamp> stamps_;
   // What a column sees in plan, (2 reach + 1)^2 cells centred on it; built on demand, kept.
   struct Sight {
@@ -150,7 +160,6 @@ class FilamentEngine {
   void build_sight(int ci, int cj, int reach, Sight& sight) const;
   mutable std::vector<int32_t> sight_of_column_;  // index into sights_, -1: none yet
   mutable std::vector<Sight> sights_;
-  mutable std::vector<std::vector<uint32_t>> band_members_;  // filaments meeting each band of rows
 };
 
 }  // namespace autogdm
