@@ -21,10 +21,92 @@
 namespace autogdm {
 namespace fs = std::filesystem;
 
+namespace {
+
+// The CFD cells' tent-weighted values at the grid cell centres (Resample::linear): sums of w u
+// into sum, of w into weight.
+void add_linear(const Grid3& g, const std::vector<uint8_t>& occupancy,
+                const std::vector<std::array<double, 3>>& centres,
+                const std::vector<double>& volumes,
+                const std::vector<std::array<double, 3>>& velocity, std::vector<double>& sum,
+                std::vector<double>& weight) {
+  // Solid grid cells in a box by prefix sums, (nz+1)(ny+1)(nx+1).
+  size_t px = size_t(g.nx) + 1, py = size_t(g.ny) + 1;
+  std::vector<uint32_t> prefix(px * py * (size_t(g.nz) + 1), 0);
+  auto at = [&](int i, int j, int k) -> uint32_t& {
+    return prefix[(size_t(k) * py + size_t(j)) * px + size_t(i)];
+  };
+  for (int k = 0; k < g.nz; ++k)
+    for (int j = 0; j < g.ny; ++j)
+      for (int i = 0; i < g.nx; ++i)
+        at(i + 1, j + 1, k + 1) = uint32_t(occupancy[g.index(i, j, k)] == kCellSolid) +
+                                  at(i, j + 1, k + 1) + at(i + 1, j, k + 1) + at(i + 1, j + 1, k) -
+                                  at(i, j, k + 1) - at(i, j + 1, k) - at(i + 1, j, k) + at(i, j, k);
+  auto solid_in = [&](const int lo[3], const int hi[3]) {
+    int64_t n = int64_t(at(hi[0] + 1, hi[1] + 1, hi[2] + 1)) - at(lo[0], hi[1] + 1, hi[2] + 1) -
+                at(hi[0] + 1, lo[1], hi[2] + 1) - at(hi[0] + 1, hi[1] + 1, lo[2]) +
+                at(lo[0], lo[1], hi[2] + 1) + at(lo[0], hi[1] + 1, lo[2]) +
+                at(hi[0] + 1, lo[1], lo[2]) - at(lo[0], lo[1], lo[2]);
+    return n > 0;
+  };
+  const int count[3] = {g.nx, g.ny, g.nz};
+  std::vector<double> wx, wy, wz;
+  for (size_t c = 0; c < centres.size(); ++c) {
+    const std::array<double, 3>& p = centres[c];
+    double h = volumes.empty() ? g.cell : std::cbrt(volumes[c]);
+    if (!(h > 0)) continue;
+    int home[3], lo[3], hi[3];
+    bool inside = true;
+    for (int a = 0; a < 3; ++a) {
+      double v = (p[size_t(a)] - g.origin[size_t(a)]) / g.cell;
+      home[a] = int(std::floor(v));
+      inside = inside && home[a] >= 0 && home[a] < count[a];
+      lo[a] = std::max(0, int(std::floor(v - h / g.cell - 0.5)) + 1);
+      hi[a] = std::min(count[a] - 1, int(std::ceil(v + h / g.cell - 0.5)) - 1);
+    }
+    if (!inside || occupancy[g.index(home[0], home[1], home[2])] == kCellSolid) continue;
+    // Only near a wall does each grid cell need its own check that no solid cell lies between.
+    int box_lo[3], box_hi[3];
+    for (int a = 0; a < 3; ++a) {
+      box_lo[a] = std::min(lo[a], home[a]);
+      box_hi[a] = std::max(hi[a], home[a]);
+    }
+    bool near_wall = solid_in(box_lo, box_hi);
+    auto tent = [&](int a, std::vector<double>& w) {
+      w.assign(size_t(std::max(0, hi[a] - lo[a] + 1)), 0.0);
+      for (int i = lo[a]; i <= hi[a]; ++i) {
+        double q = g.origin[size_t(a)] + (i + 0.5) * g.cell;
+        w[size_t(i - lo[a])] = std::max(0.0, 1.0 - std::abs(q - p[size_t(a)]) / h);
+      }
+    };
+    tent(0, wx);
+    tent(1, wy);
+    tent(2, wz);
+    for (int k = lo[2]; k <= hi[2]; ++k)
+      for (int j = lo[1]; j <= hi[1]; ++j)
+        for (int i = lo[0]; i <= hi[0]; ++i) {
+          double w = wx[size_t(i - lo[0])] * wy[size_t(j - lo[1])] * wz[size_t(k - lo[2])];
+          if (w <= 0) continue;
+          size_t cell = g.index(i, j, k);
+          if (occupancy[cell] == kCellSolid) continue;
+          if (near_wall) {
+            int a0[3] = {std::min(i, home[0]), std::min(j, home[1]), std::min(k, home[2])};
+            int a1[3] = {std::max(i, home[0]), std::max(j, home[1]), std::max(k, home[2])};
+            if (solid_in(a0, a1)) continue;
+          }
+          weight[cell] += w;
+          for (int a = 0; a < 3; ++a) sum[3 * cell + size_t(a)] += w * velocity[c][size_t(a)];
+        }
+  }
+}
+
+}  // namespace
+
 std::vector<float> resample_to_grid(const Grid3& g, const std::vector<uint8_t>& occupancy,
                                     const std::vector<std::array<double, 3>>& centres,
                                     const std::vector<double>& volumes,
-                                    const std::vector<std::array<double, 3>>& velocity) {
+                                    const std::vector<std::array<double, 3>>& velocity,
+                                    Resample method) {
   std::vector<double> sum(g.cells() * 3, 0.0), weight(g.cells(), 0.0);
   for (size_t c = 0; c < centres.size(); ++c) {
     int i = int(std::floor((centres[c][0] - g.origin[0]) / g.cell));
@@ -36,6 +118,18 @@ std::vector<float> resample_to_grid(const Grid3& g, const std::vector<uint8_t>& 
     double w = volumes.empty() ? 1.0 : volumes[c];
     weight[cell] += w;
     for (int a = 0; a < 3; ++a) sum[3 * cell + a] += w * velocity[c][size_t(a)];
+  }
+  if (method == Resample::linear) {
+    // Where the tents reach, their values; elsewhere (a grid cell no tent reaches but holding a
+    // CFD centre, as between odd snapped cells) the binned value.
+    std::vector<double> tent_sum(g.cells() * 3, 0.0), tent_weight(g.cells(), 0.0);
+    add_linear(g, occupancy, centres, volumes, velocity, tent_sum, tent_weight);
+    for (size_t c = 0; c < g.cells(); ++c) {
+      if (tent_weight[c] > 0) {
+        weight[c] = tent_weight[c];
+        for (size_t a = 0; a < 3; ++a) sum[3 * c + a] = tent_sum[3 * c + a];
+      }
+    }
   }
   std::vector<float> out(g.cells() * 3, 0.0f);
   std::vector<int> source(g.cells(), -1);
@@ -92,6 +186,7 @@ struct SolveSettings {
   bool export_only{};
   std::string case_path{};  // --case
   double cell{};
+  std::string resample{};
 };
 
 void bind(OptionBinding<SolveSettings>& b) {
@@ -171,6 +266,13 @@ void bind(OptionBinding<SolveSettings>& b) {
         &SolveSettings::case_path);
   b.add({"cell", "export grid cell in m; 0 = the environment's cell", 0.0}, &SolveSettings::cell,
         Bounds::at_least(0).at_most(2));
+  b.add_choice({"resample",
+                "how CFD cells become wind.h5's values: linear (interpolated between cell "
+                "centres, a tent the size of each CFD cell) or binned (each grid cell averages "
+                "the CFD centres inside it, the rest copy the nearest: the export before "
+                "2026-12-22); docs/solve.md",
+                std::string("linear")},
+               &SolveSettings::resample, {"linear", "binned"});
 }
 
 void declare(OptionSet& o) {
@@ -287,7 +389,7 @@ double largest_speed(const std::vector<WindFrame>& frames) {
 // when the new one is complete (FieldWriter writes a temporary file and renames it).
 Json write_wind(const fs::path& dir, const FieldMetadata& meta,
                 const std::vector<WindFrame>& frames, double max_speed, size_t cfd_cells,
-                Log& log) {
+                Resample method, Log& log) {
   const Grid3& g = meta.grid;
   FieldWriter writer(dir / "wind.h5", meta);
   for (const WindFrame& f : frames) writer.append_frame(f.time, f.values);
@@ -296,16 +398,19 @@ Json write_wind(const fs::path& dir, const FieldMetadata& meta,
            std::to_string(g.nz) + " cells of " + format_number(g.cell) + " m from " +
            std::to_string(cfd_cells) + " CFD cells, " + std::to_string(frames.size()) +
            " frame(s), largest speed " + format_significant(max_speed, 3) + " m/s");
-  return {{"cfd_cells", cfd_cells}, {"frames", frames.size()}, {"max_speed", max_speed}};
+  return {{"cfd_cells", cfd_cells},
+          {"frames", frames.size()},
+          {"max_speed", max_speed},
+          {"resample", method == Resample::binned ? "binned" : "linear"}};
 }
 
 // The export-grid frames of the back-end's frames.
 std::vector<WindFrame> on_grid(const std::vector<VelocityFrame>& frames, const FieldMetadata& meta,
-                               const MeshCells& geo) {
+                               const MeshCells& geo, Resample method) {
   std::vector<WindFrame> out;
   for (const VelocityFrame& f : frames)
     out.push_back({f.time, resample_to_grid(meta.grid, meta.occupancy, geo.centres, geo.volumes,
-                                            f.velocity)});
+                                            f.velocity, method)});
   return out;
 }
 
@@ -355,6 +460,7 @@ SolverSettings solver_settings(const OptionSet& o) {
 
 Json run(const fs::path& dir, const OptionSet& o, Log& log) {
   const SolveSettings args = OptionBinding<SolveSettings>::read(o, bind);
+  const Resample method = args.resample == "binned" ? Resample::binned : Resample::linear;
   fs::path logs = dir / "logs";
   Json status = {{"attempts", Json::array()}};
   auto write_status = [&](const std::string& outcome) {
@@ -378,8 +484,9 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
                                                           : Json::object();
     FieldMetadata meta = wind_metadata(dir, o, boundaries, *backend);
     MeshCells geo = backend->cells();
-    std::vector<WindFrame> frames = on_grid(backend->frames(false), meta, geo);
-    Json result = write_wind(dir, meta, frames, largest_speed(frames), geo.centres.size(), log);
+    std::vector<WindFrame> frames = on_grid(backend->frames(false), meta, geo, method);
+    Json result =
+        write_wind(dir, meta, frames, largest_speed(frames), geo.centres.size(), method, log);
     status["attempts"].push_back({{"outcome", "exported"}, {"steps", backend->steps()}});
     write_status("exported");
     return result;
@@ -430,10 +537,10 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
       if (steady) {
         watch = [&](int iteration, const CellVelocity& velocity,
                     const std::map<std::string, double>& residuals) {
-          return monitor.add(
-              iteration,
-              resample_to_grid(meta.grid, meta.occupancy, geo.centres, geo.volumes, velocity),
-              residuals);
+          return monitor.add(iteration,
+                             resample_to_grid(meta.grid, meta.occupancy, geo.centres, geo.volumes,
+                                              velocity, method),
+                             residuals);
         };
       }
       SolverRun residuals = backend->solve(watch);
@@ -469,7 +576,7 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
       record["outlet_flow_m3_per_s"] = q_out;
       record["mean_inlet_normal_speed"] = area > 0 ? -q_in / area : 0;
       std::vector<WindFrame> frames = steady ? std::vector<WindFrame>{{0.0, monitor.result()}}
-                                             : on_grid(backend->frames(true), meta, geo);
+                                             : on_grid(backend->frames(true), meta, geo, method);
       double max_speed = largest_speed(frames);
       if (!std::isfinite(max_speed) || max_speed > 20 * inlet_speed) {
         throw SolverFailure{"diverged", "the exported flow reaches " +
@@ -477,7 +584,7 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
                                             " m/s, far above the inlet speed " +
                                             format_number(inlet_speed) + " m/s"};
       }
-      Json exported = write_wind(dir, meta, frames, max_speed, geo.centres.size(), log);
+      Json exported = write_wind(dir, meta, frames, max_speed, geo.centres.size(), method, log);
       // The finished case replaces the previous one: renames, so a crash in between leaves
       // cfd.old/ (removed by the next run), never a half case in cfd/.
       if (fs::exists(dir / "cfd")) fs::rename(dir / "cfd", dir / "cfd.old");

@@ -265,11 +265,67 @@ TEST(Resample, VolumeWeightedNearestFilledSolidZero) {
       {0.02, 0.05, 0.05}, {0.07, 0.05, 0.05}, {0.25, 0.05, 0.05}};
   std::vector<double> volumes = {1, 3, 1};
   std::vector<std::array<double, 3>> u = {{1, 0, 0}, {2, 4, 0}, {9, 9, 9}};
-  std::vector<float> out = resample_to_grid(g, occ, centres, volumes, u);
+  std::vector<float> out = resample_to_grid(g, occ, centres, volumes, u, Resample::binned);
   EXPECT_FLOAT_EQ(out[0], 1.75f);
   EXPECT_FLOAT_EQ(out[1], 3.0f);
   EXPECT_FLOAT_EQ(out[3], 1.75f);  // nearest sampled cell
   EXPECT_FLOAT_EQ(out[6], 0.0f);   // solid
+}
+
+TEST(Resample, LinearIsExactForALinearFieldOnCoarseAndFineCells) {
+  // A 1 m cube of 0.1 m grid cells; CFD cells of 0.2 m (centres 0.1, 0.3, .. 0.9) and, in the
+  // plane z < 0.2, of 0.1 m on the grid's own centres.
+  Grid3 g{0.1, {0, 0, 0}, 10, 10, 10};
+  std::vector<uint8_t> occ(g.cells(), kCellFree);
+  auto field = [](double x, double y, double z) {
+    return std::array<double, 3>{1 + 2 * x - y + 0.5 * z, 3 * z - x, x + y + z};
+  };
+  std::vector<std::array<double, 3>> centres, u;
+  std::vector<double> volumes;
+  for (double z = 0.3; z < 1; z += 0.2)
+    for (double y = 0.1; y < 1; y += 0.2)
+      for (double x = 0.1; x < 1; x += 0.2) {
+        centres.push_back({x, y, z});
+        volumes.push_back(0.008);
+      }
+  for (int k = 0; k < 2; ++k)
+    for (int j = 0; j < 10; ++j)
+      for (int i = 0; i < 10; ++i) {
+        centres.push_back({0.05 + 0.1 * i, 0.05 + 0.1 * j, 0.05 + 0.1 * k});
+        volumes.push_back(0.001);
+      }
+  for (const auto& c : centres) u.push_back(field(c[0], c[1], c[2]));
+  std::vector<float> out = resample_to_grid(g, occ, centres, volumes, u, Resample::linear);
+  std::vector<float> binned = resample_to_grid(g, occ, centres, volumes, u, Resample::binned);
+  double worst = 0, worst_binned = 0;
+  // Grid cells with coarse centres around them on every side, and the fine layer.
+  for (int k = 0; k < 10; ++k)
+    for (int j = 1; j < 9; ++j)
+      for (int i = 1; i < 9; ++i) {
+        if (k == 1 || k == 2 || k == 9) continue;  // next to the fine layer, past the last
+        std::array<double, 3> want = field(0.05 + 0.1 * i, 0.05 + 0.1 * j, 0.05 + 0.1 * k);
+        for (int a = 0; a < 3; ++a) {
+          size_t at = 3 * g.index(i, j, k) + size_t(a);
+          worst = std::max(worst, std::abs(out[at] - want[size_t(a)]));
+          worst_binned = std::max(worst_binned, std::abs(binned[at] - want[size_t(a)]));
+        }
+      }
+  EXPECT_LT(worst, 1e-5);
+  EXPECT_GT(worst_binned, 0.1);  // the staircase the binned export leaves
+}
+
+TEST(Resample, LinearWeightsNeverCrossASolidCell) {
+  // Eight cells in x, a wall at i = 3; a large CFD cell right of it reaches over the wall.
+  Grid3 g{0.1, {0, 0, 0}, 8, 1, 1};
+  std::vector<uint8_t> occ(g.cells(), kCellFree);
+  occ[3] = kCellSolid;
+  std::vector<std::array<double, 3>> centres = {{0.1, 0.05, 0.05}, {0.45, 0.05, 0.05}};
+  std::vector<double> volumes = {0.008, 0.027};  // edges 0.2 and 0.3 m
+  std::vector<std::array<double, 3>> u = {{1, 0, 0}, {-1, 0, 0}};
+  std::vector<float> out = resample_to_grid(g, occ, centres, volumes, u, Resample::linear);
+  for (int i : {0, 1, 2}) EXPECT_FLOAT_EQ(out[3 * size_t(i)], 1.0f) << i;
+  EXPECT_FLOAT_EQ(out[3 * 3], 0.0f);
+  for (int i : {4, 5, 6, 7}) EXPECT_FLOAT_EQ(out[3 * size_t(i)], -1.0f) << i;
 }
 
 TEST(Solve, SteadyFlowBalancesAndMatchesTheInlet) {
