@@ -38,6 +38,7 @@ struct CaseSettings {
   long long surface_level{};
   long long floor_level{};
   long long cells_between_levels{};
+  double wall_band{};
   std::string snap{};
 };
 
@@ -98,6 +99,11 @@ void bind(OptionBinding<CaseSettings>& b) {
         &CaseSettings::floor_level, Bounds::at_least(0).at_most(4).or_value(-1));
   b.add({"cells_between_levels", "snappyHexMesh nCellsBetweenLevels", 2LL},
         &CaseSettings::cells_between_levels, Bounds::at_least(1).at_most(8));
+  b.add({"wall_band",
+         "metres around the walls and obstacles (walls.stl) meshed at --surface-level, the floor "
+         "and ceiling keeping their band; 0 = only --cells-between-levels (docs/solve.md)",
+         0.0},
+        &CaseSettings::wall_band, Bounds::at_least(0).at_most(10));
   b.add({"snap",
          "snappyHexMesh snapping: on, off, or auto (off where the castellated mesh is already "
          "the exact flow volume: walls and ceiling on the refined cell lattice)",
@@ -317,6 +323,8 @@ CaseChoice choose_case(const fs::path& dir, const OptionSet& o, int attempt) {
   spec.surface_level = int(args.surface_level);
   spec.floor_level = args.floor_level < 0 ? spec.surface_level : int(args.floor_level);
   spec.cells_between_levels = int(args.cells_between_levels);
+  spec.wall_band = args.wall_band;
+  if (spec.wall_band > 0) spec.band_stl = dir / "walls.stl";
   spec.location_in_mesh = location_in_mesh(grid, cell, height);
   // The walls lie on multiples of the environment's cell and the floor and ceiling at 0 and the
   // height, and the background box starts on the lattice at -b: where those are whole numbers of
@@ -351,6 +359,7 @@ CaseChoice choose_case(const fs::path& dir, const OptionSet& o, int attempt) {
                       {{"background_cell_m", b},
                        {"surface_cell_m", wall_cell},
                        {"floor_cell_m", floor_cell},
+                       {"wall_band_m", spec.wall_band},
                        {"exact_castellation", spec.exact_castellation},
                        {"snap", spec.snap}}}};
   return {spec, boundaries};

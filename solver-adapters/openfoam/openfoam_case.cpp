@@ -89,7 +89,11 @@ std::string snappy(const FoamCaseSpec& s) {
   t += "geometry\n{\n    " + stl +
        "\n    {\n        type triSurfaceMesh;\n        name flow;\n        regions\n        {\n";
   for (const std::string& p : s.patches) t += "            " + p + " { name " + p + "; }\n";
-  t += "        }\n    }\n}\n\n";
+  t += "        }\n    }\n";
+  if (s.wall_band > 0)
+    t += "    " + s.band_stl.filename().string() + "\n    {\n        type triSurfaceMesh;\n" +
+         "        name solids;\n    }\n";
+  t += "}\n\n";
   t += "castellatedMeshControls\n{\n    maxLocalCells 2000000;\n    maxGlobalCells 4000000;\n"
        "    minRefinementCells 0;\n    maxLoadUnbalance 0.10;\n    nCellsBetweenLevels " +
        std::to_string(s.cells_between_levels) + ";\n";
@@ -103,7 +107,13 @@ std::string snappy(const FoamCaseSpec& s) {
     t += "                " + p + " { level " + (horizontal ? vec2(s.floor_level) : level) +
          "; patchInfo { type " + (open ? "patch" : "wall") + "; } }\n";
   }
-  t += "            }\n        }\n    }\n    resolveFeatureAngle 80;\n    refinementRegions {}\n";
+  t += "            }\n        }\n    }\n    resolveFeatureAngle 80;\n";
+  if (s.wall_band > 0) {
+    t += "    refinementRegions\n    {\n        solids { mode distance; levels ((" +
+         n(s.wall_band) + " " + std::to_string(s.surface_level) + ")); }\n    }\n";
+  } else {
+    t += "    refinementRegions {}\n";
+  }
   t += "    locationInMesh " + vec(s.location_in_mesh) +
        ";\n    allowFreeStandingZoneFaces true;\n}\n\n";
   t += "snapControls\n{\n    nSmoothPatch 3;\n    tolerance 2.0;\n    nSolveIter 30;\n    "
@@ -240,6 +250,13 @@ void write_openfoam_case(const FoamCaseSpec& s) {
   fs::create_directories(dir / "constant" / "triSurface");
   fs::copy_file(s.stl, dir / "constant" / "triSurface" / s.stl.filename(),
                 fs::copy_options::overwrite_existing);
+  if (s.wall_band > 0) {
+    if (!fs::exists(s.band_stl))
+      throw Error(s.band_stl.string() +
+                  ": missing; the wall band refines around it (run autogdm stl)");
+    fs::copy_file(s.band_stl, dir / "constant" / "triSurface" / s.band_stl.filename(),
+                  fs::copy_options::overwrite_existing);
+  }
   put(dir / "system" / "blockMeshDict", block_mesh(s));
   put(dir / "system" / "snappyHexMeshDict", snappy(s));
   put(dir / "system" / "surfaceFeatureExtractDict", feature_extract(s));
@@ -300,6 +317,8 @@ Json FoamCaseSpec::to_json() const {
           {"surface_level", surface_level},
           {"floor_level", floor_level},
           {"cells_between_levels", cells_between_levels},
+          {"wall_band", wall_band},
+          {"band_stl", wall_band > 0 ? band_stl.filename().string() : std::string()},
           {"snap", snap},
           {"exact_castellation", exact_castellation},
           {"location_in_mesh", v3(location_in_mesh)},
@@ -328,6 +347,8 @@ FoamCaseSpec FoamCaseSpec::from_json(const Json& j, const fs::path& environment)
     s.surface_level = j.at("surface_level").get<int>();
     s.floor_level = j.at("floor_level").get<int>();
     s.cells_between_levels = j.at("cells_between_levels").get<int>();
+    s.wall_band = j.value("wall_band", 0.0);  // absent in records before 2026-12-22
+    if (s.wall_band > 0) s.band_stl = environment / j.at("band_stl").get<std::string>();
     s.snap = j.at("snap").get<bool>();
     s.exact_castellation = j.at("exact_castellation").get<bool>();
     s.location_in_mesh = v3(j.at("location_in_mesh"));

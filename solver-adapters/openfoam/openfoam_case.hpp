@@ -22,8 +22,12 @@ struct FoamCaseSpec {
   std::array<double, 3> box_min{}, box_max{};
   double background_cell = 0.2;
   int surface_level = 1;
-  int floor_level = 1;              // snappyHexMesh level of the floor and ceiling
-  int cells_between_levels = 2;     // snappyHexMesh nCellsBetweenLevels
+  int floor_level = 1;           // snappyHexMesh level of the floor and ceiling
+  int cells_between_levels = 2;  // snappyHexMesh nCellsBetweenLevels
+  // Cells of --surface-level within wall_band metres of band_stl (walls.stl: the walls and
+  // obstacles as solids), a snappyHexMesh refinement region; 0 = none.
+  double wall_band = 0;
+  std::filesystem::path band_stl;
   bool snap = true;                 // snappyHexMesh's snapping phase
   bool exact_castellation = false;  // every surface on a face of the castellated mesh (recorded)
   std::array<double, 3> location_in_mesh{};

@@ -227,6 +227,30 @@ TEST(Solve, AnAlignedCastellatedMeshIsTheExactFlowVolume) {
                   "--snap must be auto, on or off, not 'sometimes'"));
 }
 
+TEST(Solve, AWallBandRefinesAroundTheWallsAndNeedsWallsStl) {
+  test::TempDir dir;
+  tiny_environment(dir.path());
+  auto cells_with = [&](const std::string& band) {
+    run(case_stage(), dir.path(), {{"inlet", "wall_3"}, {"outlet", "wall_1"}, {"wall_band", band}});
+    run(solve_stage(), dir.path(), {{"iterations", "30"}});
+    return read_json_file(dir / "status.json")["attempts"].back()["cfd_cells"].get<size_t>();
+  };
+  size_t plain = cells_with("0");
+  EXPECT_TRUE(
+      has(test::read_text(dir / "case" / "system" / "snappyHexMeshDict"), "refinementRegions {}"));
+  size_t banded = cells_with("0.4");
+  std::string dict = test::read_text(dir / "case" / "system" / "snappyHexMeshDict");
+  EXPECT_TRUE(has(dict, "solids { mode distance; levels ((0.4 1)); }")) << dict;
+  EXPECT_TRUE(std::filesystem::exists(dir / "case" / "constant" / "triSurface" / "walls.stl"));
+  EXPECT_EQ(read_json_file(dir / "boundaries.json")["mesh"]["wall_band_m"].get<double>(), 0.4);
+  EXPECT_GT(banded, plain + plain / 10) << plain << " cells without the band";
+  std::filesystem::remove(dir / "walls.stl");
+  EXPECT_TRUE(has(error_of([&] {
+                    run(case_stage(), dir.path(), {{"wall_band", "0.4"}});
+                  }),
+                  "walls.stl: missing"));
+}
+
 TEST(FoamFields, ReadsUniformAndNonuniformAndRefusesDamage) {
   test::TempDir dir;
   std::ofstream(dir / "U") << "FoamFile { class volVectorField; object U; }\ninternalField "
