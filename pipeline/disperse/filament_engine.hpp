@@ -134,7 +134,8 @@ class FilamentEngine {
   std::unique_ptr<ThreadPool> pool_;
   // render()'s per-filament work: box, separable weights and, near walls, its column and reach.
   // The weights live in the lane of the thread that computed them (ex at `weights`, then ey,
-  // then ez), so no two threads write the same cache line or call malloc for a filament.
+  // then ez): a thread writes its own array, not small blocks among other threads' blocks, and
+  // allocates nothing per filament.
   struct Stamp {
     int i0 = 0, i1 = -1, j0 = 0, j1 = -1, k0 = 0, k1 = -1;
     float peak = 0;
