@@ -258,6 +258,33 @@ TEST(Dispersion, SameSeedSameFramesForAnyThreadCount) {
 
 // Buoyancy: a filament drifts at g (1 - SG) X(t) tau, X its centre mole fraction, which falls as
 // (sigma0 / sigma(t))^3. Without wind and noise the drift is the sum of that velocity over steps.
+TEST(Dispersion, ThreeThreadsRenderTheFramesOfOne) {
+  // Three lanes of unequal runs of filaments and bands dealt three ways (render's passes), with a
+  // wall in the way, against one thread; enough filaments that rendering goes parallel.
+  test::TempDir a, b;
+  Box box = duct(0.8);
+  box.state = [](int i, int j, int k) {
+    if (i == 30 && j < 14 && k < 16) return uint8_t(kCellSolid);
+    return uint8_t(i == 59 ? kCellOutlet : kCellFree);
+  };
+  write_wind(a.path(), box);
+  write_wind(b.path(), box);
+  disperse(a.path(),
+           {{"threads", "1"}, {"sim_time", "8"}, {"seed", "4"}, {"filaments_per_s", "300"}});
+  disperse(b.path(),
+           {{"threads", "3"}, {"sim_time", "8"}, {"seed", "4"}, {"filaments_per_s", "300"}});
+  FieldFile one(a / "gas.h5"), three(b / "gas.h5");
+  ASSERT_EQ(one.frame_count(), three.frame_count());
+  ASSERT_GE(one.frame_count(), 8u);
+  for (size_t k = 0; k < one.frame_count(); ++k)
+    EXPECT_EQ(one.read_frame(k), three.read_frame(k)) << "frame " << k;
+  // Hundreds alive in the later frames, past the 256 from which rendering takes every thread.
+  Json record = read_json_file(b / "env.json")["stages"]["disperse"]["result"];
+  EXPECT_GT(record["alive_at_end"].get<int>(), 500) << record.dump();
+  std::vector<float> last = three.read_frame(three.frame_count() - 1);
+  EXPECT_GT(*std::max_element(last.begin(), last.end()), 0.0f);
+}
+
 TEST(Dispersion, BuoyantDriftFollowsTheFilamentsDilution) {
   Box still{20, 20, 40};
   FieldMetadata meta = wind_meta(still);
