@@ -22,6 +22,8 @@ dataset:
     case:
       surface_level: 0
       floor_level: 0
+    solve:
+      resample: binned  # version 1's wind export (the default before 2026-12-22), so a fresh build gives version 1's scores
 protocol:
   rules: swarmulator
   agents: 2

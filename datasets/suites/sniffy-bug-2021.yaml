@@ -8,6 +8,9 @@ dataset:
   count: 10
   seed: 2021
   preset: classic
+  config:
+    solve:
+      resample: binned  # version 1's wind export (the default before 2026-12-22), so a fresh build gives version 1's scores
 protocol:
   rules: swarmulator
   agents: 3

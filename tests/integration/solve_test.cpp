@@ -352,6 +352,17 @@ TEST(Resample, LinearWeightsNeverCrossASolidCell) {
   for (int i : {4, 5, 6, 7}) EXPECT_FLOAT_EQ(out[3 * size_t(i)], -1.0f) << i;
 }
 
+TEST(Resample, AnUnknownMethodIsRefusedByName) {
+  test::TempDir dir;
+  tiny_environment(dir.path());
+  run(case_stage(), dir.path(), {{"inlet", "wall_3"}, {"outlet", "wall_1"}});
+  EXPECT_TRUE(has(error_of([&] {
+                    run(solve_stage(), dir.path(), {{"resample", "nearest"}});
+                  }),
+                  "--resample must be one of linear, binned, not 'nearest'"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "wind.h5"));
+}
+
 TEST(Solve, SteadyFlowBalancesAndMatchesTheInlet) {
   test::TempDir dir;
   tiny_environment(dir.path());
