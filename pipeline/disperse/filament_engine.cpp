@@ -83,17 +83,7 @@ FilamentEngine::FilamentEngine(const FieldMetadata& wind_meta, FilamentParams pa
   moles_per_filament_ = p_.ppm0 * 1e-6 * air_moles_per_cm3(p_.temperature_k, p_.pressure_atm) *
                         std::pow(kTwoPi, 1.5) * std::pow(p_.sigma0_cm, 3);
   const Grid3& g = grid_;
-  solid_prefix_.assign(size_t(g.nx + 1) * (g.ny + 1) * (g.nz + 1), 0);
-  auto at = [&](int i, int j, int k) -> uint32_t& {
-    return solid_prefix_[(size_t(k) * (g.ny + 1) + j) * (g.nx + 1) + i];
-  };
-  for (int k = 1; k <= g.nz; ++k)
-    for (int j = 1; j <= g.ny; ++j)
-      for (int i = 1; i <= g.nx; ++i) {
-        at(i, j, k) = uint32_t(occupancy_[g.index(i - 1, j - 1, k - 1)] == kCellSolid) +
-                      at(i - 1, j, k) + at(i, j - 1, k) + at(i, j, k - 1) - at(i - 1, j - 1, k) -
-                      at(i - 1, j, k - 1) - at(i, j - 1, k - 1) + at(i - 1, j - 1, k - 1);
-      }
+  solids_ = SolidBoxes(g, occupancy_);
   extruded_ = true;
   solid_columns_.assign(size_t(g.nx) * g.ny, 0);
   for (int j = 0; j < g.ny && extruded_; ++j)
@@ -339,19 +329,6 @@ void FilamentEngine::in_parts(bool parallel, const std::function<void(int, int)>
   pool_->run([&](int t) { work(t, threads); });
 }
 
-bool FilamentEngine::box_has_solid(int i0, int i1, int j0, int j1, int k0, int k1) const {
-  const Grid3& g = grid_;
-  auto at = [&](int i, int j, int k) {
-    return int64_t(solid_prefix_[(size_t(k) * (g.ny + 1) + j) * (g.nx + 1) + i]);
-  };
-  ++i1;
-  ++j1;
-  ++k1;
-  int64_t sum = at(i1, j1, k1) - at(i0, j1, k1) - at(i1, j0, k1) - at(i1, j1, k0) + at(i0, j0, k1) +
-                at(i0, j1, k0) + at(i1, j0, k0) - at(i0, j0, k0);
-  return sum > 0;
-}
-
 // Walks the cells on the segment between two cell centres (Amanatides & Woo); false when one is
 // solid.
 bool FilamentEngine::visible(int i0, int j0, int k0, int i1, int j1, int k1) const {
@@ -486,7 +463,7 @@ void FilamentEngine::render(std::vector<float>& frame) const {
         lane.bands[size_t(band)].push_back(uint32_t(index));
       double shrink = p_.sigma0_cm / 100.0 / sigma;
       st.peak = float(p_.ppm0 * shrink * shrink * shrink);
-      st.masked = box_has_solid(st.i0, st.i1, st.j0, st.j1, st.k0, st.k1);
+      st.masked = solids_.any(st.i0, st.i1, st.j0, st.j1, st.k0, st.k1);
       if (!st.masked || !extruded_) continue;
       // Near a wall: the cells it sees in plan come from the sight map of its column (below).
       st.ci = std::clamp(int(std::floor((f.x - g.origin[0]) / g.cell)), st.i0, st.i1);

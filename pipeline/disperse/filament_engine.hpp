@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "autogdm/formats/field_file.hpp"
+#include "autogdm/formats/solid_boxes.hpp"
 #include "autogdm/pipeline/parallel.hpp"
 
 namespace autogdm {
@@ -109,7 +110,6 @@ class FilamentEngine {
   static constexpr size_t kParallelMoves =
       2048;  // filaments, measured: below it 1 thread is faster
   static constexpr size_t kParallelStamps = 256;
-  bool box_has_solid(int i0, int i1, int j0, int j1, int k0, int k1) const;
   void sample_wind(const std::vector<float>& wind, double x, double y, double z,
                    double out[3]) const;
   // Moves by d, split so no piece passes a cell, sliding along walls; true when it reached an
@@ -118,7 +118,7 @@ class FilamentEngine {
 
   Grid3 grid_;
   std::vector<uint8_t> occupancy_;
-  std::vector<uint32_t> solid_prefix_;  // 3-D prefix sums of solid cells, (nz+1)(ny+1)(nx+1)
+  SolidBoxes solids_;
   bool extruded_ = false;               // every column is solid at all heights or at none
   std::vector<uint8_t> solid_columns_;  // (y, x), when extruded
   FilamentParams p_;

@@ -12,6 +12,7 @@
 #include "autogdm/formats/field_file.hpp"
 #include "autogdm/formats/number_format.hpp"
 #include "autogdm/formats/occupancy_image.hpp"
+#include "autogdm/formats/solid_boxes.hpp"
 #include "autogdm/pipeline/environment.hpp"
 #include "autogdm/pipeline/option_binding.hpp"
 #include "autogdm/pipeline/version.hpp"
@@ -30,25 +31,7 @@ void add_linear(const Grid3& g, const std::vector<uint8_t>& occupancy,
                 const std::vector<double>& volumes,
                 const std::vector<std::array<double, 3>>& velocity, std::vector<double>& sum,
                 std::vector<double>& weight) {
-  // Solid grid cells in a box by prefix sums, (nz+1)(ny+1)(nx+1).
-  size_t px = size_t(g.nx) + 1, py = size_t(g.ny) + 1;
-  std::vector<uint32_t> prefix(px * py * (size_t(g.nz) + 1), 0);
-  auto at = [&](int i, int j, int k) -> uint32_t& {
-    return prefix[(size_t(k) * py + size_t(j)) * px + size_t(i)];
-  };
-  for (int k = 0; k < g.nz; ++k)
-    for (int j = 0; j < g.ny; ++j)
-      for (int i = 0; i < g.nx; ++i)
-        at(i + 1, j + 1, k + 1) = uint32_t(occupancy[g.index(i, j, k)] == kCellSolid) +
-                                  at(i, j + 1, k + 1) + at(i + 1, j, k + 1) + at(i + 1, j + 1, k) -
-                                  at(i, j, k + 1) - at(i, j + 1, k) - at(i + 1, j, k) + at(i, j, k);
-  auto solid_in = [&](const int lo[3], const int hi[3]) {
-    int64_t n = int64_t(at(hi[0] + 1, hi[1] + 1, hi[2] + 1)) - at(lo[0], hi[1] + 1, hi[2] + 1) -
-                at(hi[0] + 1, lo[1], hi[2] + 1) - at(hi[0] + 1, hi[1] + 1, lo[2]) +
-                at(lo[0], lo[1], hi[2] + 1) + at(lo[0], hi[1] + 1, lo[2]) +
-                at(hi[0] + 1, lo[1], lo[2]) - at(lo[0], lo[1], lo[2]);
-    return n > 0;
-  };
+  const SolidBoxes solids(g, occupancy);
   const int count[3] = {g.nx, g.ny, g.nz};
   std::vector<double> wx, wy, wz;
   for (size_t c = 0; c < centres.size(); ++c) {
@@ -71,7 +54,7 @@ void add_linear(const Grid3& g, const std::vector<uint8_t>& occupancy,
       box_lo[a] = std::min(lo[a], home[a]);
       box_hi[a] = std::max(hi[a], home[a]);
     }
-    bool near_wall = solid_in(box_lo, box_hi);
+    bool near_wall = solids.any(box_lo[0], box_hi[0], box_lo[1], box_hi[1], box_lo[2], box_hi[2]);
     auto tent = [&](int a, std::vector<double>& w) {
       w.assign(size_t(std::max(0, hi[a] - lo[a] + 1)), 0.0);
       for (int i = lo[a]; i <= hi[a]; ++i) {
@@ -90,9 +73,9 @@ void add_linear(const Grid3& g, const std::vector<uint8_t>& occupancy,
           size_t cell = g.index(i, j, k);
           if (occupancy[cell] == kCellSolid) continue;
           if (near_wall) {
-            int a0[3] = {std::min(i, home[0]), std::min(j, home[1]), std::min(k, home[2])};
-            int a1[3] = {std::max(i, home[0]), std::max(j, home[1]), std::max(k, home[2])};
-            if (solid_in(a0, a1)) continue;
+            if (solids.any(std::min(i, home[0]), std::max(i, home[0]), std::min(j, home[1]),
+                           std::max(j, home[1]), std::min(k, home[2]), std::max(k, home[2])))
+              continue;
           }
           weight[cell] += w;
           for (int a = 0; a < 3; ++a) sum[3 * cell + size_t(a)] += w * velocity[c][size_t(a)];
