@@ -30,6 +30,15 @@ class ResidualLog {
   std::map<int, std::map<std::string, double>> residuals_;
 };
 
+// GLIBC_TUNABLES for the OpenFOAM steps: glibc's malloc keeps freed memory instead of handing it
+// back to the kernel and faulting it in again. OpenFOAM allocates and frees field-sized
+// temporaries (8 MB tensors at 110k cells) many times per iteration; with glibc's defaults the
+// top of the heap is trimmed after each, and the page faults took a third of simpleFoam's time
+// (measured on a 113k-cell case, 30 iterations, one process: 8.7 s against 5.4 s; residuals
+// identical). `existing` (the caller's GLIBC_TUNABLES, may be null) goes last, so a setting the
+// user made wins.
+std::string openfoam_malloc_tunables(const char* existing);
+
 // The OpenFOAM v1912 back-end: blockMesh, surfaceFeatureExtract, snappyHexMesh and checkMesh;
 // postProcess for the cell geometry and the flow rates; potentialFoam, decomposePar, simpleFoam or
 // pimpleFoam (mpirun when processors > 1) and reconstructPar. Each step's log goes to

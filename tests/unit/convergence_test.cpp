@@ -143,6 +143,16 @@ TEST(Convergence, SolidCellsDoNotCountAndSettingsAreChecked) {
   EXPECT_TRUE(has(error_of([&] { ConvergenceMonitor(bad, mask); }), "multiple of the check"));
 }
 
+TEST(OpenFoamEnvironment, MallocTunablesKeepTheHeapAndLetTheUsersSettingWin) {
+  std::string ours = openfoam_malloc_tunables(nullptr);
+  EXPECT_EQ(ours, openfoam_malloc_tunables(""));
+  EXPECT_TRUE(has(ours, "glibc.malloc.trim_threshold=1073741824")) << ours;
+  EXPECT_TRUE(has(ours, "glibc.malloc.mmap_threshold=268435456")) << ours;
+  // glibc reads the list in order, a later setting of the same tunable replacing an earlier one.
+  std::string mixed = openfoam_malloc_tunables("glibc.malloc.trim_threshold=0");
+  EXPECT_EQ(mixed, ours + ":glibc.malloc.trim_threshold=0");
+}
+
 TEST(ResidualLog, ReadsFirstInitialResidualPerFieldAndKnowsWhatIsWritten) {
   std::string log =
       "Starting time loop\n\nTime = 1\n\nsmoothSolver:  Solving for Ux, Initial residual = 1, "
