@@ -10,6 +10,8 @@ dataset:
   seed: 2024
   preset: office
   config:
+    case:
+      cells_between_levels: 2  # version 1's mesh (the default before 2026-12-22)
     solve:
       resample: binned  # version 1's wind export (the default before 2026-12-22), so a fresh build gives version 1's scores
 protocol:

@@ -22,6 +22,7 @@ dataset:
     case:
       surface_level: 0
       floor_level: 0
+      cells_between_levels: 2  # version 1's mesh (the default before 2026-12-22)
     solve:
       resample: binned  # version 1's wind export (the default before 2026-12-22), so a fresh build gives version 1's scores
 protocol:

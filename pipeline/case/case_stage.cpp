@@ -97,7 +97,11 @@ void bind(OptionBinding<CaseSettings>& b) {
          "(0 is 35 % cheaper but less steady and less mesh-independent: docs/solve.md)",
          -1LL},
         &CaseSettings::floor_level, Bounds::at_least(0).at_most(4).or_value(-1));
-  b.add({"cells_between_levels", "snappyHexMesh nCellsBetweenLevels", 2LL},
+  b.add({"cells_between_levels",
+         "snappyHexMesh nCellsBetweenLevels: fine cells around every surface before the mesh "
+         "coarsens (3 keeps the wind within 10 % of a halved mesh; 2 was the default before "
+         "2026-12-22: docs/solve.md)",
+         3LL},
         &CaseSettings::cells_between_levels, Bounds::at_least(1).at_most(8));
   b.add({"wall_band",
          "metres around the walls and obstacles (walls.stl) meshed at --surface-level, the floor "

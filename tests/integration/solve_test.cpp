@@ -231,7 +231,12 @@ TEST(Solve, AWallBandRefinesAroundTheWallsAndNeedsWallsStl) {
   test::TempDir dir;
   tiny_environment(dir.path());
   auto cells_with = [&](const std::string& band) {
-    run(case_stage(), dir.path(), {{"inlet", "wall_3"}, {"outlet", "wall_1"}, {"wall_band", band}});
+    // One cell between levels, so the band's own cells stand out in this small room.
+    run(case_stage(), dir.path(),
+        {{"inlet", "wall_3"},
+         {"outlet", "wall_1"},
+         {"wall_band", band},
+         {"cells_between_levels", "1"}});
     run(solve_stage(), dir.path(), {{"iterations", "30"}});
     return read_json_file(dir / "status.json")["attempts"].back()["cfd_cells"].get<size_t>();
   };
