@@ -3,7 +3,10 @@
 // 6 m), uniform 0.5 m/s along x, a point source at (1.5, 5, 1) m, dt 0.1 s, 60 s, a dense frame
 // every 1 s written to gas.h5 as the disperse stage does (61 frames, t = 0 included). Prints, for
 // each rate and thread count, the median and minimum over the repeats of the whole run, and the
-// medians of motion, rendering and the time the run waited for the writer. As in the stage, frames
+// medians of motion, rendering and the time the run waited for the writer, and what rendering has
+// to do whatever its method: the cells of every filament's cutoff box (cutoff_sigmas sigma each
+// way, clipped to the grid), summed over the filaments, and the non-zero cells of the frame that
+// results (counted in one more, untimed run of each rate). As in the stage, frames
 // are compressed on a writer thread of their own when more than one thread is asked for; one
 // thread writes them itself (so "1 thread" is one thread in all) unless --writer-thread. Runs are
 // interleaved (repeat r of every case before repeat r + 1), so a slow spell of a shared machine
@@ -46,13 +49,14 @@ double median(std::vector<double> v) {
 
 struct Figures {
   double total_s = 0, step_s = 0, render_s = 0, write_s = 0;
+  double box_cells = 0, nonzero_cells = 0;  // summed over the frames
   uint64_t filament_steps = 0;
   size_t frames = 0;
 };
 
 Figures run_once(const FieldMetadata& wind_meta, const std::vector<float>& wind, double rate,
-                 int threads, bool writer_thread, int zstd_level,
-                 const std::filesystem::path& out) {
+                 int threads, bool writer_thread, int zstd_level, const std::filesystem::path& out,
+                 bool count = false) {
   FilamentParams p;
   p.threads = threads;
   p.seed = 7;
@@ -71,6 +75,21 @@ Figures run_once(const FieldMetadata& wind_meta, const std::vector<float>& wind,
       std::vector<float> frame = writer.spare_buffer();
       engine.render(frame);
       f.render_s += since(t0);
+      if (count) {
+        const Grid3& g = wind_meta.grid;
+        auto cells = [&](double at, double reach, double origin, int n) {
+          int lo = std::max(0, int(std::floor((at - reach - origin) / g.cell)));
+          int hi = std::min(n - 1, int(std::floor((at + reach - origin) / g.cell)));
+          return double(std::max(0, hi - lo + 1));
+        };
+        for (const Filament& m : engine.filaments()) {
+          double reach = p.cutoff_sigmas * engine.sigma_m(m);
+          f.box_cells += cells(m.x, reach, g.origin[0], g.nx) *
+                         cells(m.y, reach, g.origin[1], g.ny) *
+                         cells(m.z, reach, g.origin[2], g.nz);
+        }
+        for (float v : frame) f.nonzero_cells += v != 0;
+      }
       t0 = Clock::now();
       writer.append_frame(s * 0.1, std::move(frame));
       f.write_s += since(t0);
@@ -188,6 +207,7 @@ int main(int argc, char** argv) {
     int threads;
     std::vector<double> total, steps, render, write;
     uint64_t filament_steps = 0;
+    double box_cells = 0, nonzero_cells = 0;  // per frame (the same in every repeat)
   };
   std::vector<Case> cases;
   for (double rate : rates)
@@ -204,17 +224,24 @@ int main(int argc, char** argv) {
     }
     std::fprintf(stderr, "bench-disperse: repeat %d of %d done\n", r + 1, repeats);
   }
+  for (Case& c : cases) {  // the same seed gives the same filaments for any thread count
+    Figures f =
+        run_once(meta, wind, c.rate, c.threads, c.threads > 1 || writer_thread, level, out, true);
+    c.box_cells = f.box_cells / double(f.frames);
+    c.nonzero_cells = f.nonzero_cells / double(f.frames);
+  }
   std::printf(
       "| rate [1/s] | threads | whole run, median [s] | min [s] | motion [s] | us per "
-      "filament-step | render [ms/frame] | waiting for the writer [ms/frame] |%s\n",
+      "filament-step | render [ms/frame] | waiting for the writer [ms/frame] | cutoff-box cells "
+      "[M/frame] | non-zero cells [k/frame] |%s\n",
       gaden.empty() ? "" : " GADEN [s] | ours / GADEN |");
-  std::printf("|---|---|---|---|---|---|---|---|%s\n", gaden.empty() ? "" : "---|---|");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|%s\n", gaden.empty() ? "" : "---|---|");
   for (const Case& c : cases) {
     double total = median(c.total), motion = median(c.steps);
-    std::printf("| %.0f | %d | %.3f | %.3f | %.3f | %.3f | %.2f | %.2f |", c.rate, c.threads, total,
-                *std::min_element(c.total.begin(), c.total.end()), motion,
+    std::printf("| %.0f | %d | %.3f | %.3f | %.3f | %.3f | %.2f | %.2f | %.2f | %.1f |", c.rate,
+                c.threads, total, *std::min_element(c.total.begin(), c.total.end()), motion,
                 motion / double(c.filament_steps) * 1e6, median(c.render) * 1e3,
-                median(c.write) * 1e3);
+                median(c.write) * 1e3, c.box_cells * 1e-6, c.nonzero_cells * 1e-3);
     auto it = gaden.find({int(c.rate), c.threads});
     if (it != gaden.end()) std::printf(" %.3f | %.2f |", it->second, total / it->second);
     std::printf("\n");
