@@ -408,8 +408,12 @@ const Stage& case_stage() {
       "dir",
       declare,
       resolve,
-      [](const OptionSet&) {
-        return std::vector<fs::path>{"flow_volume.stl", "occupancy.png"};
+      [](const OptionSet& o) {
+        std::vector<fs::path> inputs{"flow_volume.stl", "occupancy.png"};
+        // The wall band refines around walls.stl, which the case copies into case/.
+        if (OptionBinding<CaseSettings>::read(o, bind).wall_band > 0)
+          inputs.emplace_back("walls.stl");
+        return inputs;
       },
       {"boundaries.json", "case/system/snappyHexMeshDict", "case/system/controlDict", "case/0/U"},
       run};

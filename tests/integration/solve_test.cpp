@@ -249,6 +249,17 @@ TEST(Solve, AWallBandRefinesAroundTheWallsAndNeedsWallsStl) {
   EXPECT_TRUE(std::filesystem::exists(dir / "case" / "constant" / "triSurface" / "walls.stl"));
   EXPECT_EQ(read_json_file(dir / "boundaries.json")["mesh"]["wall_band_m"].get<double>(), 0.4);
   EXPECT_GT(banded, plain + plain / 10) << plain << " cells without the band";
+  // walls.stl is then an input of the case stage: a changed one makes the case out of date.
+  OptionSet banded_options = test::stage_options(case_stage(), {{"dir", dir.path().string()},
+                                                                {"inlet", "wall_3"},
+                                                                {"outlet", "wall_1"},
+                                                                {"wall_band", "0.4"},
+                                                                {"cells_between_levels", "1"}});
+  std::string why;
+  EXPECT_TRUE(stage_up_to_date(case_stage(), banded_options, &why)) << why;
+  std::ofstream(dir / "walls.stl", std::ios::app) << "\n";
+  EXPECT_FALSE(stage_up_to_date(case_stage(), banded_options, &why));
+  EXPECT_EQ(why, "inputs changed");
   std::filesystem::remove(dir / "walls.stl");
   EXPECT_TRUE(has(error_of([&] {
                     run(case_stage(), dir.path(), {{"wall_band", "0.4"}});
