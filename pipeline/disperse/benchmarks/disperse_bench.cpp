@@ -6,7 +6,7 @@
 // medians of motion, rendering and the time the run waited for the writer, and what rendering has
 // to do whatever its method: the cells of every filament's cutoff box (cutoff_sigmas sigma each
 // way, clipped to the grid), summed over the filaments, and the non-zero cells of the frame that
-// results (counted in one more, untimed run of each rate). As in the stage, frames
+// results (counted in one more, untimed run of each case). As in the stage, frames
 // are compressed on a writer thread of their own when more than one thread is asked for; one
 // thread writes them itself (so "1 thread" is one thread in all) unless --writer-thread. Runs are
 // interleaved (repeat r of every case before repeat r + 1), so a slow spell of a shared machine
