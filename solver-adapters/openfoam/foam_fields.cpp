@@ -3,6 +3,8 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <string>
 
 #include "autogdm/formats/atomic_file.hpp"
@@ -47,6 +49,16 @@ class Cursor {
     throw Error(path_.string() + ": " + what + " at byte " + std::to_string(p_));
   }
   size_t position() const { return p_; }
+  // `bytes` raw bytes from after the next '(' (a binary list's data), then its ')'.
+  const char* binary_block(size_t bytes) {
+    expect('(');
+    if (t_.size() - p_ < bytes + 1) fail("binary list truncated");
+    const char* data = t_.data() + p_;
+    p_ += bytes;
+    if (t_[p_] != ')') fail("binary list longer than its length");
+    ++p_;
+    return data;
+  }
   void seek(size_t at) { p_ = at; }
   void skip_comments() {
     for (;;) {
@@ -63,10 +75,45 @@ class Cursor {
   size_t p_ = 0;
 };
 
+// What the FoamFile header says of the data's encoding: ASCII, or binary with labels of 4 or 8
+// bytes and scalars of 8 (OpenFOAM's `arch "LSB;label=32;scalar=64"`).
+struct Encoding {
+  bool binary = false;
+  size_t label_bytes = 4;
+};
+
+Encoding encoding(const std::string& text, const Cursor& c) {
+  Encoding e;
+  size_t header = text.find("FoamFile");
+  if (header == std::string::npos) return e;
+  size_t end = text.find('}', header);
+  if (end == std::string::npos) c.fail("unterminated FoamFile header");
+  std::string h = text.substr(header, end - header);
+  auto value = [&](const std::string& key) {  // a word, or a quoted string such as arch's
+    size_t at = h.find(key);
+    if (at == std::string::npos) return std::string();
+    at = h.find_first_not_of(" \t\n", at + key.size());
+    if (at == std::string::npos) return std::string();
+    size_t stop = h[at] == '"' ? h.find('"', ++at) : h.find_first_of("; \t\n", at);
+    return h.substr(at, stop == std::string::npos ? std::string::npos : stop - at);
+  };
+  std::string format = value("format");
+  if (format.empty() || format == "ascii") return e;
+  if (format != "binary") c.fail("unknown format '" + format + "'");
+  e.binary = true;
+  std::string arch = value("arch");
+  if (arch.find("MSB") != std::string::npos) c.fail("big-endian binary data is not supported");
+  if (arch.find("label=64") != std::string::npos) e.label_bytes = 8;
+  if (!arch.empty() && arch.find("scalar=64") == std::string::npos)
+    c.fail("binary scalars other than 64-bit are not supported (arch " + arch + ")");
+  return e;
+}
+
 template <int N>
 std::vector<std::array<double, N>> read_field(const std::filesystem::path& path, size_t cells) {
   std::string text = read_file_bytes(path);
   Cursor c(text, path);
+  Encoding e = encoding(text, c);
   c.seek_internal_field();
   std::vector<std::array<double, N>> out;
   if (c.starts("uniform")) {
@@ -80,6 +127,11 @@ std::vector<std::array<double, N>> read_field(const std::filesystem::path& path,
   double count = c.number();
   if (count < 0 || count > 1e9) c.fail("implausible list length");
   out.resize(size_t(count));
+  if (e.binary) {
+    size_t bytes = out.size() * N * sizeof(double);
+    if (bytes) std::memcpy(out.data(), c.binary_block(bytes), bytes);  // array<double, N>: packed
+    return out;
+  }
   for (auto& v : out) {
     for (int k = 0; k < N; ++k) v[size_t(k)] = c.number();
   }
@@ -96,6 +148,7 @@ std::vector<std::array<double, 3>> read_foam_vectors(const std::filesystem::path
 std::vector<long long> read_foam_labels(const std::filesystem::path& path) {
   std::string text = read_file_bytes(path);
   Cursor c(text, path);
+  Encoding e = encoding(text, c);
   size_t header = text.find("FoamFile");
   if (header != std::string::npos) {
     size_t end = text.find('}', header);
@@ -106,6 +159,22 @@ std::vector<long long> read_foam_labels(const std::filesystem::path& path) {
   double count = c.number();
   if (count < 0 || count > 1e9) c.fail("implausible list length");
   std::vector<long long> out(static_cast<size_t>(count));
+  if (e.binary) {
+    const char* data = c.binary_block(out.size() * e.label_bytes);
+    for (size_t i = 0; i < out.size(); ++i) {
+      if (e.label_bytes == 8) {
+        int64_t v;
+        std::memcpy(&v, data + 8 * i, 8);
+        out[i] = v;
+      } else {
+        int32_t v;
+        std::memcpy(&v, data + 4 * i, 4);
+        out[i] = v;
+      }
+      if (out[i] < 0) c.fail("expected a cell label");
+    }
+    return out;
+  }
   for (auto& v : out) {
     double x = c.number();
     if (x < 0 || x != std::floor(x)) c.fail("expected a cell label");

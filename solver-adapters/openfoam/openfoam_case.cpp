@@ -179,9 +179,11 @@ void write_solver_dictionaries(const FoamCaseSpec& s) {
          ";\nadjustTimeStep  yes;\nmaxCo           " + n(s.max_courant) + ";\nmaxDeltaT       1;\n";
   }
   bool monitored = steady && s.monitor_every > 0;
-  // Watched: keep the last few writes (the watcher reads each as it appears).
+  // Watched: keep the last few writes (the watcher reads each as it appears). Binary: every step
+  // after snappyHexMesh reads the mesh, and ASCII parsing was most of checkMesh's, decomposePar's
+  // and the cell geometry's time (docs/solve.md); the values are then kept to the last bit.
   c += std::string("purgeWrite      ") + (monitored ? "4" : "0") +
-       ";\nwriteFormat     ascii;\nwritePrecision  8;\nwriteCompression "
+       ";\nwriteFormat     binary;\nwritePrecision  8;\nwriteCompression "
        "off;\ntimeFormat      general;\n"
        "timePrecision   8;\nrunTimeModifiable false;\n";
   if (monitored) {

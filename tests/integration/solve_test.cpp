@@ -297,6 +297,74 @@ TEST(FoamFields, ReadsUniformAndNonuniformAndRefusesDamage) {
                   "badLabel: expected a cell label"));
 }
 
+// OpenFOAM's binary format: ASCII header and list length, then the raw values between ( and ).
+std::string binary_foam_file(const std::string& cls, const std::string& arch,
+                             const std::string& before, const std::string& raw) {
+  return "FoamFile\n{\n    version 2.0;\n    format      binary;\n    class       " + cls +
+         ";\n    arch        \"" + arch + "\";\n    object x;\n}\n// * * //\n" + before + "(" +
+         raw + ")\n";
+}
+
+template <class T>
+std::string raw_bytes(const std::vector<T>& values) {
+  return std::string(reinterpret_cast<const char*>(values.data()), values.size() * sizeof(T));
+}
+
+TEST(FoamFields, ReadsBinaryFieldsAndLabelsAndRefusesDamage) {
+  test::TempDir dir;
+  std::vector<double> u = {1, 2, 3, 0.1, -1e-300, 7.5};  // two vectors, 0.1 kept to the last bit
+  std::string arch = "LSB;label=32;scalar=64";
+  std::ofstream(dir / "U") << binary_foam_file("volVectorField", arch,
+                                               "\ninternalField   nonuniform List<vector> \n2\n",
+                                               raw_bytes(u)) +
+                                  ";\nboundaryField {}\n";
+  auto got = read_foam_vectors(dir / "U");
+  ASSERT_EQ(got.size(), 2u);
+  EXPECT_EQ(got[1][0], 0.1);
+  EXPECT_EQ(got[1][1], -1e-300);
+  EXPECT_EQ(got[1][2], 7.5);
+  std::vector<double> v = {0.25, 0.5, 0.125};
+  std::ofstream(dir / "V") << binary_foam_file(
+      "volScalarField", arch, "internalField nonuniform List<scalar> 3", raw_bytes(v));
+  EXPECT_EQ(read_foam_scalars(dir / "V"), v);
+  // A uniform field stays text in a binary file.
+  std::ofstream(dir / "W") << binary_foam_file(
+      "volScalarField", arch,
+      "internalField uniform 2;\n"
+      "boundaryField { x { value nonuniform List<scalar> 1",
+      raw_bytes(v).substr(0, 8));
+  EXPECT_EQ(read_foam_scalars(dir / "W", 3), std::vector<double>(3, 2.0));
+  std::vector<int32_t> labels32 = {7, 0, 3, 12};
+  std::ofstream(dir / "cellProcAddressing")
+      << binary_foam_file("labelList", arch, "\n\n4\n", raw_bytes(labels32));
+  EXPECT_EQ(read_foam_labels(dir / "cellProcAddressing"), (std::vector<long long>{7, 0, 3, 12}));
+  std::vector<int64_t> labels64 = {5, 1LL << 40};
+  std::ofstream(dir / "wide") << binary_foam_file("labelList", "LSB;label=64;scalar=64", "2\n",
+                                                  raw_bytes(labels64));
+  EXPECT_EQ(read_foam_labels(dir / "wide"), (std::vector<long long>{5, 1LL << 40}));
+
+  // Damage: a list cut short, a length that overruns, a negative label, other encodings.
+  std::string cut = binary_foam_file("volVectorField", arch,
+                                     "internalField nonuniform List<vector> 2\n", raw_bytes(u));
+  std::ofstream(dir / "cut") << cut.substr(0, cut.size() - 20);
+  EXPECT_TRUE(has(error_of([&] { read_foam_vectors(dir / "cut"); }), "cut: binary list truncated"));
+  std::ofstream(dir / "short") << binary_foam_file(
+      "volVectorField", arch, "internalField nonuniform List<vector> 1\n", raw_bytes(u));
+  EXPECT_TRUE(has(error_of([&] { read_foam_vectors(dir / "short"); }),
+                  "short: binary list longer than its length"));
+  std::vector<int32_t> negative = {4, -2};
+  std::ofstream(dir / "negative") << binary_foam_file("labelList", arch, "2", raw_bytes(negative));
+  EXPECT_TRUE(has(error_of([&] { read_foam_labels(dir / "negative"); }),
+                  "negative: expected a cell label"));
+  std::ofstream(dir / "msb") << binary_foam_file("labelList", "MSB;label=32;scalar=64", "1",
+                                                 raw_bytes(negative).substr(0, 4));
+  EXPECT_TRUE(has(error_of([&] { read_foam_labels(dir / "msb"); }), "msb: big-endian"));
+  std::ofstream(dir / "float") << binary_foam_file("volScalarField", "LSB;label=32;scalar=32",
+                                                   "internalField nonuniform List<scalar> 1",
+                                                   "abcd");
+  EXPECT_TRUE(has(error_of([&] { read_foam_scalars(dir / "float"); }), "float: binary scalars"));
+}
+
 TEST(Resample, VolumeWeightedNearestFilledSolidZero) {
   Grid3 g{0.1, {0, 0, 0}, 3, 1, 1};
   std::vector<uint8_t> occ = {kCellFree, kCellFree, kCellSolid};
