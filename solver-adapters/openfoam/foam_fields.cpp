@@ -49,6 +49,14 @@ class Cursor {
     throw Error(path_.string() + ": " + what + " at byte " + std::to_string(p_));
   }
   size_t position() const { return p_; }
+  size_t remaining() const { return t_.size() - p_; }
+  // A list of `count` items of at least `bytes_each` bytes must fit in the rest of the file:
+  // checked before anything is allocated for it.
+  void check_length(double count, size_t bytes_each) const {
+    if (count < 0 || count != std::floor(count)) fail("implausible list length");
+    if (count * double(bytes_each) > double(remaining()))
+      fail("list length " + std::to_string((long long)count) + " exceeds the file");
+  }
   // `bytes` raw bytes from after the next '(' (a binary list's data), then its ')'.
   const char* binary_block(size_t bytes) {
     expect('(');
@@ -109,24 +117,13 @@ Encoding encoding(const std::string& text, const Cursor& c) {
   return e;
 }
 
+// A list of N-component values from the cursor on: its length, then the values.
 template <int N>
-std::vector<std::array<double, N>> read_field(const std::filesystem::path& path, size_t cells) {
-  std::string text = read_file_bytes(path);
-  Cursor c(text, path);
-  Encoding e = encoding(text, c);
-  c.seek_internal_field();
-  std::vector<std::array<double, N>> out;
-  if (c.starts("uniform")) {
-    std::array<double, N> v{};
-    for (int k = 0; k < N; ++k) v[size_t(k)] = c.number();
-    out.assign(cells, v);
-    return out;
-  }
-  if (!c.starts("nonuniform")) c.fail("internalField is neither uniform nor nonuniform");
-  c.starts(N == 3 ? "List<vector>" : "List<scalar>");
+std::vector<std::array<double, N>> read_list(Cursor& c, const Encoding& e) {
   double count = c.number();
-  if (count < 0 || count > 1e9) c.fail("implausible list length");
-  out.resize(size_t(count));
+  // ASCII: a number and a separator at the least per value.
+  c.check_length(count, e.binary ? N * sizeof(double) : 2 * N);
+  std::vector<std::array<double, N>> out(static_cast<size_t>(count));
   if (e.binary) {
     size_t bytes = out.size() * N * sizeof(double);
     if (bytes) std::memcpy(out.data(), c.binary_block(bytes), bytes);  // array<double, N>: packed
@@ -136,6 +133,33 @@ std::vector<std::array<double, N>> read_field(const std::filesystem::path& path,
     for (int k = 0; k < N; ++k) v[size_t(k)] = c.number();
   }
   return out;
+}
+
+template <int N>
+std::vector<std::array<double, N>> read_field(const std::filesystem::path& path, size_t cells) {
+  std::string text = read_file_bytes(path);
+  Cursor c(text, path);
+  Encoding e = encoding(text, c);
+  c.seek_internal_field();
+  if (c.starts("uniform")) {
+    std::array<double, N> v{};
+    for (int k = 0; k < N; ++k) v[size_t(k)] = c.number();
+    return std::vector<std::array<double, N>>(cells, v);
+  }
+  if (!c.starts("nonuniform")) c.fail("internalField is neither uniform nor nonuniform");
+  c.starts(N == 3 ? "List<vector>" : "List<scalar>");
+  return read_list<N>(c, e);
+}
+
+// Past the FoamFile header and the banner comments of a plain list file.
+void skip_header(const std::string& text, Cursor& c) {
+  size_t header = text.find("FoamFile");
+  if (header != std::string::npos) {
+    size_t end = text.find('}', header);
+    if (end == std::string::npos) c.fail("unterminated FoamFile header");
+    c.seek(end + 1);
+  }
+  c.skip_comments();
 }
 
 }  // namespace
@@ -149,15 +173,9 @@ std::vector<long long> read_foam_labels(const std::filesystem::path& path) {
   std::string text = read_file_bytes(path);
   Cursor c(text, path);
   Encoding e = encoding(text, c);
-  size_t header = text.find("FoamFile");
-  if (header != std::string::npos) {
-    size_t end = text.find('}', header);
-    if (end == std::string::npos) c.fail("unterminated FoamFile header");
-    c.seek(end + 1);
-  }
-  c.skip_comments();
+  skip_header(text, c);
   double count = c.number();
-  if (count < 0 || count > 1e9) c.fail("implausible list length");
+  c.check_length(count, e.binary ? e.label_bytes : 2);
   std::vector<long long> out(static_cast<size_t>(count));
   if (e.binary) {
     const char* data = c.binary_block(out.size() * e.label_bytes);
@@ -181,6 +199,14 @@ std::vector<long long> read_foam_labels(const std::filesystem::path& path) {
     v = static_cast<long long>(x);
   }
   return out;
+}
+
+std::vector<std::array<double, 3>> read_foam_points(const std::filesystem::path& path) {
+  std::string text = read_file_bytes(path);
+  Cursor c(text, path);
+  Encoding e = encoding(text, c);
+  skip_header(text, c);
+  return read_list<3>(c, e);
 }
 
 std::vector<double> read_foam_scalars(const std::filesystem::path& path, size_t cells) {

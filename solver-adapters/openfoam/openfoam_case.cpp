@@ -179,11 +179,11 @@ void write_solver_dictionaries(const FoamCaseSpec& s) {
          ";\nadjustTimeStep  yes;\nmaxCo           " + n(s.max_courant) + ";\nmaxDeltaT       1;\n";
   }
   bool monitored = steady && s.monitor_every > 0;
-  // Watched: keep the last few writes (the watcher reads each as it appears). Binary: every step
-  // after snappyHexMesh reads the mesh, and ASCII parsing was most of checkMesh's, decomposePar's
-  // and the cell geometry's time (docs/solve.md); the values are then kept to the last bit.
+  // Watched: keep the last few writes (the watcher reads each as it appears). ASCII, though
+  // binary is read too and was 3 s faster a solve: it moves points and fields in their last
+  // digits, which was enough to flip a borderline flow of the mesh study (docs/solve.md).
   c += std::string("purgeWrite      ") + (monitored ? "4" : "0") +
-       ";\nwriteFormat     binary;\nwritePrecision  8;\nwriteCompression "
+       ";\nwriteFormat     ascii;\nwritePrecision  8;\nwriteCompression "
        "off;\ntimeFormat      general;\n"
        "timePrecision   8;\nrunTimeModifiable false;\n";
   if (monitored) {

@@ -195,17 +195,11 @@ TEST(Solve, AnAlignedCastellatedMeshIsTheExactFlowVolume) {
   double q_in = a["inlet_flow_m3_per_s"], q_out = a["outlet_flow_m3_per_s"];
   EXPECT_NEAR(q_out, -q_in, 0.01 * std::abs(q_in));
   EXPECT_NEAR(a["mean_inlet_normal_speed"].get<double>(), 0.8, 0.02 * 0.8);
-  // Every point on the lattice (the points file is ASCII: one "(x y z)" a line).
-  std::ifstream points(dir / "cfd" / "constant" / "polyMesh" / "points");
-  std::string line;
+  // Every point on the lattice.
   size_t on_lattice = 0, off_lattice = 0;
-  while (std::getline(points, line)) {
-    double x, y, z;
-    if (line.size() < 7 || line[0] != '(' ||
-        std::sscanf(line.c_str(), "(%lf %lf %lf)", &x, &y, &z) != 3)
-      continue;
+  for (const auto& point : read_foam_points(dir / "cfd" / "constant" / "polyMesh" / "points")) {
     bool on = true;
-    for (double v : {x, y, z}) on = on && std::abs(v * 10 - std::round(v * 10)) < 1e-6;
+    for (double v : point) on = on && std::abs(v * 10 - std::round(v * 10)) < 1e-6;
     (on ? on_lattice : off_lattice) += 1;
   }
   EXPECT_GT(on_lattice, 1000u);
@@ -280,7 +274,11 @@ TEST(FoamFields, ReadsUniformAndNonuniformAndRefusesDamage) {
   EXPECT_EQ(read_foam_scalars(dir / "V", 4), std::vector<double>(4, 0.25));
   std::ofstream(dir / "cut")
       << "FoamFile {}\ninternalField nonuniform List<vector>\n3\n(\n(1 2 3)\n(4 5";
-  EXPECT_TRUE(has(error_of([&] { read_foam_vectors(dir / "cut"); }), "cut: expected a number"));
+  EXPECT_TRUE(has(error_of([&] { read_foam_vectors(dir / "cut"); }),
+                  "cut: list length 3 exceeds the file"));
+  std::ofstream(dir / "word")
+      << "FoamFile {}\ninternalField nonuniform List<vector>\n2\n(\n(1 2 3)\n(4 x 6)\n)\n;\n";
+  EXPECT_TRUE(has(error_of([&] { read_foam_vectors(dir / "word"); }), "word: expected a number"));
   std::ofstream(dir / "none") << "FoamFile {}\nboundaryField {}\n";
   EXPECT_TRUE(has(error_of([&] { read_foam_vectors(dir / "none"); }), "none: no internalField"));
   EXPECT_TRUE(has(error_of([&] { read_foam_vectors(dir / "missing"); }), "missing"));
@@ -290,8 +288,11 @@ TEST(FoamFields, ReadsUniformAndNonuniformAndRefusesDamage) {
          "// * * * * * //\n\n\n4\n(\n7\n0\n3\n12\n)\n";
   EXPECT_EQ(read_foam_labels(dir / "cellProcAddressing"), (std::vector<long long>{7, 0, 3, 12}));
   std::ofstream(dir / "cutLabels") << "FoamFile\n{\n}\n4\n(\n7\n0\n";
+  EXPECT_TRUE(has(error_of([&] { read_foam_labels(dir / "cutLabels"); }),
+                  "cutLabels: list length 4 exceeds the file"));
+  std::ofstream(dir / "endLabels") << "FoamFile\n{\n}\n3\n(\n7\n0\n)\n;\n\n";
   EXPECT_TRUE(
-      has(error_of([&] { read_foam_labels(dir / "cutLabels"); }), "cutLabels: expected a number"));
+      has(error_of([&] { read_foam_labels(dir / "endLabels"); }), "endLabels: expected a number"));
   std::ofstream(dir / "badLabel") << "FoamFile\n{\n}\n2\n(\n7\n-1.5\n)\n";
   EXPECT_TRUE(has(error_of([&] { read_foam_labels(dir / "badLabel"); }),
                   "badLabel: expected a cell label"));
@@ -338,6 +339,10 @@ TEST(FoamFields, ReadsBinaryFieldsAndLabelsAndRefusesDamage) {
   std::ofstream(dir / "cellProcAddressing")
       << binary_foam_file("labelList", arch, "\n\n4\n", raw_bytes(labels32));
   EXPECT_EQ(read_foam_labels(dir / "cellProcAddressing"), (std::vector<long long>{7, 0, 3, 12}));
+  std::ofstream(dir / "points") << binary_foam_file("vectorField", arch, "\n2\n", raw_bytes(u));
+  auto points = read_foam_points(dir / "points");
+  ASSERT_EQ(points.size(), 2u);
+  EXPECT_EQ(points[1][0], 0.1);
   std::vector<int64_t> labels64 = {5, 1LL << 40};
   std::ofstream(dir / "wide") << binary_foam_file("labelList", "LSB;label=64;scalar=64", "2\n",
                                                   raw_bytes(labels64));
@@ -346,12 +351,20 @@ TEST(FoamFields, ReadsBinaryFieldsAndLabelsAndRefusesDamage) {
   // Damage: a list cut short, a length that overruns, a negative label, other encodings.
   std::string cut = binary_foam_file("volVectorField", arch,
                                      "internalField nonuniform List<vector> 2\n", raw_bytes(u));
-  std::ofstream(dir / "cut") << cut.substr(0, cut.size() - 20);
+  std::ofstream(dir / "cut") << cut.substr(0, cut.size() - 3);  // ")\n" and a byte of data
   EXPECT_TRUE(has(error_of([&] { read_foam_vectors(dir / "cut"); }), "cut: binary list truncated"));
   std::ofstream(dir / "short") << binary_foam_file(
       "volVectorField", arch, "internalField nonuniform List<vector> 1\n", raw_bytes(u));
   EXPECT_TRUE(has(error_of([&] { read_foam_vectors(dir / "short"); }),
                   "short: binary list longer than its length"));
+  // A length far past the file is refused before anything is allocated for it.
+  std::ofstream(dir / "huge") << binary_foam_file(
+      "volVectorField", arch, "internalField nonuniform List<vector> 900000000\n", raw_bytes(u));
+  EXPECT_TRUE(has(error_of([&] { read_foam_vectors(dir / "huge"); }),
+                  "huge: list length 900000000 exceeds the file"));
+  std::ofstream(dir / "hugeText")
+      << "FoamFile {}\ninternalField nonuniform List<scalar>\n800000000\n(\n1\n2\n)\n;\n";
+  EXPECT_TRUE(has(error_of([&] { read_foam_scalars(dir / "hugeText"); }), "exceeds the file"));
   std::vector<int32_t> negative = {4, -2};
   std::ofstream(dir / "negative") << binary_foam_file("labelList", arch, "2", raw_bytes(negative));
   EXPECT_TRUE(has(error_of([&] { read_foam_labels(dir / "negative"); }),
@@ -512,6 +525,31 @@ TEST(Solve, SteadyFlowBalancesAndMatchesTheInlet) {
   std::filesystem::remove(dir / "wind.h5");
   run(solve_stage(), dir.path(), {{"export_only", "true"}, {"residual", "3e-4"}});
   EXPECT_EQ(FieldFile(dir / "wind.h5").read_frame(0), frame);
+
+  // The same case converted to OpenFOAM's binary format (foamFormatConvert) exports the same
+  // wind: binary mesh, cell geometry and velocity are read (the cell geometry, written in full
+  // precision now, moves the weights in their last digits).
+  std::filesystem::path binary = dir / "binary-case";
+  std::filesystem::copy(dir / "cfd", binary, std::filesystem::copy_options::recursive);
+  std::string control = test::read_text(binary / "system" / "controlDict");
+  size_t at = control.find("writeFormat     ascii;");
+  ASSERT_NE(at, std::string::npos);
+  control.replace(at, 22, "writeFormat     binary;");
+  std::ofstream(binary / "system" / "controlDict") << control;
+  ASSERT_EQ(test::run_command("cd '" + binary.string() +
+                              "' && WM_PROJECT_DIR=/usr/share/openfoam foamFormatConvert > "
+                              "convert.log 2>&1")
+                .exit_code,
+            0);
+  ASSERT_TRUE(has(test::read_text(binary / "constant" / "polyMesh" / "points"), "binary"));
+  std::filesystem::remove(dir / "wind.h5");
+  run(solve_stage(), dir.path(), {{"export_only", "true"}, {"case", binary.string()}});
+  std::vector<float> from_binary = FieldFile(dir / "wind.h5").read_frame(0);
+  ASSERT_EQ(from_binary.size(), frame.size());
+  double worst = 0;
+  for (size_t i = 0; i < frame.size(); ++i)
+    worst = std::max(worst, double(std::abs(from_binary[i] - frame[i])));
+  EXPECT_LT(worst, 1e-5) << "largest difference, m/s";
 }
 
 TEST(Solve, AFieldThatKeepsChangingIsNeverCalledConverged) {
