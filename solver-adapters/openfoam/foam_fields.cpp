@@ -88,6 +88,7 @@ class Cursor {
 struct Encoding {
   bool binary = false;
   size_t label_bytes = 4;
+  size_t header_end = 0;  // just past the header's closing brace; 0 without a header
 };
 
 Encoding encoding(const std::string& text, const Cursor& c) {
@@ -96,6 +97,7 @@ Encoding encoding(const std::string& text, const Cursor& c) {
   if (header == std::string::npos) return e;
   size_t end = text.find('}', header);
   if (end == std::string::npos) c.fail("unterminated FoamFile header");
+  e.header_end = end + 1;
   std::string h = text.substr(header, end - header);
   auto value = [&](const std::string& key) {  // a word, or a quoted string such as arch's
     size_t at = h.find(key);
@@ -151,17 +153,6 @@ std::vector<std::array<double, N>> read_field(const std::filesystem::path& path,
   return read_list<N>(c, e);
 }
 
-// Past the FoamFile header and the banner comments of a plain list file.
-void skip_header(const std::string& text, Cursor& c) {
-  size_t header = text.find("FoamFile");
-  if (header != std::string::npos) {
-    size_t end = text.find('}', header);
-    if (end == std::string::npos) c.fail("unterminated FoamFile header");
-    c.seek(end + 1);
-  }
-  c.skip_comments();
-}
-
 }  // namespace
 
 std::vector<std::array<double, 3>> read_foam_vectors(const std::filesystem::path& path,
@@ -173,7 +164,8 @@ std::vector<long long> read_foam_labels(const std::filesystem::path& path) {
   std::string text = read_file_bytes(path);
   Cursor c(text, path);
   Encoding e = encoding(text, c);
-  skip_header(text, c);
+  c.seek(e.header_end);  // a plain list file: its length after the header and banner comments
+  c.skip_comments();
   double count = c.number();
   c.check_length(count, e.binary ? e.label_bytes : 2);
   std::vector<long long> out(static_cast<size_t>(count));
@@ -205,7 +197,8 @@ std::vector<std::array<double, 3>> read_foam_points(const std::filesystem::path&
   std::string text = read_file_bytes(path);
   Cursor c(text, path);
   Encoding e = encoding(text, c);
-  skip_header(text, c);
+  c.seek(e.header_end);  // a plain list file: its length after the header and banner comments
+  c.skip_comments();
   return read_list<3>(c, e);
 }
 
