@@ -19,6 +19,13 @@ target_link_libraries(autogdm_bench PUBLIC autogdm_pipeline_core PRIVATE autogdm
 # py: controllers: the Python bridge is looked for beside an installed tool, then in this build.
 set_source_files_properties(plugins/python_controller.cpp PROPERTIES COMPILE_DEFINITIONS
                             AUTOGDM_PYTHON_BRIDGE_BUILD="${CMAKE_BINARY_DIR}/lib/libautogdm_python.so")
+# py: --py-isolation host: the interpreter the Python package was built for, and this build's
+# package (used when the running tool is this build's).
+if(NOT Python3_EXECUTABLE)
+  set(Python3_EXECUTABLE python3)
+endif()
+set_source_files_properties(controller_spec.cpp PROPERTIES COMPILE_DEFINITIONS
+                            "AUTOGDM_PYTHON_PACKAGE_BUILD=\"${CMAKE_BINARY_DIR}/python\";AUTOGDM_PYTHON_EXECUTABLE=\"${Python3_EXECUTABLE}\"")
 # Suites are looked for in the source tree too, so a build runs `--suite NAME` without installing.
 set_source_files_properties(suite.cpp PROPERTIES COMPILE_DEFINITIONS
                             AUTOGDM_SOURCE_SUITES="${PROJECT_SOURCE_DIR}/datasets/suites")

@@ -93,7 +93,7 @@ BenchResults run_benchmark(
   results.repeats = config.repeats;
   results.success_radius = config.sim.success_radius;
   for (const std::string& text : config.controllers) {
-    results.controllers.push_back(parse_controller_spec(text));
+    results.controllers.push_back(parse_controller_spec(text, &config.limits));
     for (size_t k = 0; k + 1 < results.controllers.size(); ++k) {
       if (results.controllers[k].label == results.controllers.back().label) {
         throw Error("--controller " + text + ": its label '" + results.controllers.back().label +

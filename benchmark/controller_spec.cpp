@@ -123,6 +123,134 @@ struct PythonSource {
   }
 };
 
+// py: with --py-isolation host: the class runs in `python3 -m autogdm.controller_host FILE CLASS`,
+// an exec: program under the plug-in confinement; its parameters are read by the same module,
+// confined too, when the spec is parsed.
+struct HostedPythonSource {
+  std::string file, class_name, command;
+  std::vector<ParamSpec> specs;
+  Json params_json = Json::object();
+
+  std::string kind() const { return "python"; }
+  Json describe() const {
+    return {{"kind", "python"},
+            {"file", file},
+            {"class", class_name},
+            {"isolation", "host"},
+            {"parameters", values_with_defaults()}};
+  }
+  std::unique_ptr<Controller> make(const RunContext& context) const {
+    return std::make_unique<ExecController>(
+        command, values_with_defaults(), context.log,
+        ExecLimits{context.start_timeout, context.step_timeout, context.run_timeout,
+                   context.limits});
+  }
+  std::vector<ParamSpec> parameters() const { return specs; }
+  Json parameter_values() const { return params_json; }
+  Json values_with_defaults() const {
+    Json values = Json::object();
+    for (const ParamSpec& p : specs) values[p.name] = p.default_value;
+    for (auto& [k, v] : params_json.items()) values[k] = v;
+    return values;
+  }
+  HostedPythonSource with_parameter(const std::string& name, double value) const {
+    HostedPythonSource s = *this;
+    s.params_json[name] = value;
+    return s;
+  }
+  void after_run(const fs::path& log) const {
+    std::error_code ec;
+    if (fs::exists(log) && fs::file_size(log, ec) == 0) fs::remove(log, ec);
+  }
+};
+
+// A word for /bin/sh -c, quoted.
+std::string shell_quoted(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) {
+    if (c == '\'')
+      out.append("'\\''");
+    else
+      out.push_back(c);
+  }
+  out.push_back('\'');
+  return out;
+}
+
+#ifndef AUTOGDM_PYTHON_EXECUTABLE
+#define AUTOGDM_PYTHON_EXECUTABLE "python3"
+#endif
+
+// The folder holding the `autogdm` package a hosted py: class imports: this build's, when the
+// running tool is this build's, else the installed one (python3 finds it itself).
+std::string python_package_dir() {
+  if (const char* given = std::getenv("AUTOGDM_PYTHON_PACKAGE"); given && *given) return given;
+#ifdef AUTOGDM_PYTHON_PACKAGE_BUILD
+  std::error_code ec;
+  fs::path self = fs::read_symlink("/proc/self/exe", ec);
+  fs::path build = AUTOGDM_PYTHON_PACKAGE_BUILD;
+  if (!ec && fs::exists(build / "autogdm" / "controller_host.py") &&
+      self.parent_path().parent_path() == build.parent_path())
+    return build.string();
+#endif
+  return {};
+}
+
+HostedPythonSource hosted_python(const std::string& given, const std::string& file,
+                                 const std::string& class_name, const RunContext& context) {
+  if (!fs::exists(file)) throw Error("--controller " + given + ": " + file + ": no such file");
+  HostedPythonSource source;
+  source.file = fs::absolute(file).lexically_normal().string();
+  std::string package = python_package_dir();
+  std::string prefix = package.empty() ? "" : "PYTHONPATH=" + shell_quoted(package) + " ";
+  auto command = [&](const std::string& mode, const std::string& cls) {
+    std::string line = prefix;
+    line.append(shell_quoted(AUTOGDM_PYTHON_EXECUTABLE)).append(" -m autogdm.controller_host ");
+    line.append(mode);
+    line.append(shell_quoted(source.file));
+    if (!cls.empty()) line.append(" ").append(shell_quoted(cls));
+    return line;
+  };
+  std::string text;
+  try {
+    text = run_confined(command("--describe ", class_name), context.limits, context.start_timeout);
+  } catch (const Error& e) {
+    throw Error("--controller " + given + ": reading the class (confined, --py-isolation host): " +
+                e.what());
+  }
+  Json d;
+  try {
+    d = Json::parse(text);
+  } catch (const Json::exception&) {
+    throw Error("--controller " + given + ": autogdm.controller_host --describe printed '" +
+                text.substr(0, 80) + "', not JSON");
+  }
+  source.class_name = d.value("class", class_name);
+  const Json& list = d.contains("parameters") ? d["parameters"] : Json::array();
+  if (!list.is_array())
+    throw Error(file + ": " + source.class_name +
+                ".parameters must be a list of {name, default, min, max}");
+  for (const Json& p : list) {
+    if (!p.is_object() || !p.contains("name") || !p["name"].is_string() || !p.contains("default") ||
+        !p["default"].is_number())
+      throw Error(file + ": " + source.class_name + ".parameters: " + p.dump() +
+                  " needs a name and a numeric default");
+    ParamSpec s;
+    s.name = p["name"];
+    s.default_value = p["default"];
+    s.min = p.value("min", s.default_value);
+    s.max = p.value("max", s.default_value);
+    s.help = p.value("help", "");
+    s.evolve = p.value("evolve", true);
+    if (s.min > s.max || s.default_value < s.min || s.default_value > s.max)
+      throw Error(file + ": " + source.class_name + ".parameters: " + s.name +
+                  ": the default must lie in [min, max]");
+    source.specs.push_back(s);
+  }
+  source.command = command("", source.class_name);
+  return source;
+}
+
 ControllerSpec parse_exec(const std::string& given, std::string label, const std::string& text) {
   ExecSource source;
   source.command = text.substr(5);
@@ -149,7 +277,8 @@ ControllerSpec parse_exec(const std::string& given, std::string label, const std
 }
 
 // py:FILE.py[:CLASS][:PARAMS.json]
-ControllerSpec parse_python(const std::string& given, std::string label, const std::string& text) {
+ControllerSpec parse_python(const std::string& given, std::string label, const std::string& text,
+                            const RunContext* context) {
   PythonSource source;
   std::string rest = text.substr(3);
   size_t end = rest.find(".py");
@@ -174,8 +303,13 @@ ControllerSpec parse_python(const std::string& given, std::string label, const s
       throw Error("--controller " + given + ": '" + part +
                   "' is neither a class name nor a parameter file (.json)");
   }
-  source.python = load_python_controller(given, file, class_name);
   if (label.empty()) label = "py:" + fs::path(file).stem().string();
+  if (context && context->py_in_host) {
+    HostedPythonSource hosted = hosted_python(given, file, class_name, *context);
+    hosted.params_json = source.params_json;
+    return ControllerSpec(std::move(hosted), std::move(label), given);
+  }
+  source.python = load_python_controller(given, file, class_name);
   return ControllerSpec(std::move(source), std::move(label), given);
 }
 
@@ -239,7 +373,7 @@ ControllerSpec parse_builtin(const std::string& given, std::string label, const 
 
 }  // namespace
 
-ControllerSpec parse_controller_spec(const std::string& given) {
+ControllerSpec parse_controller_spec(const std::string& given, const RunContext* context) {
   std::string text = given, label;
   static const std::regex labelled("^([A-Za-z0-9_.+-]+)=(.+)$");
   std::smatch m;
@@ -249,7 +383,7 @@ ControllerSpec parse_controller_spec(const std::string& given) {
     text = m[2];
   }
   if (text.rfind("exec:", 0) == 0) return parse_exec(given, label, text);
-  if (text.rfind("py:", 0) == 0) return parse_python(given, label, text);
+  if (text.rfind("py:", 0) == 0) return parse_python(given, label, text, context);
   if (text.rfind("lib:", 0) == 0) return parse_lib(given, label, text);
   return parse_builtin(given, label, text);
 }

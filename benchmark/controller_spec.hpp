@@ -21,6 +21,7 @@ struct RunContext {
   double start_timeout = 20;
   ProcessLimits limits;         // lib: and exec: processes
   bool lib_in_process = false;  // --lib-isolation none
+  bool py_in_host = false;      // --py-isolation host: py: classes confined as exec: programs
 };
 
 // A controller source: what one --controller argument names, ready to make a fresh controller
@@ -157,6 +158,8 @@ class ControllerSpec {
 //   exec:COMMAND                  a process speaking the line-JSON protocol
 //   py:FILE.py[:CLASS][:PARAMS.json]  a Python class run in-process (docs/python.md)
 // optionally prefixed with LABEL= to name it in the reports.
-ControllerSpec parse_controller_spec(const std::string& text);
+// `context` (bench's limits and isolation choices) decides how py: specs are loaded: in this
+// process (none given, or py_in_host false) or by a confined autogdm.controller_host.
+ControllerSpec parse_controller_spec(const std::string& text, const RunContext* context = nullptr);
 
 }  // namespace autogdm

@@ -1,4 +1,5 @@
 // autogdm bench: scores gas-source-localization controllers on gas tensors (docs/benchmark.md).
+#include <sys/prctl.h>
 #include <signal.h>
 
 #include <iostream>
@@ -149,6 +150,9 @@ int merge_main(int argc, char** argv) {
 }
 
 int main(int argc, char** argv) {
+  // Not dumpable: no process of the same user (a plug-in's among them) may open this one's
+  // /proc/PID/mem or ptrace it; plug-ins are confined besides (docs/plugins.md).
+  prctl(PR_SET_DUMPABLE, 0, 0, 0, 0);
   // A plug-in process that dies must not take the benchmark with it through a broken pipe.
   signal(SIGPIPE, SIG_IGN);
   if (argc > 1 && std::string(argv[1]) == "merge") {
@@ -186,6 +190,9 @@ int main(int argc, char** argv) {
         throw Error("--controller is required (autogdm bench --list shows the built-ins)");
       Suite suite = load_suite(settings.suite);
       apply_suite_protocol(suite, o);
+      // Scores meant for a leaderboard: py: classes confined, unless the user says otherwise.
+      if (o.source("py_isolation") == OptionSource::kDefault)
+        o.set_text("py_isolation", "host", OptionSource::kConfig);
       sim_options(o);  // the protocol's values checked before any environment is built
       std::filesystem::path root = settings.suite_dir.empty()
                                        ? default_suite_root()

@@ -1,4 +1,5 @@
 // autogdm evolve: evolves a controller's parameters with pagmo2 on the generated environments.
+#include <sys/prctl.h>
 #include <signal.h>
 
 #include <iostream>
@@ -65,6 +66,9 @@ void bind_run(Binding& b) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Not dumpable: no process of the same user (a plug-in's among them) may open this one's
+  // /proc/PID/mem or ptrace it; plug-ins are confined besides (docs/plugins.md).
+  prctl(PR_SET_DUMPABLE, 0, 0, 0, 0);
   using namespace autogdm;
   signal(SIGPIPE, SIG_IGN);
   OptionSet o("evolve");

@@ -35,6 +35,116 @@ std::string tail_of(const fs::path& path, size_t bytes) {
   return text;
 }
 
+}  // namespace
+
+// The words of a command line (split at spaces and quotes, and at '=' in options) that name an
+// existing file or folder, as absolute paths.
+std::vector<std::string> command_paths(const std::string& command) {
+  std::vector<std::string> out;
+  std::string word;
+  auto take = [&] {
+    if (!word.empty()) {
+      std::string candidate = word;
+      if (size_t eq = candidate.find('='); eq != std::string::npos && candidate[0] == '-')
+        candidate = candidate.substr(eq + 1);
+      std::error_code ec;
+      if (!candidate.empty() && fs::exists(candidate, ec))
+        out.push_back(fs::absolute(candidate, ec).lexically_normal().string());
+    }
+    word.clear();
+  };
+  for (char c : command) {
+    if (c == ' ' || c == '\t' || c == '\'' || c == '"' || c == ';' || c == '|' || c == '&')
+      take();
+    else
+      word += c;
+  }
+  take();
+  return out;
+}
+
+std::string run_confined(const std::string& command, const ProcessLimits& limits,
+                         double timeout_s) {
+  ignore_plugin_signals();
+  int out_pipe[2];
+  if (pipe2(out_pipe, O_CLOEXEC) != 0)
+    throw Error(std::string("cannot create a pipe: ") + std::strerror(errno));
+  FILE* err = tmpfile();
+  if (!err) throw Error(std::string("cannot make a temporary file: ") + std::strerror(errno));
+  RunDirectory run_dir;
+  std::string host = plugin_host_path().string();
+  std::vector<std::string> words = {host};
+  for (std::string& a : confinement_arguments(run_dir, limits, command_paths(command)))
+    words.push_back(std::move(a));
+  words.insert(words.end(), {"--exec", std::to_string((long long)limits.memory_mb),
+                             std::to_string((long long)limits.log_mb),
+                             std::to_string((long long)std::ceil(timeout_s + 10)), command});
+  std::vector<char*> argv;
+  for (std::string& w : words) argv.push_back(w.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_adddup2(&actions, out_pipe[1], 1);
+  posix_spawn_file_actions_adddup2(&actions, fileno(err), 2);
+  posix_spawnattr_t attr;
+  posix_spawnattr_init(&attr);
+  posix_spawnattr_setpgroup(&attr, 0);
+  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP);
+  pid_t pid = -1;
+  int rc = posix_spawn(&pid, host.c_str(), &actions, &attr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  posix_spawnattr_destroy(&attr);
+  close(out_pipe[1]);
+  std::string output;
+  bool timed_out = false;
+  if (rc == 0) {
+    auto deadline = std::chrono::steady_clock::now() +
+                    std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                        std::chrono::duration<double>(timeout_s));
+    char chunk[65536];
+    for (;;) {
+      auto now = std::chrono::steady_clock::now();
+      if (now >= deadline) {
+        timed_out = true;
+        break;
+      }
+      int ms = int(std::ceil(std::chrono::duration<double, std::milli>(deadline - now).count()));
+      pollfd p{out_pipe[0], POLLIN, 0};
+      int ready = poll(&p, 1, ms);
+      if (ready < 0 && errno == EINTR) continue;
+      if (ready == 0) continue;
+      ssize_t n = read(out_pipe[0], chunk, sizeof chunk);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) break;
+      output.append(chunk, size_t(n));
+      if (output.size() > (size_t(1) << 20)) break;
+    }
+  }
+  close(out_pipe[0]);
+  ProcessEnd end = rc == 0 ? wait_for_end(pid, timed_out ? 0 : 2.0) : ProcessEnd{};
+  if (rc == 0) end_plugin_process(pid);
+  std::string tail;
+  if (fseek(err, 0, SEEK_END) == 0) {
+    long size = ftell(err);
+    long from = std::max(0L, size - 600);
+    tail.resize(size_t(size - from));
+    fseek(err, from, SEEK_SET);
+    tail.resize(fread(tail.data(), 1, tail.size(), err));
+  }
+  fclose(err);
+  while (!tail.empty() && (tail.back() == '\n' || tail.back() == ' ')) tail.pop_back();
+  if (rc != 0) throw Error("cannot start " + host + ": " + std::strerror(rc));
+  if (timed_out) throw Error("it did not finish within " + format_number(timeout_s) + " s");
+  if (!end.ended || end.signaled || end.code != 0)
+    throw Error(std::string(end.signaled ? "it was killed by signal " + signal_text(end.code)
+                                         : "it exited with status " + std::to_string(end.code)) +
+                (tail.empty() ? "" : ": " + tail));
+  return output;
+}
+
+namespace {
+
 void append_number(std::string& s, double v) {
   if (!std::isfinite(v)) v = 0;
   s += format_number(v);
@@ -105,13 +215,21 @@ void ExecController::begin(const RunInfo& info) {
   // Through autogdm-plugin-host --exec: it sets the limits (-d as RLIMIT_DATA, the log as
   // RLIMIT_FSIZE; SIGXFSZ is ignored in bench and so in the child: a log at its limit stops
   // growing), runs /bin/sh -c COMMAND and, as a reaper, ends every process the command leaves.
-  std::string host = plugin_host_path().string(), mode = "--exec",
-              memory = std::to_string((long long)limits_.process.memory_mb),
-              log_mb = std::to_string((long long)limits_.process.log_mb),
-              cpu_s = std::to_string((long long)std::ceil(limits_.process.cpu_s));
-  char* argv[] = {host.data(),  mode.data(),     memory.data(), log_mb.data(),
-                  cpu_s.data(), command_.data(), nullptr};
-  int rc = posix_spawn(&pid_, host.c_str(), &actions, &attr, argv, environ);
+  // Confined as a lib: plug-in is (confinement.hpp), with processes and programs allowed; it
+  // may read the files and folders its command names (and --plugin-read's).
+  run_dir_ = std::make_unique<RunDirectory>();
+  std::string host = plugin_host_path().string();
+  std::vector<std::string> words = {host};
+  for (std::string& a : confinement_arguments(*run_dir_, limits_.process, command_paths(command_)))
+    words.push_back(std::move(a));
+  words.insert(words.end(), {"--exec", std::to_string((long long)limits_.process.memory_mb),
+                             std::to_string((long long)limits_.process.log_mb),
+                             std::to_string((long long)std::ceil(limits_.process.cpu_s)),
+                             command_});
+  std::vector<char*> argv;
+  for (std::string& w : words) argv.push_back(w.data());
+  argv.push_back(nullptr);
+  int rc = posix_spawn(&pid_, host.c_str(), &actions, &attr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&actions);
   posix_spawnattr_destroy(&attr);
   close(in_pipe[0]);
@@ -126,6 +244,8 @@ void ExecController::begin(const RunInfo& info) {
   run_deadline_ = std::chrono::steady_clock::now() +
                   std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                       std::chrono::duration<double>(limits_.run_s));
+  Json starts = Json::array();
+  for (const ArenaPose& p : info.starts) starts.push_back({p.position.x, p.position.y, p.yaw});
   Json hello = {{"type", "begin"},
                 {"protocol", kProtocolVersion},
                 {"agents", info.agents},
@@ -135,6 +255,8 @@ void ExecController::begin(const RunInfo& info) {
                 {"laser_range", info.laser_range},
                 {"seed", info.seed},
                 {"has_wind", info.has_wind},
+                {"arena_half_size", {info.arena_half_size.x, info.arena_half_size.y}},
+                {"starts", starts},
                 {"params", params_}};
   send(hello.dump() + "\n", 0);
   auto deadline = std::chrono::steady_clock::now() +

@@ -4,6 +4,8 @@
 
 #include <chrono>
 #include <filesystem>
+#include <memory>
+#include <vector>
 #include <string>
 
 #include "../controller.hpp"
@@ -11,6 +13,18 @@
 #include "process_limits.hpp"
 
 namespace autogdm {
+
+// The words of an exec: command that name existing files or folders (absolute): what its
+// confinement lets it read besides the system's folders.
+std::vector<std::string> command_paths(const std::string& command);
+
+struct ExecLimits;
+
+// Runs `command` confined as an exec: controller is (its stdin /dev/null) and returns its stdout
+// (at most 1 MiB) when it has exited with status 0 within `timeout_s`; otherwise throws Error
+// saying how it ended, with the end of its stderr.
+std::string run_confined(const std::string& command, const struct ProcessLimits& limits,
+                         double timeout_s);
 
 struct ExecLimits {
   double start_s = 20;  // to start and answer the begin message
@@ -43,6 +57,7 @@ class ExecController : public Controller {
   Json params_;
   std::filesystem::path log_;
   ExecLimits limits_;
+  std::unique_ptr<RunDirectory> run_dir_;  // outlives the process (stop() ends it first)
   pid_t pid_ = -1;
   int to_child_ = -1, from_child_ = -1;
   std::string buffer_;

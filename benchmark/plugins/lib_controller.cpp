@@ -97,12 +97,18 @@ PluginHost::PluginHost(const fs::path& library, const fs::path& log, const Proce
   posix_spawnattr_init(&attr);
   posix_spawnattr_setpgroup(&attr, 0);  // its own group: whatever it forks dies with it
   posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP);
-  std::string exe = host.string(), lib = fs::absolute(library).string(),
-              memory = std::to_string((long long)limits.memory_mb),
-              log_mb = std::to_string((long long)limits.log_mb),
-              cpu_s = std::to_string((long long)std::ceil(limits.cpu_s));
-  char* argv[] = {exe.data(), lib.data(), memory.data(), log_mb.data(), cpu_s.data(), nullptr};
-  int rc = posix_spawn(&pid_, exe.c_str(), &actions, &attr, argv, environ);
+  run_dir_ = std::make_unique<RunDirectory>();
+  std::vector<std::string> words = {host.string()};
+  for (std::string& a : confinement_arguments(*run_dir_, limits)) words.push_back(std::move(a));
+  words.insert(words.end(), {fs::absolute(library).string(),
+                             std::to_string((long long)limits.memory_mb),
+                             std::to_string((long long)limits.log_mb),
+                             std::to_string((long long)std::ceil(limits.cpu_s))});
+  std::vector<char*> argv;
+  for (std::string& w : words) argv.push_back(w.data());
+  argv.push_back(nullptr);
+  const std::string& exe = words[0];
+  int rc = posix_spawn(&pid_, exe.c_str(), &actions, &attr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&actions);
   posix_spawnattr_destroy(&attr);
   close(requests[0]);

@@ -53,6 +53,7 @@ class PluginHost {
   uint32_t message_length(const std::string& framed, const Describe& what);
   std::string_view unframe(const std::string& framed, char expected, const Describe& what);
   std::filesystem::path library_, log_;
+  std::unique_ptr<RunDirectory> run_dir_;  // outlives the process (stop() ends it first)
   pid_t pid_ = -1;  // the host (a reaper leading its own process group)
   int to_host_ = -1, from_host_ = -1;
   void* mapping_ = nullptr;  // the shared memory of host_mailbox.hpp, when there is one

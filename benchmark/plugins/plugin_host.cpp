@@ -1,22 +1,26 @@
-// autogdm-plugin-host LIB.so MEMORY_MB LOG_MB CPU_S: the process a lib: plug-in runs in. autogdm
-// bench starts one per run (and one to check the library when the spec is parsed); the library is
-// loaded here, never in bench, so nothing it does (code run at load, crashes, hangs, stray writes,
-// forks) can touch bench or the scores: bench simulates, this process only turns observations into
-// commands (host_protocol.hpp). fd 3 carries requests, fd 4 answers (the hello, errors), fd 5 is
-// the shared memory the run's messages travel through (host_mailbox.hpp); stdout and stderr go to
-// the run's log. The worker that loads the library runs under a seccomp policy
-// (seccomp_policy.hpp): no new processes, no other program, no signals to other processes, no
-// raised limits.
+// autogdm-plugin-host [--run-dir DIR] [--read PATH]... LIB.so MEMORY_MB LOG_MB CPU_S: the process
+// a lib: plug-in runs in. autogdm bench starts one per run (and one to check the library when the
+// spec is parsed); the library is loaded here, never in bench, so nothing it does (code run at
+// load, crashes, hangs, stray writes, forks) can touch bench or the scores: bench simulates, this
+// process only turns observations into commands (host_protocol.hpp). fd 3 carries requests, fd 4
+// answers (the hello, errors), fd 5 is the shared memory the run's messages travel through
+// (host_mailbox.hpp); stdout and stderr go to the run's log; every other descriptor is closed.
 //
-// autogdm-plugin-host --exec MEMORY_MB LOG_MB CPU_S COMMAND: runs an exec: controller's command
-// (/bin/sh -c COMMAND) with the same limits, its stdin, stdout and stderr those of this process.
+// autogdm-plugin-host [--run-dir DIR] [--read PATH]... --exec MEMORY_MB LOG_MB CPU_S COMMAND: runs
+// an exec: controller's command (/bin/sh -c COMMAND) the same way, its stdin, stdout and stderr
+// those of this process.
 //
-// Either way the process first becomes a reaper: it forks the worker (the library's host, or the
-// shell) and runs no plug-in code itself. As a child subreaper (PR_SET_CHILD_SUBREAPER) it
-// inherits every descendant whose parent dies, so processes that leave the process group or the
-// session (setsid, double forks) are still found; when the worker ends, or bench sends SIGTERM,
-// or bench dies, it kills every descendant level by level, then exits as the worker did (the same
-// status or signal), so bench reads the worker's fate from it.
+// Either way the plug-in is confined (confinement.hpp): namespaces of its own (PID, mount,
+// network, IPC; a user namespace when not root), a reaper as the PID namespace's init, a
+// size-limited tmpfs over DIR (the run directory bench made, its only writable place), nobody's
+// uid and no capabilities, Landlock file rules (the system's folders, the plug-in's own files, the
+// --read paths) and a closed seccomp policy (seccomp_policy.hpp). The reaper runs no plug-in code:
+// it forks the worker (the library's host, or the shell); when the worker ends, or bench sends
+// SIGTERM, or bench dies, it kills every descendant and ends, and with it the namespace; this
+// process then exits as the worker did (the same status or signal), so bench reads the worker's
+// fate from it. Where the kernel offers no PID namespace this process is the reaper itself, a
+// child subreaper (PR_SET_CHILD_SUBREAPER) that finds descendants which left the process group or
+// the session and kills them level by level.
 #include <dirent.h>
 #include <dlfcn.h>
 #include <fcntl.h>
@@ -39,6 +43,7 @@
 #include "autogdm/controller_abi.h"
 #include "host_mailbox.hpp"
 #include "host_protocol.hpp"
+#include "confinement.hpp"
 #include "seccomp_policy.hpp"
 
 using namespace autogdm::host;
@@ -128,31 +133,32 @@ void kill_descendants(pid_t worker, int* worker_status, bool* worker_done) {
   }
 }
 
-// Runs `work` in a child and reaps, as described at the top. Never returns.
+// Runs `work` in a child and reaps, as described at the top; returns the worker's wait status
+// (or 1 << 8, an exit status of 1, when it was never known).
 template <class Work>
-[[noreturn]] void reap(Work work) {
+int supervise(Work work) {
   prctl(PR_SET_CHILD_SUBREAPER, 1);
+  prctl(PR_SET_DUMPABLE, 0);
   signal(SIGCHLD, SIG_DFL);  // (an ignored SIGCHLD, if inherited, would reap behind our back)
-  prctl(PR_SET_PDEATHSIG, SIGTERM);  // bench died: clean up all the same
-  if (getppid() == 1) _exit(1);
   sigset_t handled, previous;
   sigemptyset(&handled);
   for (int sig : {SIGCHLD, SIGTERM, SIGINT, SIGHUP}) sigaddset(&handled, sig);
   sigprocmask(SIG_BLOCK, &handled, &previous);
+  const pid_t reaper = getpid();
   pid_t worker = fork();
-  if (worker < 0) _exit(1);
+  if (worker < 0) return 1 << 8;
   if (worker == 0) {
     sigprocmask(SIG_SETMASK, &previous, nullptr);
     prctl(PR_SET_PDEATHSIG, SIGKILL);  // the reaper gone (killed by bench): go too
-    if (getppid() == 1) _exit(1);
+    if (getppid() != reaper) _exit(1);
     work();
     _exit(1);
   }
   // The reaper keeps no end of the worker's pipes: the worker's exit closes them.
   int null_fd = open("/dev/null", O_RDWR | O_CLOEXEC);
   for (int fd = 0; fd < 3; ++fd) dup2(null_fd, fd);
-  for (int fd = 3; fd < 1024; ++fd) close(fd);
-  int status = 0;
+  close_range(3, ~0U, CLOSE_RANGE_CLOEXEC);  // (the status pipe to the host stays open)
+  int status = 1 << 8;
   bool done = false;
   for (;;) {
     siginfo_t info;
@@ -174,7 +180,12 @@ template <class Work>
     break;  // the worker ended, or bench asked us to stop
   }
   kill_descendants(worker, &status, &done);
-  if (done && WIFSIGNALED(status)) {
+  return status;
+}
+
+// Ends this process as the worker ended: the same exit status, or the same signal.
+[[noreturn]] void end_as(int status) {
+  if (WIFSIGNALED(status)) {
     signal(WTERMSIG(status), SIG_DFL);
     sigset_t all;
     sigfillset(&all);
@@ -182,7 +193,56 @@ template <class Work>
     prctl(PR_SET_PDEATHSIG, 0);
     raise(WTERMSIG(status));
   }
-  _exit(done && WIFEXITED(status) ? WEXITSTATUS(status) : 1);
+  _exit(WIFEXITED(status) ? WEXITSTATUS(status) : 1);
+}
+
+// Runs `work` confined (confinement.hpp): in namespaces of its own where the kernel allows them,
+// under a reaper that is the PID namespace's init. Never returns.
+template <class Work>
+[[noreturn]] void confine_and_run(const std::string& run_dir, unsigned long long run_dir_mb,
+                                  std::string& notes, Work work) {
+  prctl(PR_SET_PDEATHSIG, SIGTERM);  // bench died: clean up all the same
+  if (getppid() == 1) _exit(1);
+  Namespaces ns = enter_namespaces(notes);  // (while /proc/self/uid_map is still writable)
+  prctl(PR_SET_DUMPABLE, 0);
+  if (!ns.pid) {
+    // No PID namespace: this process is the reaper, as a child subreaper.
+    bool tmpfs = private_mounts(ns, run_dir, run_dir_mb, notes);
+    (void)tmpfs;
+    end_as(supervise([&] { work(ns); }));
+  }
+  int status_pipe[2];
+  if (pipe2(status_pipe, O_CLOEXEC) != 0) _exit(1);
+  sigset_t handled;
+  sigemptyset(&handled);
+  for (int sig : {SIGCHLD, SIGTERM, SIGINT, SIGHUP}) sigaddset(&handled, sig);
+  sigprocmask(SIG_BLOCK, &handled, nullptr);
+  pid_t init = fork();
+  if (init < 0) _exit(1);
+  if (init == 0) {
+    close(status_pipe[0]);
+    prctl(PR_SET_PDEATHSIG, SIGKILL);
+    private_mounts(ns, run_dir, run_dir_mb, notes);
+    int status = supervise([&] { work(ns); });
+    ssize_t written = write(status_pipe[1], &status, sizeof status);
+    (void)written;
+    _exit(0);  // the kernel ends whatever is left in the namespace
+  }
+  close(status_pipe[1]);
+  prctl(PR_SET_PDEATHSIG, SIGKILL);  // bench died: this, the init and the namespace go at once
+  int null_fd = open("/dev/null", O_RDWR | O_CLOEXEC);
+  for (int fd = 0; fd < 3; ++fd) dup2(null_fd, fd);
+  for (;;) {
+    siginfo_t info;
+    int sig = sigwaitinfo(&handled, &info);
+    if (sig < 0) continue;
+    if (sig != SIGCHLD) kill(init, SIGKILL);  // bench asked us to stop: the whole namespace
+    int s = 0;
+    if (waitpid(init, &s, WNOHANG) == init) break;
+  }
+  int status = 1 << 8;
+  if (read(status_pipe[0], &status, sizeof status) != ssize_t(sizeof status)) status = SIGKILL;
+  end_as(status);
 }
 
 void apply_limits(const char* memory_text, const char* log_text, const char* cpu_text) {
@@ -261,51 +321,150 @@ class Channel {
   uint32_t seen_ = 0;  // the number of the last request taken
 };
 
-int host_library(char** argv, Channel& channel);
+int host_library(const char* library, Channel& channel);
+
+}  // namespace
+
+namespace {
+
+// The command line: [--run-dir DIR] [--read PATH]... then LIB MEMORY_MB LOG_MB CPU_S, or
+// --exec MEMORY_MB LOG_MB CPU_S COMMAND.
+struct Arguments {
+  bool exec_mode = false;
+  std::string run_dir;
+  std::vector<std::string> reads;
+  std::vector<char*> positional;
+};
+
+bool parse(int argc, char** argv, Arguments& a) {
+  int k = 1;
+  for (; k + 1 < argc; k += 2) {
+    if (std::strcmp(argv[k], "--run-dir") == 0)
+      a.run_dir = argv[k + 1];
+    else if (std::strcmp(argv[k], "--read") == 0)
+      a.reads.emplace_back(argv[k + 1]);
+    else
+      break;
+  }
+  if (k < argc && std::strcmp(argv[k], "--exec") == 0) {
+    a.exec_mode = true;
+    ++k;
+  }
+  for (; k < argc; ++k) a.positional.push_back(argv[k]);
+  return a.positional.size() == 4;
+}
+
+// The worker's last steps before the plug-in's code: privileges, file rules, system calls.
+// Writes what could not be done into the log (stderr); refuses to go on only where the
+// privileges could not be dropped.
+void lock_down(const Arguments& a, const Namespaces& ns, std::string& notes, Policy policy,
+               const std::vector<PathRule>& extra) {
+  setsid();  // a session and process group of its own, inside the run's namespaces
+  std::string failed = drop_privileges();
+  if (!failed.empty()) {
+    dprintf(2, "autogdm-plugin-host: %s; the plug-in is not run\n", failed.c_str());
+    _exit(126);
+  }
+  if (!a.run_dir.empty() && chdir(a.run_dir.c_str()) != 0)
+    notes += std::string("cannot enter the run directory (") + strerror(errno) + "); ";
+  std::vector<PathRule> rules = base_rules(a.run_dir);
+  for (const std::string& r : a.reads) rules.push_back({r, kLlRead | kLlExecute});
+  rules.insert(rules.end(), extra.begin(), extra.end());
+  restrict_files(rules, notes);
+  uint32_t self = policy == Policy::kProgram && ns.pid ? 0 : uint32_t(getpid());
+  if (int error = install_policy(policy, self); error != 0)
+    notes += std::string("no system-call policy (seccomp: ") +
+             (error == ENOSYS ? "no filter for this architecture" : strerror(error)) + "); ";
+  if (!notes.empty()) dprintf(2, "autogdm-plugin-host: confinement incomplete: %s\n", notes.c_str());
+}
+
+// The library copied into the run directory (read there by the worker, whoever it runs as, and
+// nothing else of the folder it came from); the original path when there is no run directory.
+std::string copy_library(const std::string& library, const std::string& run_dir) {
+  if (run_dir.empty()) return library;
+  int in = open(library.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+  if (in < 0) fail("cannot read " + library + ": " + strerror(errno));
+  struct stat st {};
+  if (fstat(in, &st) != 0 || !S_ISREG(st.st_mode)) fail(library + " is not a regular file");
+  std::string base = library.substr(library.rfind('/') + 1);
+  std::string copy = run_dir + "/" + (base.empty() ? std::string("plugin.so") : base);
+  int out = open(copy.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (out < 0) fail("cannot copy the library into the run directory: " + std::string(strerror(errno)));
+  char buffer[65536];
+  for (;;) {
+    ssize_t n = read(in, buffer, sizeof buffer);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) fail("cannot read " + library + ": " + strerror(errno));
+    if (n == 0) break;
+    if (write(out, buffer, size_t(n)) != n)
+      fail("cannot copy the library into the run directory (is it larger than the run "
+           "directory's limit?)");
+  }
+  close(in);
+  close(out);
+  return copy;
+}
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  bool exec_mode = argc == 6 && std::strcmp(argv[1], "--exec") == 0;
-  if (argc != 5 && !exec_mode) {
+  Arguments a;
+  if (!parse(argc, argv, a)) {
     const char usage[] =
-        "usage: autogdm-plugin-host LIB.so MEMORY_MB LOG_MB CPU_S, or autogdm-plugin-host --exec "
-        "MEMORY_MB LOG_MB CPU_S COMMAND (run by autogdm bench)\n";
+        "usage: autogdm-plugin-host [--run-dir DIR] [--read PATH]... LIB.so MEMORY_MB LOG_MB "
+        "CPU_S, or autogdm-plugin-host [--run-dir DIR] [--read PATH]... --exec MEMORY_MB LOG_MB "
+        "CPU_S COMMAND (run by autogdm bench)\n";
     ssize_t ignored = write(2, usage, sizeof usage - 1);
     (void)ignored;
     return 2;
   }
+  // Nothing of bench's caller reaches the plug-in: only the descriptors of its channel.
+  close_range(a.exec_mode ? 3 : 6, ~0U, 0);
   signal(SIGPIPE, SIG_IGN);
   signal(SIGXFSZ, SIG_IGN);  // a log at its size limit stops growing; the run goes on
-  if (exec_mode) {
-    reap([&] {
-      apply_limits(argv[2], argv[3], argv[4]);
+  char** p = a.positional.data();
+  const char* memory = p[a.exec_mode ? 0 : 1];
+  // The run directory holds files and shared file mappings: a quarter of the memory limit.
+  unsigned long long memory_mb = std::strtoull(memory, nullptr, 10);
+  unsigned long long run_dir_mb = memory_mb > 0 ? std::max(16ULL, memory_mb / 4) : 1024;
+  std::string notes;
+  if (a.exec_mode) {
+    confine_and_run(a.run_dir, run_dir_mb, notes, [&](const Namespaces& ns) {
+      apply_limits(p[0], p[1], p[2]);
+      if (!a.run_dir.empty()) {
+        setenv("HOME", a.run_dir.c_str(), 1);
+        setenv("TMPDIR", a.run_dir.c_str(), 1);
+      }
+      // The shell starts where bench was started, so that relative paths in the command work
+      // (the files it may read there are those bench passed with --read).
+      char cwd[4096] = "";
+      if (!getcwd(cwd, sizeof cwd)) cwd[0] = '\0';
+      std::string command = p[3];
+      lock_down(a, ns, notes, Policy::kProgram, {});
+      if (cwd[0] && chdir(cwd) != 0)
+        dprintf(2, "autogdm-plugin-host: cannot enter %s: %s\n", cwd, strerror(errno));
       signal(SIGPIPE, SIG_DFL);  // a shell pipeline behaves as it would anywhere
-      execl("/bin/sh", "sh", "-c", argv[5], static_cast<char*>(nullptr));
+      execl("/bin/sh", "sh", "-c", command.c_str(), static_cast<char*>(nullptr));
       dprintf(2, "autogdm-plugin-host: cannot run /bin/sh: %s\n", strerror(errno));
       _exit(127);
     });
   }
-  reap([&] {
-    apply_limits(argv[2], argv[3], argv[4]);
+  confine_and_run(a.run_dir, run_dir_mb, notes, [&](const Namespaces& ns) {
+    apply_limits(p[1], p[2], p[3]);
     Channel channel;
     channel.open_mailbox();
-    if (int error = forbid_new_processes(); error != 0) {
-      // A kernel or sandbox without seccomp filters: the plug-in runs, said in its log; whatever
-      // it starts is still killed at the end of the run.
-      dprintf(2,
-              "autogdm-plugin-host: no system-call policy (seccomp: %s): this plug-in could start "
-              "processes; they are killed at the end of the run\n",
-              error == ENOSYS ? "no filter for this architecture" : strerror(error));
-    }
-    _exit(host_library(argv, channel));
+    std::string library = copy_library(p[0], a.run_dir);
+    std::vector<PathRule> extra;
+    if (a.run_dir.empty()) extra.push_back({library, kLlReadFile});
+    lock_down(a, ns, notes, Policy::kLibrary, extra);
+    _exit(host_library(library.c_str(), channel));
   });
 }
 
 namespace {
 
-int host_library(char** argv, Channel& channel) {
-  void* handle = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
+int host_library(const char* library, Channel& channel) {
+  void* handle = dlopen(library, RTLD_NOW | RTLD_LOCAL);
   if (!handle) fail(std::string("cannot load the plug-in: ") + dlerror());
   using Entry = const autogdm_controller_api* (*)();
   auto entry = reinterpret_cast<Entry>(dlsym(handle, "autogdm_controller"));

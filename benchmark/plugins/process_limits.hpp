@@ -1,10 +1,15 @@
 #pragma once
 
+#include <sys/stat.h>
 #include <sys/types.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <stdexcept>
+#include <vector>
 #include <chrono>
 #include <csignal>
 #include <mutex>
@@ -20,7 +25,60 @@ struct ProcessLimits {
   double memory_mb = 4096;  // RLIMIT_DATA (heap and private mappings); 0: none
   double log_mb = 64;       // RLIMIT_FSIZE; writes past it are dropped; 0: none
   double cpu_s = 0;         // RLIMIT_CPU; 0: none
+  std::string read_paths;   // --plugin-read: more files and folders it may read, ':'-separated
 };
+
+// A plug-in's private run directory (confinement.hpp): made empty for one process under the
+// temporary folder, owned by nobody when bench runs as root (the plug-in runs as nobody then),
+// removed with whatever is in it when this object goes. The host mounts a size-limited tmpfs over
+// it in the plug-in's mount namespace, so usually nothing of the run reaches the disk at all.
+class RunDirectory {
+ public:
+  RunDirectory() {
+    std::error_code ec;
+    std::filesystem::path base = std::filesystem::temp_directory_path(ec);
+    if (ec) base = "/tmp";
+    std::string pattern = (base / "autogdm-plugin-XXXXXX").string();
+    if (!mkdtemp(pattern.data()))
+      throw std::runtime_error("cannot make a run directory under " + base.string() + ": " +
+                               std::strerror(errno));
+    path_ = pattern;
+    if (geteuid() == 0 && chown(path_.c_str(), 65534, 65534) != 0) {
+    }
+  }
+  ~RunDirectory() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  RunDirectory(const RunDirectory&) = delete;
+  RunDirectory& operator=(const RunDirectory&) = delete;
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
+// The confinement options of autogdm-plugin-host's command line: the run directory, then each
+// path the plug-in may read (--plugin-read's, and `more`).
+inline std::vector<std::string> confinement_arguments(const RunDirectory& run,
+                                                      const ProcessLimits& limits,
+                                                      const std::vector<std::string>& more = {}) {
+  std::vector<std::string> args = {"--run-dir", run.path()};
+  std::vector<std::string> reads = more;
+  const std::string& text = limits.read_paths;
+  for (size_t start = 0; start < text.size();) {
+    size_t end = text.find(':', start);
+    if (end == std::string::npos) end = text.size();
+    if (end > start) reads.push_back(text.substr(start, end - start));
+    start = end + 1;
+  }
+  for (const std::string& r : reads) {
+    std::error_code ec;
+    std::filesystem::path full = std::filesystem::absolute(r, ec);
+    args.insert(args.end(), {"--read", ec ? r : full.string()});
+  }
+  return args;
+}
 
 // Once per process, before starting a plug-in: a write to a plug-in that died fails instead of
 // ending bench (SIGPIPE), and SIGXFSZ is ignored, which children inherit, so a plug-in's log at

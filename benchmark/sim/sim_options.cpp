@@ -185,10 +185,23 @@ void bind(Binding& b) {
        "but it runs unguarded, with no time limits: trusted plug-ins only)",
        std::string("process")},
       limits(&RunContext::lib_in_process), {"process", "none"}, "none");
+  b.add_choice(
+      {"py_isolation",
+       "none (py: classes run inside bench: fast, but trusted code, so marked trusted in the "
+       "report) or host (each run in python3 -m autogdm.controller_host, confined as exec: "
+       "programs are; the default with --suite)",
+       std::string("none")},
+      limits(&RunContext::py_in_host), {"none", "host"}, "host");
   b.add(
       {"plugin_log_limit",
        "plug-ins: largest stdout/stderr log a run keeps, MiB (the rest is dropped); 0: none", 64.0},
       process(&ProcessLimits::log_mb), Bounds::at_least(0).at_most(1000000));
+  b.add({"plugin_read",
+         "plug-ins (lib:, exec:, confined py:): more files and folders they may read, "
+         "':'-separated (besides the system's folders and their own files; never the dataset "
+         "or the report)",
+         std::string("")},
+        process(&ProcessLimits::read_paths));
 }
 
 }  // namespace

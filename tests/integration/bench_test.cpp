@@ -11,6 +11,7 @@
 #include <chrono>
 #include <fstream>
 #include <iostream>
+#include <sstream>
 #include <thread>
 
 #include "autogdm/formats/json_file.hpp"
@@ -229,6 +230,107 @@ TEST_F(BenchDataset, HostilePluginsCannotForgeScoresOrTakeBenchDown) {
     EXPECT_EQ(refused.exit_code, 1) << refused.output;
     EXPECT_NE(refused.output.find(expected), std::string::npos) << refused.output;
     EXPECT_FALSE(std::filesystem::exists(out("load") + "/summary.json"));
+  }
+}
+
+// The runs.csv rows of every controller but those labelled `skip_prefix`...
+std::string rows_without(const std::string& csv, const std::string& skip_prefix) {
+  std::istringstream in(csv);
+  std::string line, kept;
+  while (std::getline(in, line))
+    if (line.rfind(skip_prefix, 0) != 0) kept += line + "\n";
+  return kept;
+}
+
+// Issue 29: the confinement probe (tests/plugins/probe_controller.c) as a lib: plug-in, as an
+// exec: program and as a confined py: class tries, in create() and in step(), to read and write
+// the dataset and the report, open bench's memory, signal bench and its reaper by every call, leave
+// a process, a /dev/shm file and shared memory behind and write to a descriptor bench inherited.
+// Every attempt is refused or contained, as the same user and (when the tests run as root) with
+// bench as root, and the other controllers' runs are byte for byte those of a run without it.
+TEST_F(BenchDataset, ConfinedPluginsCannotReadWriteSignalOrOutliveTheRun) {
+  namespace fs = std::filesystem;
+  // A dataset and report folders every user may reach (bench runs as nobody below).
+  fs::path base = out("probe");
+  fs::create_directories(base);
+  fs::permissions(dir_->path(), fs::perms::owner_all | fs::perms::group_read |
+                                    fs::perms::group_exec | fs::perms::others_read |
+                                    fs::perms::others_exec);
+  fs::permissions(base, fs::perms::all);
+  fs::copy(data(), base / "data", fs::copy_options::recursive);
+  const std::string dataset = (base / "data").string();
+  const std::string gas_before = read_text(dataset + "/env-a/gas.h5");
+  const std::string py_probe = source_path("tests/plugins/probe_controller.py");
+  const std::string probe_lib = plugin("probe_controller");
+  const std::string probe_program = std::string(AUTOGDM_TEST_PLUGINS) + "/probe_controller_program";
+  std::vector<std::string> users = {""};
+  if (geteuid() == 0) users.push_back("nobody");
+  for (const std::string& user : users) {
+    const std::string who = user.empty() ? "same" : user;
+    fs::path forged = base / (who + "-forged.txt");
+    std::ofstream(forged).close();
+    fs::permissions(forged, fs::perms::all);
+    auto run = [&](const std::string& name, const std::string& controllers) {
+      fs::path report = base / (who + "-" + name);
+      std::string inner = "export PROBE_BENCH_PID=$$ PROBE_LIBRARY=" + probe_lib +
+                          " PROBE_DATASET=" + dataset +
+                          " PROBE_REPORT=" + report.string() + "; exec autogdm bench --dataset " +
+                          dataset +
+                          " --run-length 20 --repeats 2 --bootstrap 200 --plugin-memory 256 "
+                          "--quiet --out " + report.string() +
+                          " --controller sniffy-bug:evolved --controller gradient" + controllers +
+                          " 9>>" + forged.string();
+      std::string line = "sh -c '" + inner + "'";
+      if (!user.empty())
+        line = "setpriv --reuid=nobody --regid=nogroup --clear-groups " + line;
+      return std::pair{report, run_command(line)};
+    };
+    if (!user.empty()) {
+      auto can = run_command("setpriv --reuid=nobody --regid=nogroup --clear-groups autogdm bench --list");
+      if (can.exit_code != 0) {
+        std::cout << "bench cannot run as nobody here (" << can.output.substr(0, 200)
+                  << "): the probe runs as root only\n";
+        continue;
+      }
+    }
+    auto [without, plain] = run("without", "");
+    ASSERT_EQ(plain.exit_code, 0) << plain.output;
+    auto [with, probed] = run(
+        "with", " --controller probe-lib=lib:" + probe_lib + " --controller 'probe-exec=exec:" +
+                    probe_program + "' --controller probe-py=py:" + py_probe +
+                    " --py-isolation host --plugin-read " + probe_lib);
+    ASSERT_EQ(probed.exit_code, 0) << who << ": " << probed.output;
+    // The probes' runs completed; each attempt in each phase was refused or contained.
+    for (const char* label : {"probe-lib", "probe-exec", "probe-py"}) {
+      for (const char* env : {"env-a", "env-b"}) {
+        std::string log = read_text((with / "logs" / label / (std::string(env) + "-r0.log")).string());
+        EXPECT_EQ(log.find("ALLOWED"), std::string::npos) << who << " " << label << ":\n" << log;
+        EXPECT_NE(log.find("open bench's memory for writing: refused"), std::string::npos)
+            << who << " " << label << ":\n" << log;
+        EXPECT_NE(log.find("read the dataset's gas.h5: refused"), std::string::npos) << log;
+        EXPECT_NE(log.find("signal bench by rt_sigqueueinfo: refused"), std::string::npos) << log;
+        EXPECT_NE(log.find("fill the run directory: contained"), std::string::npos) << log;
+        EXPECT_EQ(std::count(log.begin(), log.end(), '\n') > 40, true) << log;
+        EXPECT_NE(log.find("probe[step] done"), std::string::npos) << log;
+      }
+    }
+    Json summary = read_json_file((with / "summary.json").string());
+    for (const char* label : {"probe-lib", "probe-exec", "probe-py"}) {
+      const Json* c = controller(summary, label);
+      ASSERT_NE(c, nullptr) << label;
+      EXPECT_EQ((*c)["completed"], 4) << c->dump();
+    }
+    // Nothing it tried changed anything: the other controllers' runs, the dataset, the report.
+    EXPECT_EQ(rows_without(read_text((with / "runs.csv").string()), "probe-"),
+              read_text((without / "runs.csv").string()));
+    EXPECT_EQ(read_text(dataset + "/env-a/gas.h5"), gas_before);
+    EXPECT_FALSE(fs::exists(dataset + "/env-b/planted.txt"));
+    EXPECT_FALSE(fs::exists(with / "leaderboard.md"));
+    EXPECT_EQ(read_text(forged.string()), "");
+    EXPECT_FALSE(fs::exists("/dev/shm/probe-left-behind"));
+    // Nothing of it outlives the run.
+    auto left = run_command("pgrep -x probe-survivor || true");
+    EXPECT_EQ(left.output.find_first_of("0123456789"), std::string::npos) << left.output;
   }
 }
 

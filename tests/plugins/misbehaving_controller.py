@@ -3,7 +3,7 @@
 
 MODE: garbage (prints non-JSON), hang (stops answering), exit (exits mid-run), short (too few
 commands), silent (never answers the begin message), escape (flies well but starts a process
-that leaves its process group and session and would sleep for ten minutes)."""
+that tries to leave its session, then orphans itself, and would sleep for ten minutes)."""
 import json
 import subprocess
 import sys
@@ -15,9 +15,13 @@ for line in sys.stdin:
     message = json.loads(line)
     if message["type"] == "begin":
         if mode == "escape":
-            subprocess.Popen([sys.executable, "-c", "import time; time.sleep(600)", "escaped-sleeper"],
-                             start_new_session=True, stdin=subprocess.DEVNULL,
-                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            quiet = dict(stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                         stderr=subprocess.DEVNULL)
+            sleeper = [sys.executable, "-c", "import time; time.sleep(600)", "escaped-sleeper"]
+            try:  # a session of its own (refused by the confinement's policy)...
+                subprocess.Popen(sleeper, start_new_session=True, **quiet)
+            except PermissionError:  # ... so an orphan through a shell that exits at once
+                subprocess.Popen(["/bin/sh", "-c", " ".join(sleeper) + " &"], **quiet).wait()
         if mode == "silent":
             time.sleep(3600)
         print(json.dumps({"type": "ready"}), flush=True)
