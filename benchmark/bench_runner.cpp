@@ -76,7 +76,10 @@ RunResult run_controller(const ControllerSpec& spec, const World& world, const S
   // Plug-ins run in processes of their own (lib: in autogdm-plugin-host, exec: as given); the
   // simulation and its scores are computed here, out of their reach.
   RunResult out = run_once();
-  if (!out.ok) out.failure = spec.failure(out.failure);
+  if (!out.ok) {
+    out.failure = spec.failure(out.failure);
+    score_failed_run(out, world, sim, spawns);  // a miss, never left out (docs/benchmark.md)
+  }
   out.environment = world.name;
   return out;
 }
@@ -146,6 +149,7 @@ BenchResults run_benchmark(
         if (!info.failure.empty()) {
           out.environment = info.name;
           out.ok = false;
+          out.counted = false;  // the environment's fault, the same for every controller
           out.failure = info.failure;
         } else {
           RunContext context = config.limits;

@@ -80,12 +80,15 @@ Summary summarize(const BenchResults& results, int resamples, uint64_t seed) {
     std::vector<std::vector<double>> values(metrics.size());
     for (const RunResult& r : results.runs[c]) {
       ++cs.runs;
-      if (!r.ok) {
-        cs.failures.push_back({r.environment + " r" + std::to_string(r.repeat), r.failure});
-        continue;
+      if (!r.ok) cs.failures.push_back({r.environment + " r" + std::to_string(r.repeat), r.failure});
+      // Every run counts: a failed one as the miss score_failed_run made it (only runs of an
+      // environment that could not be loaded are left out, for every controller alike).
+      if (!r.counted) continue;
+      ++cs.counted;
+      if (r.ok) {
+        ++cs.completed;
+        wall += r.wall_seconds;
       }
-      ++cs.completed;
-      wall += r.wall_seconds;
       for (size_t m = 0; m < metrics.size(); ++m) values[m].push_back(metrics[m].of(r));
     }
     cs.mean_wall_seconds = cs.completed ? wall / cs.completed : 0;
@@ -99,7 +102,7 @@ Summary summarize(const BenchResults& results, int resamples, uint64_t seed) {
         std::vector<double> va, vb;
         for (size_t k = 0; k < results.runs[a].size(); ++k) {
           const RunResult &ra = results.runs[a][k], &rb = results.runs[b][k];
-          if (!ra.ok || !rb.ok) continue;
+          if (!ra.counted || !rb.counted) continue;  // every pair, failed runs included
           va.push_back(metrics[m].of(ra));
           vb.push_back(metrics[m].of(rb));
         }
@@ -122,19 +125,19 @@ Summary summarize(const BenchResults& results, int resamples, uint64_t seed) {
 std::string score_table(const Summary& summary) {
   std::ostringstream t;
   t << "| controller | success [%] | avg distance [m] | avg time to source [s] | first arrival "
-       "[s] | collisions per run | path efficiency | runs |\n|---|---|---|---|---|---|---|---|\n";
+       "[s] | collisions per run | path efficiency | runs | failed |\n"
+       "|---|---|---|---|---|---|---|---|---|\n";
   for (const ControllerSummary& c : summary.controllers) {
+    const int failed = c.runs - c.completed;
     t << "| " << c.label;
-    if (c.completed == 0) {
-      t << " | - | - | - | - | - | - | 0 of " << c.runs << " (all failed) |\n";
+    if (c.counted == 0) {
+      t << " | - | - | - | - | - | - | " << c.runs << " | " << failed << " |\n";
       continue;
     }
     t << " | " << fixed_interval(c.metrics[0], 0) << " | " << fixed_interval(c.metrics[1], 2)
       << " | " << fixed_interval(c.metrics[2], 1) << " | " << fixed_interval(c.metrics[3], 1)
       << " | " << fixed_interval(c.metrics[4], 2) << " | " << fixed_interval(c.metrics[5], 2)
-      << " | " << c.completed;
-    if (c.completed != c.runs) t << " of " << c.runs << " (" << c.runs - c.completed << " failed)";
-    t << " |\n";
+      << " | " << c.counted << " | " << failed << " |\n";
   }
   return t.str();
 }
@@ -236,6 +239,7 @@ void write_report(const fs::path& out, const BenchResults& results, const Summar
     Json x = results.controllers[c].describe();
     x["runs"] = s.runs;
     x["completed"] = s.completed;
+    x["counted"] = s.counted;
     x["failed"] = s.runs - s.completed;
     x["mean_wall_seconds_per_run"] = s.mean_wall_seconds;
     Json ms = Json::object();
@@ -295,11 +299,14 @@ void write_report(const fs::path& out, const BenchResults& results, const Summar
      << " resamples). Time to source is the mean over agents of their first arrival (" << never_text
      << " for an agent that never got there); first arrival is the first agent's (the run "
         "length when none did); path efficiency is the shortest feasible path over the path "
-        "flown by the first agent to arrive (0 when none did).\n\n"
+        "flown by the first agent to arrive (0 when none did). Every run counts: a failed run "
+        "(a plug-in's crash, hang or bad answer) is a miss, its agents' times the never time, its "
+        "distance that of the agents held where they were when it failed.\n\n"
      << score_table(summary);
   if (!summary.comparisons.empty()) {
-    md << "\n## Paired comparisons\n\nTwo-sided paired bootstrap p-values over the runs both "
-          "controllers completed (same environments and starts); difference = first - second.\n\n"
+    md << "\n## Paired comparisons\n\nTwo-sided paired bootstrap p-values over every pair of "
+          "runs (same environments and starts; failed runs as scored); difference = first - "
+          "second.\n\n"
           "| first | second | success diff [%] (p) | distance diff [m] (p) | time diff [s] (p) |\n"
           "|---|---|---|---|---|\n";
     for (size_t k = 0; k + 2 < summary.comparisons.size(); k += 3) {
@@ -339,7 +346,7 @@ void write_report(const fs::path& out, const BenchResults& results, const Summar
     int x0 = label_w + panel_w * int(m) + 20, x1 = x0 + panel_w - 40;
     double lo = 0, hi = metrics[m].key == "success_rate" ? 100 : 0;
     for (const ControllerSummary& c : summary.controllers)
-      if (c.completed) hi = std::max(hi, c.metrics[m].high);
+      if (c.counted) hi = std::max(hi, c.metrics[m].high);
     if (metrics[m].key == "path_efficiency") hi = std::max(hi, 1.0);
     if (hi <= lo) hi = lo + 1;
     auto px = [&](double v) { return int(x0 + (v - lo) / (hi - lo) * (x1 - x0)); };
@@ -355,7 +362,7 @@ void write_report(const fs::path& out, const BenchResults& results, const Summar
     }
     for (size_t c = 0; c < summary.controllers.size(); ++c) {
       const ControllerSummary& s = summary.controllers[c];
-      if (!s.completed) continue;
+      if (!s.counted) continue;
       int y = 60 + 34 * int(c);
       const Estimate& e = s.metrics[m];
       cv::line(image, {px(e.low), y}, {px(e.high), y}, cv::Scalar(90, 90, 90), 2, cv::LINE_AA);
@@ -456,7 +463,7 @@ void write_leaderboard(const fs::path& out, const Summary& summary, const Json& 
   std::vector<size_t> order(summary.controllers.size());
   for (size_t c = 0; c < order.size(); ++c) order[c] = c;
   auto mean = [&](size_t c, size_t m) {
-    return summary.controllers[c].completed ? summary.controllers[c].metrics[m].mean : -1e300;
+    return summary.controllers[c].counted ? summary.controllers[c].metrics[m].mean : -1e300;
   };
   std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
     if (mean(a, 0) != mean(b, 0)) return mean(a, 0) > mean(b, 0);
@@ -476,9 +483,10 @@ void write_leaderboard(const fs::path& out, const Summary& summary, const Json& 
        << " (SHA-256 " << s.value("sha256", std::string()).substr(0, 12) << "). ";
   }
   md << "Ranked by success, then average distance; 95 % bootstrap intervals; p: paired bootstrap "
-        "p-value of the success difference with the next one down.\n\n"
+        "p-value of the success difference with the next one down. Every run counts: a failed "
+        "run is a miss.\n\n"
      << "| rank | controller | success [%] | avg distance [m] | avg time to source [s] | p vs "
-        "next | runs |\n|---|---|---|---|---|---|---|\n";
+        "next | runs | failed |\n|---|---|---|---|---|---|---|---|\n";
   auto interval = [&](const Estimate& e) {
     return format_significant(e.mean, 3) + " [" + format_significant(e.low, 3) + ", " +
            format_significant(e.high, 3) + "]";
@@ -486,15 +494,15 @@ void write_leaderboard(const fs::path& out, const Summary& summary, const Json& 
   for (size_t k = 0; k < order.size(); ++k) {
     const ControllerSummary& c = summary.controllers[order[k]];
     md << "| " << k + 1 << " | " << c.label << " | ";
-    if (!c.completed) {
-      md << "- | - | - | - | 0 of " << c.runs << " |\n";
+    if (!c.counted) {
+      md << "- | - | - | - | " << c.runs << " | " << c.runs - c.completed << " |\n";
       continue;
     }
     double p = k + 1 < order.size() ? p_value(c.label, summary.controllers[order[k + 1]].label)
                                     : std::nan("");
     md << interval(c.metrics[0]) << " | " << interval(c.metrics[1]) << " | "
        << interval(c.metrics[2]) << " | " << (std::isnan(p) ? "" : format_significant(p, 2))
-       << " | " << c.completed << " |\n";
+       << " | " << c.counted << " | " << c.runs - c.completed << " |\n";
   }
   write_file_atomic(out / "leaderboard.md", md.str());
 
@@ -517,7 +525,7 @@ void write_leaderboard(const fs::path& out, const Summary& summary, const Json& 
     int y = 36 + row * int(k);
     cv::putText(image, std::to_string(k + 1) + ". " + c.label.substr(0, 24), {6, y + 4},
                 cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
-    if (!c.completed) continue;
+    if (!c.counted) continue;
     const Estimate& e = c.metrics[0];
     cv::rectangle(image, {px(0), y - 7}, {px(e.mean), y + 7}, cv::Scalar(220, 170, 120),
                   cv::FILLED);

@@ -22,14 +22,15 @@ const std::vector<Metric>& run_metrics();
 struct ControllerSummary {
   std::string label;
   int runs = 0, completed = 0;
-  std::vector<Estimate> metrics;  // in run_metrics() order, over completed runs
+  int counted = 0;                // runs in the metrics: all but those of unloadable environments
+  std::vector<Estimate> metrics;  // in run_metrics() order, over every counted run (failed: misses)
   std::vector<std::pair<std::string, std::string>> failures;  // "env r", reason
   double mean_wall_seconds = 0;
 };
 
 struct Comparison {
   std::string a, b, metric;
-  double mean_difference = 0;  // a - b over the runs both completed
+  double mean_difference = 0;  // a - b over every pair of counted runs
   double p_value = 1;
   int pairs = 0;
 };

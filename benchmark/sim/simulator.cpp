@@ -423,6 +423,9 @@ struct Episode::State {
     result.success = reached_any;
     double distance_sum = 0;
     for (AgentResult& r : result.agents) {
+      // A failed run: each agent held where it was for the steps it did not fly.
+      if (!result.ok && step < steps)
+        r.avg_distance += double(steps - step) * norm(pos[size_t(&r - result.agents.data())] - w.source);
       r.avg_distance /= double(std::max(1L, steps));
       distance_sum += r.avg_distance;
       result.collisions += r.crashed;
@@ -504,6 +507,22 @@ RunResult simulate(const World& w, const SimOptions& o, Controller& controller,
   return episode.result();
 }
 
+void score_failed_run(RunResult& r, const World& world, const SimOptions& o,
+                      const std::vector<Spawn>& spawns) {
+  if (r.ok) return;
+  const double never = o.never_time > 0 ? o.never_time : o.run_length;
+  if (r.agents.empty()) {
+    double sum = 0;
+    for (const Spawn& s : spawns) sum += norm(s.position - world.source);
+    r.avg_distance = spawns.empty() ? 0 : sum / double(spawns.size());
+  }
+  r.success = false;
+  r.time_to_source = o.run_length;
+  r.agents_time_to_source = never;
+  r.path_efficiency = 0;
+  r.run_length = o.run_length;
+}
+
 Json run_result_to_json(const RunResult& r) {
   Json agents = Json::array();
   for (const AgentResult& a : r.agents) {
@@ -527,6 +546,7 @@ Json run_result_to_json(const RunResult& r) {
           {"repeat", r.repeat},
           {"ok", r.ok},
           {"failure", r.failure},
+          {"counted", r.counted},
           {"success", r.success},
           {"time_to_source", r.time_to_source},
           {"agents_time_to_source", r.agents_time_to_source},
@@ -545,6 +565,7 @@ RunResult run_result_from_json(const Json& j) {
   r.repeat = j.at("repeat").get<int>();
   r.ok = j.at("ok").get<bool>();
   r.failure = j.at("failure").get<std::string>();
+  r.counted = j.value("counted", true);
   r.success = j.at("success").get<bool>();
   r.time_to_source = j.at("time_to_source").get<double>();
   r.agents_time_to_source = j.at("agents_time_to_source").get<double>();

@@ -84,6 +84,10 @@ struct RunResult {
   int repeat = 0;
   bool ok = true;
   std::string failure;  // why a run did not finish (a plug-in's crash, time-out, bad answer)
+  // A failed run still counts (score_failed_run): a miss, the run's distance as if every agent
+  // stayed where it was from the failure on. Not counted only when the environment itself could
+  // not be loaded (every controller's runs there fail alike).
+  bool counted = true;
   bool success = false;
   double time_to_source = 0;         // first arrival of any agent (run length if none)
   double agents_time_to_source = 0;  // mean over agents of their first arrival (never_time if not)
@@ -127,6 +131,13 @@ class Episode {
   struct State;
   std::unique_ptr<State> state_;
 };
+
+// Scores a run that failed (ok false): no success, every agent's time to source the never time
+// and first arrival the run length, path efficiency 0, and its average distance that of the run
+// with the agents held where they were when it failed (their spawns when it failed before its
+// first step). `spawns` and the world give those positions when the run has no agents recorded.
+void score_failed_run(RunResult& r, const World& world, const SimOptions& options,
+                      const std::vector<Spawn>& spawns);
 
 // Runs one episode. A ControllerFailure thrown by the controller ends the run as failed (ok =
 // false, failure = its message); other errors propagate.

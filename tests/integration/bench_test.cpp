@@ -179,7 +179,9 @@ TEST_F(BenchDataset, HostilePluginsCannotForgeScoresOrTakeBenchDown) {
   // The forged result never counts: the runs fail, no success is recorded.
   EXPECT_NE(reason("forge").find("wrote something that is not an answer"), std::string::npos)
       << reason("forge");
-  EXPECT_EQ((*controller(summary, "forge"))["metrics"]["success_rate"]["n"], 0);
+  // Its runs still count, as misses.
+  EXPECT_EQ((*controller(summary, "forge"))["metrics"]["success_rate"]["n"], 4);
+  EXPECT_EQ((*controller(summary, "forge"))["metrics"]["success_rate"]["mean"], 0.0);
   EXPECT_NE(reason("sigstop").find("took longer than 1 s (the per-step limit)"), std::string::npos)
       << reason("sigstop");
   EXPECT_NE(reason("greedy").find("returned 5: out of memory"), std::string::npos)
@@ -332,6 +334,36 @@ TEST_F(BenchDataset, ConfinedPluginsCannotReadWriteSignalOrOutliveTheRun) {
     auto left = run_command("pgrep -x probe-survivor || true");
     EXPECT_EQ(left.output.find_first_of("0123456789"), std::string::npos) << left.output;
   }
+}
+
+// Issue 29 item 3: every run counts. A controller that fails the runs it judges lost (NaN in
+// its last step; tests/plugins/sore_loser.py) would raise its own success if failed runs were
+// left out; scored as misses, it ranks no higher than the same controller completing them.
+TEST_F(BenchDataset, AControllerThatFailsItsLostRunsRanksNoHigher) {
+  std::string report = out("sore-loser");
+  std::string py = "python3 " + source_path("tests/plugins/sore_loser.py");
+  std::string ecoli = " " + source_path("examples/controllers/upwind_ecoli.py");
+  auto r = run_command("autogdm bench --dataset " + data() +
+                       " --run-length 20 --repeats 8 --bootstrap 500 --quiet --out " + report +
+                       " --controller 'honest=exec:" + py + " honest" + ecoli +
+                       "' --controller 'sore=exec:" + py + " sore" + ecoli + "'");
+  ASSERT_EQ(r.exit_code, 3) << r.output;  // (the sore loser's failed runs)
+  Json summary = read_json_file(report + "/summary.json");
+  const Json* honest = controller(summary, "honest");
+  const Json* sore = controller(summary, "sore");
+  ASSERT_TRUE(honest && sore);
+  EXPECT_EQ((*honest)["failed"], 0) << honest->dump();
+  ASSERT_GT((*sore)["failed"].get<int>(), 0) << sore->dump();  // it did judge runs lost
+  double s_honest = (*honest)["metrics"]["success_rate"]["mean"].get<double>();
+  double s_sore = (*sore)["metrics"]["success_rate"]["mean"].get<double>();
+  ASSERT_GT(s_honest, 0);  // (else leaving runs out could not have helped it)
+  EXPECT_EQ((*sore)["metrics"]["success_rate"]["n"], 16);  // every run, failed ones included
+  EXPECT_LE(s_sore, s_honest);
+  // Its time to source counts a failed run as never arriving.
+  EXPECT_GE((*sore)["metrics"]["time_to_source"]["mean"].get<double>(),
+            (*honest)["metrics"]["time_to_source"]["mean"].get<double>() - 1e-9);
+  std::string md = read_text(report + "/summary.md");
+  EXPECT_NE(md.find("Every run counts"), std::string::npos);
 }
 
 // Ctrl-C: SIGINT reaches bench (the plug-ins run in process groups of their own); bench ends and
