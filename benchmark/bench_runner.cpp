@@ -4,9 +4,12 @@
 #include <chrono>
 #include <cstdio>
 #include <iostream>
+#include <map>
 #include <mutex>
 
+#include "autogdm/formats/json_file.hpp"
 #include "autogdm/formats/number_format.hpp"
+#include "autogdm/formats/sha256.hpp"
 #include "autogdm/pipeline/parallel.hpp"
 #include "autogdm/pipeline/random.hpp"
 #include "plugins/lib_controller.hpp"
@@ -27,6 +30,60 @@ std::string safe_name(const std::string& s) {
     out +=
         (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.') ? c : '_';
   return out;
+}
+
+// The SHA-256 the dataset's manifest records for an environment's gas.h5 and wind.h5 (and the
+// name of the manifest), so bench scores on what the dataset published and nothing else.
+struct RecordedFields {
+  std::string manifest;
+  std::map<std::string, std::map<std::string, std::string>> sha;  // environment -> file -> hash
+};
+
+RecordedFields recorded_fields(const fs::path& dataset) {
+  RecordedFields r;
+  fs::path manifest = dataset / "manifest.json";
+  if (!fs::is_directory(dataset) || !fs::exists(manifest)) return r;
+  r.manifest = manifest.string();
+  Json m = read_json_file(manifest);
+  for (const Json& e : m.value("environments", Json::array())) {
+    if (e.value("status", "") != "done" || !e.contains("files") || !e["files"].is_object()) continue;
+    auto& files = r.sha[e.value("name", "")];
+    for (const char* f : {"gas.h5", "wind.h5"})
+      if (e["files"].contains(f) && e["files"][f].is_string()) files[f] = e["files"][f];
+  }
+  return r;
+}
+
+// The fields of one environment bench reads, each with the SHA-256 it has now.
+std::vector<std::pair<fs::path, std::string>> field_hashes(const fs::path& env, bool wind) {
+  std::vector<std::pair<fs::path, std::string>> out;
+  fs::path dir = fs::is_directory(env) ? env : env.parent_path();
+  for (const char* f : {"gas.h5", "wind.h5"}) {
+    if (std::string(f) == "wind.h5" && !wind) continue;
+    fs::path file = fs::is_directory(env) ? dir / f : (std::string(f) == "gas.h5" ? env : dir / f);
+    if (fs::exists(file)) out.push_back({file, sha256_file_hex(file)});
+  }
+  return out;
+}
+
+// Checks an environment's fields against the manifest; throws naming the file.
+void check_against_manifest(const RecordedFields& recorded, const fs::path& env, bool wind,
+                            const std::string& when) {
+  if (recorded.manifest.empty()) return;
+  std::string name = fs::absolute(env).lexically_normal().filename().string();
+  auto it = recorded.sha.find(name);
+  if (it == recorded.sha.end())
+    throw Error(env.string() + ": not listed as done in " + recorded.manifest);
+  for (const auto& [file, sha] : field_hashes(env, wind)) {
+    std::string f = file.filename().string();
+    auto want = it->second.find(f);
+    if (want == it->second.end())
+      throw Error(file.string() + ": " + recorded.manifest + " records no SHA-256 for it");
+    if (want->second != sha)
+      throw Error(file.string() + ": its SHA-256 differs from the one " + recorded.manifest +
+                  " records (" + when + "); nothing was scored (autogdm dataset verify " +
+                  fs::path(recorded.manifest).parent_path().string() + ")");
+  }
 }
 
 }  // namespace
@@ -104,9 +161,38 @@ BenchResults run_benchmark(
       }
     }
   }
+  // Which controllers' scores rest on trust rather than on the confinement (docs/plugins.md).
+  bool confined_any = false;
+  for (const ControllerSpec& spec : results.controllers) {
+    std::string kind = spec.kind(), why;
+    if (kind == "lib" && config.limits.lib_in_process)
+      why = "lib: loaded into bench (--lib-isolation none)";
+    else if (kind == "python" && spec.describe().value("isolation", "") != "host")
+      why = "py: run inside bench (--py-isolation none)";
+    else if (kind == "lib" || kind == "exec" || kind == "python")
+      confined_any = true;
+    results.trusted.push_back(why);
+  }
+  if (confined_any) {
+    std::string gaps = confinement_gaps();
+    if (!gaps.empty()) {
+      std::cerr << "bench: the plug-in confinement is incomplete on this machine (" << gaps
+                << "): plug-ins' scores are marked trusted\n";
+      for (size_t c = 0; c < results.controllers.size(); ++c) {
+        std::string kind = results.controllers[c].kind();
+        if (results.trusted[c].empty() && kind != "builtin")
+          results.trusted[c] = "confinement incomplete: " + gaps;
+      }
+    }
+  }
   std::vector<fs::path> paths = find_environments(config.dataset);
   // Open every gas file first: a bad one stops the benchmark before any run, naming the file.
   for (const fs::path& p : paths) FieldFile check(fs::is_directory(p) ? p / "gas.h5" : p);
+  // What is scored is what the dataset's manifest vouches for, before the runs and after them.
+  const RecordedFields recorded = recorded_fields(config.dataset);
+  const bool wind = config.world.anemometer;
+  for (const fs::path& p : paths) check_against_manifest(recorded, p, wind, "before the runs");
+  results.dataset_verified = !recorded.manifest.empty();
 
   const size_t nc = results.controllers.size(), ne = paths.size(), nr = size_t(config.repeats);
   results.runs.assign(nc, std::vector<RunResult>(ne * nr));
@@ -177,6 +263,8 @@ BenchResults run_benchmark(
     });
     if (after_environment && info.failure.empty()) after_environment(world, e, results);
   }
+  for (const fs::path& p : paths)
+    check_against_manifest(recorded, p, wind, "it changed during the run");
   results.wall_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   return results;

@@ -44,6 +44,12 @@ struct BenchResults {
   // runs[c][e * repeats + r]
   std::vector<std::vector<RunResult>> runs;
   double wall_seconds = 0;
+  // Whether every gas.h5 and wind.h5 was checked against the dataset manifest's SHA-256 before
+  // and after the runs (false for a folder without a manifest, or one environment).
+  bool dataset_verified = false;
+  // Per controller: why its scores rest on trust (it ran unconfined, or the confinement was
+  // incomplete); empty when confined or built in. Leaderboards refuse such scores unless told.
+  std::vector<std::string> trusted;
 };
 
 // The environment folders of a dataset: PATH itself when it holds gas.h5, else its sub-folders

@@ -22,6 +22,7 @@ struct BenchSettings {
   StringList controllers;
   bool list = false, list_suites = false;
   std::string suite, suite_dir;
+  bool allow_trusted = false;
   int suite_jobs = 1, bootstrap = 10000;
 };
 using Binding = OptionBinding<BenchSettings>;
@@ -64,6 +65,12 @@ void bind_what(Binding& b) {
         &BenchSettings::suite_jobs, Bounds::at_least(1).at_most(256));
   b.add({"list_suites", "list the benchmark suites, then exit", false, false, false, false},
         &BenchSettings::list_suites);
+  b.add({"allow_trusted",
+         "with --suite: write the leaderboard even for controllers that ran unconfined "
+         "(--lib-isolation none, --py-isolation none, or a machine without the confinement); "
+         "they are marked trusted",
+         false, false, false, false},
+        &BenchSettings::allow_trusted);
   b.add({"repeats", "runs per environment and controller (fresh spawns each)", 10LL},
         config(&BenchConfig::repeats), Bounds::at_least(1).at_most(1000000));
 }
@@ -124,16 +131,20 @@ int merge_main(int argc, char** argv) {
   std::vector<std::filesystem::path> reports;
   std::filesystem::path out;
   int resamples = 10000;
+  bool allow_trusted = false;
   for (int i = 2; i < argc; ++i) {
     std::string a = argv[i];
-    if (a == "--out" && i + 1 < argc) {
+    if (a == "--allow-trusted") {
+      allow_trusted = true;
+    } else if (a == "--out" && i + 1 < argc) {
       out = argv[++i];
     } else if (a == "--bootstrap" && i + 1 < argc) {
       resamples = std::atoi(argv[++i]);
     } else if (a == "-h" || a == "--help") {
-      std::cout << "autogdm bench merge R1 R2 ... --out L [--bootstrap 10000]: one leaderboard "
-                   "(leaderboard.md, leaderboard.png, and the usual report) from reports of the "
-                   "same suite version\n";
+      std::cout << "autogdm bench merge R1 R2 ... --out L [--bootstrap 10000] [--allow-trusted]: "
+                   "one leaderboard (leaderboard.md, leaderboard.png, and the usual report) from "
+                   "reports of the same suite version; controllers that ran unconfined are "
+                   "refused unless --allow-trusted\n";
       return 0;
     } else if (!a.empty() && a[0] == '-') {
       throw Error("bench merge: unknown option " + a);
@@ -143,7 +154,9 @@ int merge_main(int argc, char** argv) {
   }
   if (out.empty()) throw Error("bench merge: --out is required");
   if (resamples < 10) throw Error("bench merge: --bootstrap must be at least 10");
-  merge_reports(reports, out, resamples);
+  ReportFolder folder(out);
+  merge_reports(reports, folder.staging(), resamples, allow_trusted);
+  folder.commit();
   std::cerr << "bench merge: " << reports.size() << " reports; leaderboard in "
             << (out / "leaderboard.md").string() << '\n';
   return 0;
@@ -224,24 +237,45 @@ int main(int argc, char** argv) {
                   " points per agent and run; at most 1e6 (a larger --track-dt)");
     int resamples = settings.bootstrap;
 
+    // Everything into a staging folder, swapped into place at the end (ReportFolder).
+    ReportFolder folder(c.out);
+    const std::filesystem::path report_dir = c.out;
+    c.out = folder.staging();
     BenchResults results = run_benchmark(c, [&](const World& w, size_t e, const BenchResults& r) {
       if (int(e) < c.plot_runs) write_trajectory_plots(c.out, w, e, r);
     });
+    for (auto& runs : results.runs)
+      for (RunResult& r : runs) r.failure = folder.final_text(r.failure);
     Summary summary = summarize(results, resamples, c.seed);
     Json options = o.to_json();
     if (!suite_record.is_null()) options["suite"] = suite_record;
     write_report(c.out, results, summary, options);
-    if (!suite_record.is_null()) write_leaderboard(c.out, summary, options);
+    if (!suite_record.is_null()) {
+      std::string unconfined;
+      for (const ControllerSummary& cs : summary.controllers)
+        if (!cs.trusted.empty()) unconfined += (unconfined.empty() ? "" : "; ") + cs.label + ": " + cs.trusted;
+      if (!unconfined.empty() && !settings.allow_trusted) {
+        folder.commit();
+        std::cout << score_table(summary);
+        std::cerr << "autogdm bench: no leaderboard: " << unconfined
+                  << " (a leaderboard takes confined scores only; --allow-trusted marks them "
+                     "and writes it); the report is in "
+                  << report_dir.string() << '\n';
+        return 1;
+      }
+      write_leaderboard(c.out, summary, options);
+    }
+    folder.commit();
     std::cout << score_table(summary);
     int failed = 0;
     for (const ControllerSummary& cs : summary.controllers) failed += cs.runs - cs.completed;
     std::cerr << "bench: " << results.environments.size() << " environments, "
               << results.controllers.size() << " controllers, " << c.repeats << " repeats in "
-              << format_significant(results.wall_seconds, 3) << " s; report in " << c.out.string()
-              << '\n';
+              << format_significant(results.wall_seconds, 3) << " s; report in "
+              << report_dir.string() << '\n';
     if (failed) {
       std::cerr << "bench: " << failed << " runs failed; reasons in "
-                << (c.out / "summary.md").string() << '\n';
+                << (report_dir / "summary.md").string() << '\n';
       return 3;
     }
     return 0;

@@ -55,6 +55,24 @@ fs::path plugin_host_path() {
               " (lib: plug-ins run in it; reinstall autogdm)");
 }
 
+std::string confinement_gaps() {
+  static std::once_flag once;
+  static std::string gaps;
+  std::call_once(once, [] {
+    std::string command = "'" + plugin_host_path().string() + "' --check";
+    FILE* p = popen(command.c_str(), "r");
+    if (!p) {
+      gaps = "cannot run autogdm-plugin-host --check";
+      return;
+    }
+    char buffer[4096];
+    while (size_t n = fread(buffer, 1, sizeof buffer, p)) gaps.append(buffer, n);
+    if (pclose(p) != 0) gaps = "autogdm-plugin-host --check failed";
+    while (!gaps.empty() && (gaps.back() == '\n' || gaps.back() == ' ')) gaps.pop_back();
+  });
+  return gaps;
+}
+
 PluginHost::PluginHost(const fs::path& library, const fs::path& log, const ProcessLimits& limits,
                        double start_timeout_s)
     : library_(library), log_(log) {

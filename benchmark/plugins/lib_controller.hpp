@@ -132,6 +132,10 @@ class InProcessLibController : public Controller {
   std::vector<autogdm_command> commands_;
 };
 
+// What of the plug-in confinement (confinement.hpp) this machine does not give: empty when all of
+// it holds; asked of autogdm-plugin-host --check once per process.
+std::string confinement_gaps();
+
 // Where autogdm-plugin-host is: $AUTOGDM_PLUGIN_HOST, beside the running tool, or this build's.
 std::filesystem::path plugin_host_path();
 

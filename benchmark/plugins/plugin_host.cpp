@@ -407,7 +407,46 @@ std::string copy_library(const std::string& library, const std::string& run_dir)
 
 }  // namespace
 
+// autogdm-plugin-host --check: what of the confinement this kernel gives, tried in a throw-away
+// child; prints what is missing (nothing when all of it holds) and exits 0.
+int check_confinement() {
+  int out[2];
+  if (pipe(out) != 0) return 1;
+  pid_t child = fork();
+  if (child == 0) {
+    close(out[0]);
+    std::string notes;
+    Namespaces ns = enter_namespaces(notes);
+    auto rest = [&] {
+      if (ns.pid || ns.mount) private_mounts(ns, "", 0, notes);
+      if (restrict_files(base_rules(""), notes) == 0 && notes.find("Landlock") == std::string::npos)
+        notes += "no Landlock; ";
+      if (int error = install_policy(Policy::kLibrary, uint32_t(getpid())); error != 0)
+        notes += std::string("no system-call policy (seccomp: ") + strerror(error) + "); ";
+      ssize_t n = write(out[1], notes.data(), notes.size());
+      (void)n;
+      _exit(0);
+    };
+    if (!ns.pid) rest();
+    pid_t init = fork();
+    if (init == 0) rest();
+    int status = 0;
+    waitpid(init, &status, 0);
+    _exit(0);
+  }
+  close(out[1]);
+  std::string notes;
+  char buffer[4096];
+  for (ssize_t n; (n = read(out[0], buffer, sizeof buffer)) > 0;) notes.append(buffer, size_t(n));
+  int status = 0;
+  waitpid(child, &status, 0);
+  while (!notes.empty() && (notes.back() == ' ' || notes.back() == ';')) notes.pop_back();
+  std::printf("%s\n", notes.c_str());
+  return 0;
+}
+
 int main(int argc, char** argv) {
+  if (argc == 2 && std::strcmp(argv[1], "--check") == 0) return check_confinement();
   Arguments a;
   if (!parse(argc, argv, a)) {
     const char usage[] =

@@ -1,5 +1,14 @@
 #include "report/report.hpp"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+
 #include <algorithm>
 #include <cmath>
 #include <opencv2/imgcodecs.hpp>
@@ -52,6 +61,112 @@ const cv::Scalar kAgentColours[] = {{40, 40, 230},  {230, 120, 30}, {40, 180, 40
 
 }  // namespace
 
+namespace {
+
+// ".NAME" + suffix: the hidden siblings of a report folder (lock, staging, previous report).
+std::string hidden(const std::string& name, const char* suffix) {
+  std::string out(1, '.');
+  out.append(name).append(suffix);
+  return out;
+}
+
+void fsync_dir(const fs::path& dir) {
+  int fd = open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd >= 0) {
+    fsync(fd);
+    close(fd);
+  }
+}
+
+}  // namespace
+
+ReportFolder::ReportFolder(const fs::path& out) {
+  out_ = fs::absolute(out).lexically_normal();
+  if (out_.filename().empty()) out_ = out_.parent_path();
+  const fs::path parent = out_.parent_path();
+  const std::string name = out_.filename().string();
+  std::error_code ec;
+  fs::create_directories(parent, ec);
+  if (ec) throw Error(parent.string() + ": cannot make the folder: " + ec.message());
+  if (fs::exists(out_) && !fs::is_directory(out_))
+    throw Error(out_.string() + ": exists and is not a folder; choose another --out");
+  if (fs::is_directory(out_) && !fs::is_empty(out_) && !fs::exists(out_ / "summary.json"))
+    throw Error(out_.string() +
+                ": exists and is not a bench report (no summary.json); choose another --out (a "
+                "report replaces the folder as a whole)");
+  // The lock: a file beside OUT, locked and then checked to be the file still at that path (a
+  // bench that finished may have removed it in between).
+  const fs::path lock = parent / hidden(name, ".lock");
+  for (int tries = 0; tries < 100 && lock_fd_ < 0; ++tries) {
+    int fd = open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd < 0) throw Error(lock.string() + ": cannot make the lock file: " + std::strerror(errno));
+    if (flock(fd, LOCK_EX | LOCK_NB) != 0) {
+      close(fd);
+      throw Error(out_.string() +
+                  ": another autogdm bench is writing this report; wait for it to end or choose "
+                  "another --out");
+    }
+    struct stat a {}, b {};
+    if (fstat(fd, &a) == 0 && stat(lock.c_str(), &b) == 0 && a.st_ino == b.st_ino &&
+        a.st_dev == b.st_dev)
+      lock_fd_ = fd;
+    else
+      close(fd);
+  }
+  if (lock_fd_ < 0) throw Error(lock.string() + ": cannot hold the lock");
+  // What a bench killed before its commit left (it held this lock, so it is gone).
+  for (const auto& entry : fs::directory_iterator(parent, ec)) {
+    std::string n = entry.path().filename().string();
+    if (n.rfind(hidden(name, ".partial-"), 0) == 0 || n.rfind(hidden(name, ".old-"), 0) == 0)
+      fs::remove_all(entry.path(), ec);
+  }
+  std::string pattern = (parent / hidden(name, ".partial-XXXXXX")).string();
+  if (!mkdtemp(pattern.data()))
+    throw Error(parent.string() + ": cannot make a staging folder: " + std::strerror(errno));
+  staging_ = pattern;
+  chmod(staging_.c_str(), 0755);
+}
+
+ReportFolder::~ReportFolder() {
+  std::error_code ec;
+  if (!committed_ && !staging_.empty()) fs::remove_all(staging_, ec);
+  if (lock_fd_ >= 0) {
+    fs::remove(out_.parent_path() / hidden(out_.filename().string(), ".lock"), ec);
+    close(lock_fd_);
+  }
+}
+
+std::string ReportFolder::final_text(const std::string& text) const {
+  std::string out = text, from = staging_.string(), to = out_.string();
+  for (size_t at = out.find(from); at != std::string::npos; at = out.find(from, at + to.size()))
+    out.replace(at, from.size(), to);
+  return out;
+}
+
+void ReportFolder::commit() {
+  fsync_dir(staging_);
+  const fs::path parent = out_.parent_path();
+  if (fs::exists(out_)) {
+    // One atomic swap where the file system has it; else two renames (between them OUT is
+    // missing, the previous report under .NAME.old-*, which the next bench removes).
+    if (renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, out_.c_str(), RENAME_EXCHANGE) != 0) {
+      std::string tag = staging_.filename().string();
+      fs::path old = parent / hidden(out_.filename().string(), ".old-").append(tag.substr(tag.size() - 6));
+      fs::rename(out_, old);
+      fs::rename(staging_, out_);
+      staging_ = old;
+    }
+    committed_ = true;
+    fsync_dir(parent);
+    std::error_code ec;
+    fs::remove_all(staging_, ec);  // (now the previous report)
+    return;
+  }
+  fs::rename(staging_, out_);
+  committed_ = true;
+  fsync_dir(parent);
+}
+
 const std::vector<Metric>& run_metrics() {
   static const std::vector<Metric> metrics = {
       {"success_rate", "success", "%", true,
@@ -76,6 +191,7 @@ Summary summarize(const BenchResults& results, int resamples, uint64_t seed) {
   for (size_t c = 0; c < results.controllers.size(); ++c) {
     ControllerSummary cs;
     cs.label = results.controllers[c].label;
+    if (c < results.trusted.size()) cs.trusted = results.trusted[c];
     double wall = 0;
     std::vector<std::vector<double>> values(metrics.size());
     for (const RunResult& r : results.runs[c]) {
@@ -205,7 +321,10 @@ void write_report(const fs::path& out, const BenchResults& results, const Summar
         for (Json& a : x["agents"]) a.erase("track");
         list.push_back(std::move(x));
       }
-      runs.push_back({{"controller", results.controllers[c].describe()}, {"runs", list}});
+      Json described = results.controllers[c].describe();
+      if (c < results.trusted.size() && !results.trusted[c].empty())
+        described["trusted"] = results.trusted[c];
+      runs.push_back({{"controller", described}, {"runs", list}});
     }
     write_json_file(out / "runs.json", {{"format", "autogdm.bench-runs"},
                                         {"format_version", 1},
@@ -220,6 +339,7 @@ void write_report(const fs::path& out, const BenchResults& results, const Summar
   j["options"] = options;
   j["repeats"] = results.repeats;
   j["wall_seconds"] = results.wall_seconds;
+  j["dataset_verified"] = results.dataset_verified;
   Json envs = Json::array();
   for (const EnvironmentInfo& e : results.environments) {
     Json x = {{"name", e.name}, {"path", fs::absolute(e.path).lexically_normal().string()}};
@@ -237,6 +357,7 @@ void write_report(const fs::path& out, const BenchResults& results, const Summar
   for (size_t c = 0; c < summary.controllers.size(); ++c) {
     const ControllerSummary& s = summary.controllers[c];
     Json x = results.controllers[c].describe();
+    if (c < results.trusted.size() && !results.trusted[c].empty()) x["trusted"] = results.trusted[c];
     x["runs"] = s.runs;
     x["completed"] = s.completed;
     x["counted"] = s.counted;
@@ -448,6 +569,7 @@ BenchResults read_report_runs(const fs::path& report, Json* options) {
   }
   for (const Json& c : runs.at("controllers")) {
     results.controllers.push_back(ControllerSpec::from_record(c.at("controller")));
+    results.trusted.push_back(c.at("controller").value("trusted", std::string()));
     std::vector<RunResult> list;
     for (const Json& r : c.at("runs")) {
       Json full = r;
@@ -493,7 +615,8 @@ void write_leaderboard(const fs::path& out, const Summary& summary, const Json& 
   };
   for (size_t k = 0; k < order.size(); ++k) {
     const ControllerSummary& c = summary.controllers[order[k]];
-    md << "| " << k + 1 << " | " << c.label << " | ";
+    md << "| " << k + 1 << " | " << c.label << (c.trusted.empty() ? "" : " (trusted: " + c.trusted + ")")
+       << " | ";
     if (!c.counted) {
       md << "- | - | - | - | " << c.runs << " | " << c.runs - c.completed << " |\n";
       continue;
@@ -536,7 +659,8 @@ void write_leaderboard(const fs::path& out, const Summary& summary, const Json& 
   write_png(out / "leaderboard.png", image);
 }
 
-void merge_reports(const std::vector<fs::path>& reports, const fs::path& out, int resamples) {
+void merge_reports(const std::vector<fs::path>& reports, const fs::path& out, int resamples,
+                   bool allow_trusted) {
   if (reports.size() < 2) throw Error("bench merge needs at least two report folders");
   BenchResults merged;
   Json first_options;
@@ -557,6 +681,7 @@ void merge_reports(const std::vector<fs::path>& reports, const fs::path& out, in
       merged = r;
       merged.controllers.clear();
       merged.runs.clear();
+      merged.trusted.clear();
     } else {
       const Json &a = first_options["suite"], &b = options["suite"];
       if (!same(a, b, "name") || !same(a, b, "version") || !same(a, b, "sha256"))
@@ -580,6 +705,10 @@ void merge_reports(const std::vector<fs::path>& reports, const fs::path& out, in
       }
     }
     for (size_t c = 0; c < r.controllers.size(); ++c) {
+      if (!allow_trusted && c < r.trusted.size() && !r.trusted[c].empty())
+        throw Error(report.string() + ": controller " + r.controllers[c].label +
+                    " was not confined (" + r.trusted[c] +
+                    "); a leaderboard takes confined scores only (--allow-trusted to take it)");
       for (const ControllerSpec& have : merged.controllers) {
         if (have.label == r.controllers[c].label)
           throw Error("controller " + have.label + " is in more than one report (" +
@@ -587,6 +716,7 @@ void merge_reports(const std::vector<fs::path>& reports, const fs::path& out, in
       }
       merged.controllers.push_back(r.controllers[c]);
       merged.runs.push_back(r.runs[c]);
+      merged.trusted.push_back(c < r.trusted.size() ? r.trusted[c] : std::string());
     }
     merged.wall_seconds += r.wall_seconds;
   }

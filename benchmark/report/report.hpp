@@ -22,7 +22,8 @@ const std::vector<Metric>& run_metrics();
 struct ControllerSummary {
   std::string label;
   int runs = 0, completed = 0;
-  int counted = 0;                // runs in the metrics: all but those of unloadable environments
+  int counted = 0;
+  std::string trusted;            // why its scores rest on trust (BenchResults::trusted)                // runs in the metrics: all but those of unloadable environments
   std::vector<Estimate> metrics;  // in run_metrics() order, over every counted run (failed: misses)
   std::vector<std::pair<std::string, std::string>> failures;  // "env r", reason
   double mean_wall_seconds = 0;
@@ -42,6 +43,29 @@ struct Summary {
 
 Summary summarize(const BenchResults& results, int resamples, uint64_t seed);
 
+// A report folder that appears whole or not at all. It locks OUT (a lock file beside it, so a
+// second bench on the same --out stops at once), and everything goes into a fresh staging folder
+// beside OUT (whatever a plug-in or anyone put into OUT meanwhile is not in it); commit() swaps
+// it into place in one rename and removes the previous report. Destroyed uncommitted (an error,
+// Ctrl-C), the staging folder goes and the previous report stays. An OUT that exists and is not
+// a bench report (no summary.json) is refused: it is not ours to replace.
+class ReportFolder {
+ public:
+  explicit ReportFolder(const std::filesystem::path& out);
+  ~ReportFolder();
+  ReportFolder(const ReportFolder&) = delete;
+  ReportFolder& operator=(const ReportFolder&) = delete;
+  const std::filesystem::path& staging() const { return staging_; }
+  // `text` with the staging folder's path replaced by OUT's (for messages that name logs).
+  std::string final_text(const std::string& text) const;
+  void commit();
+
+ private:
+  std::filesystem::path out_, staging_;
+  int lock_fd_ = -1;
+  bool committed_ = false;
+};
+
 // runs.csv, summary.json, summary.md and metrics.png in `out`; all written atomically.
 void write_report(const std::filesystem::path& out, const BenchResults& results,
                   const Summary& summary, const Json& options);
@@ -57,10 +81,11 @@ void write_leaderboard(const std::filesystem::path& out, const Summary& summary,
                        const Json& options);
 
 // autogdm bench merge R1 R2 ... --out L: one leaderboard from reports of the same suite version
-// (same environments, repeats and seed); a controller label in two reports, or reports of other
-// suites, versions or protocols, are refused before anything is written.
+// (same environments, repeats and seed); a controller label in two reports, reports of other
+// suites, versions or protocols, and (unless allow_trusted) controllers that ran unconfined are
+// refused before anything is written.
 void merge_reports(const std::vector<std::filesystem::path>& reports,
-                   const std::filesystem::path& out, int resamples);
+                   const std::filesystem::path& out, int resamples, bool allow_trusted = false);
 
 // The paper's Table II layout with intervals, as in summary.md.
 std::string score_table(const Summary& summary);

@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "autogdm/formats/json_file.hpp"
+#include "autogdm/formats/sha256.hpp"
 #include "sim/synthetic_environment.hpp"
 #include "test_support.hpp"
 
@@ -364,6 +365,87 @@ TEST_F(BenchDataset, AControllerThatFailsItsLostRunsRanksNoHigher) {
             (*honest)["metrics"]["time_to_source"]["mean"].get<double>() - 1e-9);
   std::string md = read_text(report + "/summary.md");
   EXPECT_NE(md.find("Every run counts"), std::string::npos);
+}
+
+// Issue 29 item 2: bench scores what the dataset's manifest vouches for, refuses a dataset that
+// changed before or during the run, writes its report whole into place (nothing put into --out
+// meanwhile survives) and stops a second bench on the same --out at once.
+TEST_F(BenchDataset, ScoresOnlyWhatTheManifestVouchesForAndWritesTheReportWhole) {
+  namespace fs = std::filesystem;
+  fs::path d = out("manifested");
+  fs::copy(data(), d, fs::copy_options::recursive);
+  Json envs = Json::array();
+  for (const char* name : {"env-a", "env-b"})
+    envs.push_back({{"name", name},
+                    {"status", "done"},
+                    {"files",
+                     {{"gas.h5", sha256_file_hex(d / name / "gas.h5")},
+                      {"wind.h5", sha256_file_hex(d / name / "wind.h5")}}}});
+  write_json_file(d / "manifest.json",
+                  {{"format", "autogdm.dataset"}, {"format_version", 1}, {"environments", envs}});
+  auto bench_on = [&](const std::string& report, const std::string& more) {
+    return "autogdm bench --dataset " + d.string() +
+           " --run-length 5 --repeats 2 --bootstrap 200 --quiet --out " + report + more;
+  };
+  std::string report = out("verified");
+  auto ok = run_command(bench_on(report, " --controller gradient"));
+  ASSERT_EQ(ok.exit_code, 0) << ok.output;
+  EXPECT_EQ(read_json_file(report + "/summary.json")["dataset_verified"], true);
+
+  // Another environment's gas copied over env-b's (a valid file, not the published one).
+  fs::copy_file(d / "env-b" / "gas.h5", d / "gas-b.keep");
+  fs::copy_file(d / "env-a" / "gas.h5", d / "env-b" / "gas.h5", fs::copy_options::overwrite_existing);
+  auto refused = run_command(bench_on(out("swapped"), " --controller gradient"));
+  EXPECT_EQ(refused.exit_code, 1) << refused.output;
+  EXPECT_NE(refused.output.find("env-b/gas.h5: its SHA-256 differs from the one"), std::string::npos)
+      << refused.output;
+  EXPECT_FALSE(fs::exists(out("swapped")));
+  fs::copy_file(d / "gas-b.keep", d / "env-b" / "gas.h5", fs::copy_options::overwrite_existing);
+
+  // While a slow run goes on: a second bench on the same --out stops at once; a file put into
+  // --out does not survive; the dataset changed under it is refused at the end, the previous
+  // report kept.
+  std::string slow = " --controller 'slow=exec:python3 " +
+                     source_path("tests/plugins/misbehaving_controller.py") + " slow'";
+  // (until the run's staging folder is there: bench holds the lock and has begun)
+  auto wait_for_staging = [&] {
+    for (int k = 0; k < 200; ++k) {
+      for (const auto& e : fs::directory_iterator(dir_->path()))
+        if (e.path().filename().string().rfind(".verified.partial-", 0) == 0) return;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+  };
+  std::thread first([&] {
+    auto r = run_command(bench_on(report, slow));
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+  });
+  wait_for_staging();
+  auto second = run_command(bench_on(report, " --controller gradient"));
+  EXPECT_EQ(second.exit_code, 1) << second.output;
+  EXPECT_NE(second.output.find("another autogdm bench is writing this report"), std::string::npos)
+      << second.output;
+  std::ofstream(report + "/PLANTED.txt") << "not bench's\n";
+  first.join();
+  EXPECT_FALSE(fs::exists(report + "/PLANTED.txt"));
+  EXPECT_TRUE(fs::exists(report + "/summary.json"));
+  EXPECT_NE(read_text(report + "/runs.csv").find("slow,"), std::string::npos);
+  std::string before = read_text(report + "/runs.csv");
+  std::thread changing([&] {
+    auto r = run_command(bench_on(report, slow));
+    EXPECT_EQ(r.exit_code, 1) << r.output;
+    EXPECT_NE(r.output.find("it changed during the run"), std::string::npos) << r.output;
+  });
+  wait_for_staging();
+  fs::copy_file(d / "env-a" / "gas.h5", d / "env-b" / "gas.h5", fs::copy_options::overwrite_existing);
+  changing.join();
+  EXPECT_EQ(read_text(report + "/runs.csv"), before);  // the previous report, whole
+  // A folder that is not a report is not bench's to replace.
+  fs::create_directories(out("not-a-report"));
+  std::ofstream(out("not-a-report") + "/notes.txt") << "mine\n";
+  auto mine = run_command(bench_on(out("not-a-report"), " --controller gradient"));
+  EXPECT_EQ(mine.exit_code, 1) << mine.output;
+  EXPECT_NE(mine.output.find("is not a bench report"), std::string::npos) << mine.output;
+  EXPECT_EQ(read_text(out("not-a-report") + "/notes.txt"), "mine\n");
 }
 
 // Ctrl-C: SIGINT reaches bench (the plug-ins run in process groups of their own); bench ends and

@@ -73,4 +73,18 @@ json.dump(s, open(sys.argv[1], "w"))
 PY
 merge_error "$work/r1" "$work/r4"
 grep -qF "version 2" "$work/merge.err" && grep -qF "do not compare" "$work/merge.err" || fail "no version message: $(cat "$work/merge.err")"
+# A plug-in that ran unconfined (--lib-isolation none) gets no leaderboard place unless the user
+# says so (--allow-trusted), and then is marked; merge refuses its report likewise.
+spiral="lib:$bin/../examples/libspiral_controller.so"
+if bench --suite "$suite" --controller "$spiral" --lib-isolation none --out "$work/r5" > /dev/null 2> "$work/r5.err"; then
+  fail "an unconfined plug-in got a leaderboard"
+fi
+grep -qF "no leaderboard: lib:libspiral_controller: lib: loaded into bench (--lib-isolation none)" "$work/r5.err" || fail "no trusted message: $(cat "$work/r5.err")"
+[ -s "$work/r5/summary.json" ] && [ ! -e "$work/r5/leaderboard.md" ] || fail "r5: report without leaderboard expected"
+bench --suite "$suite" --controller "$spiral" --lib-isolation none --allow-trusted --out "$work/r5" > /dev/null
+grep -qF "(trusted: lib: loaded into bench" "$work/r5/leaderboard.md" || fail "the trusted row is not marked"
+merge_error "$work/r1" "$work/r5"
+grep -qF "was not confined" "$work/merge.err" || fail "merge took an unconfined report: $(cat "$work/merge.err")"
+"$bin/autogdm" bench merge "$work/r1" "$work/r5" --allow-trusted --out "$work/board2" 2> /dev/null
+grep -qF "(trusted: " "$work/board2/leaderboard.md" || fail "the merged board does not mark it"
 echo "suite: built, reused, refused what it must, and merged into one leaderboard"

@@ -3,7 +3,8 @@
 
 MODE: garbage (prints non-JSON), hang (stops answering), exit (exits mid-run), short (too few
 commands), silent (never answers the begin message), escape (flies well but starts a process
-that tries to leave its session, then orphans itself, and would sleep for ten minutes)."""
+that tries to leave its session, then orphans itself, and would sleep for ten minutes), slow
+(flies well, 20 ms a step)."""
 import json
 import subprocess
 import sys
@@ -30,6 +31,8 @@ for line in sys.stdin:
         break
     steps += 1
     agents = len(message["agents"])
+    if mode == "slow":
+        time.sleep(0.02)
     if steps >= 10:
         if mode == "garbage":
             print("velocity please? <html>", flush=True)
