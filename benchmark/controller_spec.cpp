@@ -32,7 +32,10 @@ struct BuiltinSource {
   std::string kind() const { return "builtin"; }
   std::string name() const { return builtin->name; }
   Json describe() const {
-    return {{"kind", "builtin"}, {"parameters", params.to_json()}, {"source", builtin->source}};
+    return {{"kind", "builtin"},
+            {"parameters", params.to_json()},
+            {"source", builtin->source},
+            {"tuned_on", builtin->tuned_on}};
   }
   std::unique_ptr<Controller> make(const RunContext&) const { return builtin->make(params); }
   std::vector<ParamSpec> parameters() const { return builtin->params; }

@@ -24,6 +24,7 @@ struct BenchSettings {
   std::string suite, suite_dir;
   bool allow_trusted = false;
   int suite_jobs = 1, bootstrap = 10000;
+  long long test_seed = -1;
 };
 using Binding = OptionBinding<BenchSettings>;
 
@@ -65,6 +66,12 @@ void bind_what(Binding& b) {
         &BenchSettings::suite_jobs, Bounds::at_least(1).at_most(256));
   b.add({"list_suites", "list the benchmark suites, then exit", false, false, false, false},
         &BenchSettings::list_suites);
+  b.add({"test_seed",
+         "with --suite: score on a held-out test split drawn from dataset seed N (built the "
+         "first time), and on the dev split for dev/; the leaderboard ranks on test with dev "
+         "beside; -1: the dev split only",
+         -1LL, false, false, false},
+        &BenchSettings::test_seed, Bounds::at_least(-1).at_most(4294967295.0));
   b.add({"allow_trusted",
          "with --suite: write the leaderboard even for controllers that ran unconfined "
          "(--lib-isolation none, --py-isolation none, or a machine without the confinement); "
@@ -110,7 +117,8 @@ void declare(OptionSet& o) {
 
 void list_controllers() {
   for (const BuiltinController& c : builtin_controllers()) {
-    std::cout << c.name << ": " << c.summary << "\n  source: " << c.source << "\n";
+    std::cout << c.name << ": " << c.summary << "\n  source: " << c.source
+              << "\n  tuned on: " << c.tuned_on << "\n";
     if (!c.presets.empty()) {
       std::cout << "  presets:";
       for (const auto& [name, values] : c.presets) std::cout << ' ' << name;
@@ -210,15 +218,27 @@ int main(int argc, char** argv) {
       std::filesystem::path root = settings.suite_dir.empty()
                                        ? default_suite_root()
                                        : std::filesystem::path(settings.suite_dir);
+      const long long test_seed = settings.test_seed;
       std::filesystem::path dir =
           ensure_suite_dataset(suite, root, settings.config.quiet, settings.suite_jobs);
-      o.set("dataset", dir.string(), OptionSource::kConfig);
+      std::filesystem::path scored = dir;
+      if (test_seed >= 0)
+        scored = ensure_suite_dataset(suite, root, settings.config.quiet, settings.suite_jobs,
+                                      test_seed);
+      o.set("dataset", scored.string(), OptionSource::kConfig);
       suite_record = {{"name", suite.name},
                       {"version", suite.version},
                       {"file", suite.file.string()},
                       {"sha256", suite.sha256},
-                      {"dataset", dir.string()}};
+                      {"split", test_seed >= 0 ? "test" : "dev"},
+                      {"dataset", scored.string()}};
+      if (test_seed >= 0) {
+        suite_record["test_seed"] = test_seed;
+        suite_record["dev_dataset"] = dir.string();
+      }
       settings = Binding::read(o, bind);  // with the suite's protocol and dataset
+    } else if (settings.test_seed >= 0) {
+      throw Error("--test-seed draws a suite's test split: it needs --suite");
     }
     BenchConfig& c = settings.config;
     if (c.dataset.empty()) throw Error("--dataset is required");
@@ -250,10 +270,31 @@ int main(int argc, char** argv) {
     Json options = o.to_json();
     if (!suite_record.is_null()) options["suite"] = suite_record;
     write_report(c.out, results, summary, options);
+    // A test split's report carries the dev split's in dev/, scored the same way.
+    Summary dev_summary;
+    const bool with_dev = !suite_record.is_null() && suite_record["split"] == "test";
+    if (with_dev) {
+      if (!c.quiet) std::cerr << "bench: the dev split, for dev/ and the leaderboard\n";
+      BenchConfig dev = c;
+      dev.dataset = suite_record["dev_dataset"].get<std::string>();
+      dev.out = c.out / "dev";
+      dev.plot_runs = 0;
+      BenchResults dev_results = run_benchmark(dev, {});
+      for (auto& runs : dev_results.runs)
+        for (RunResult& r : runs) r.failure = folder.final_text(r.failure);
+      dev_summary = summarize(dev_results, resamples, c.seed);
+      Json dev_options = options;
+      dev_options["suite"]["split"] = "dev";
+      dev_options["suite"]["dataset"] = dev.dataset.string();
+      dev_options["suite"].erase("test_seed");
+      dev_options["suite"].erase("dev_dataset");
+      write_report(dev.out, dev_results, dev_summary, dev_options);
+    }
     if (!suite_record.is_null()) {
       std::string unconfined;
       for (const ControllerSummary& cs : summary.controllers)
-        if (!cs.trusted.empty()) unconfined += (unconfined.empty() ? "" : "; ") + cs.label + ": " + cs.trusted;
+        if (!cs.trusted.empty())
+          unconfined += (unconfined.empty() ? "" : "; ") + cs.label + ": " + cs.trusted;
       if (!unconfined.empty() && !settings.allow_trusted) {
         folder.commit();
         std::cout << score_table(summary);
@@ -263,7 +304,7 @@ int main(int argc, char** argv) {
                   << report_dir.string() << '\n';
         return 1;
       }
-      write_leaderboard(c.out, summary, options);
+      write_leaderboard(c.out, summary, options, with_dev ? &dev_summary : nullptr);
     }
     folder.commit();
     std::cout << score_table(summary);

@@ -115,8 +115,10 @@ Suite load_suite(const std::string& name_or_path) {
   s.version = int(integer(root, "version", where));
   s.description = root.contains("description") ? scalar(root, "description", where) : "";
   const Json& d = root["dataset"];
-  only_keys(d, {"count", "seed", "preset", "config"}, where + ": dataset");
+  only_keys(d, {"count", "seed", "preset", "config", "test_count"}, where + ": dataset");
   s.count = int(integer(d, "count", where + ": dataset"));
+  if (d.contains("test_count")) s.test_count = int(integer(d, "test_count", where + ": dataset"));
+  if (s.test_count < 0) throw Error(where + ": dataset test_count must be 0 or more");
   s.seed = d.contains("seed") ? integer(d, "seed", where + ": dataset") : 1;
   s.preset = d.contains("preset") ? scalar(d, "preset", where + ": dataset") : "";
   if (d.contains("config")) {
@@ -171,12 +173,23 @@ fs::path default_suite_root() {
   return fs::path(home && *home ? home : "/tmp") / ".cache" / "autogdm" / "suites";
 }
 
-fs::path ensure_suite_dataset(const Suite& s, const fs::path& root, bool quiet, int jobs) {
-  fs::path dir = root / s.folder_name();
-  if (done_environments(dir) == s.count) {
+fs::path ensure_suite_dataset(const Suite& s, const fs::path& root, bool quiet, int jobs,
+                              long long test_seed) {
+  const bool test = test_seed >= 0;
+  if (test && s.test_count < 1)
+    throw Error(s.file.string() + ": suite " + s.name + " version " + std::to_string(s.version) +
+                " has no test split (dataset test_count)");
+  if (test && test_seed == s.seed)
+    throw Error("--test-seed " + std::to_string(test_seed) + " is the seed of suite " + s.name +
+                "'s dev split: a test split must be other environments");
+  const int count = test ? s.test_count : s.count;
+  const long long seed = test ? test_seed : s.seed;
+  const std::string split = test ? "test split (seed " + std::to_string(test_seed) + ")" : "dev split";
+  fs::path dir = root / (test ? s.test_folder_name(test_seed) : s.folder_name());
+  if (done_environments(dir) == count) {
     if (!quiet)
-      std::fprintf(stderr, "bench: suite %s version %d: dataset %s ready\n", s.name.c_str(),
-                   s.version, dir.c_str());
+      std::fprintf(stderr, "bench: suite %s version %d: %s %s ready\n", s.name.c_str(),
+                   s.version, split.c_str(), dir.c_str());
     return dir;
   }
   fs::create_directories(root);
@@ -186,30 +199,30 @@ fs::path ensure_suite_dataset(const Suite& s, const fs::path& root, bool quiet, 
                                    "--out",
                                    dir.string(),
                                    "--count",
-                                   std::to_string(s.count),
+                                   std::to_string(count),
                                    "--seed",
-                                   std::to_string(s.seed),
+                                   std::to_string(seed),
                                    "--jobs",
                                    std::to_string(jobs)};
   if (!fs::exists(args[0])) args[0] = "autogdm";
   if (!s.preset.empty()) args.insert(args.end(), {"--preset", s.preset});
   if (!s.config.is_null()) {
-    fs::path config = root / (s.folder_name() + ".config.yaml");
+    fs::path config = dir.string() + ".config.yaml";
     write_file_atomic(config, json_to_yaml(s.config) + "\n");
     args.insert(args.end(), {"--config", config.string()});
   }
   if (quiet) args.push_back("--quiet");
   if (!quiet)
     std::fprintf(stderr,
-                 "bench: suite %s version %d: building its dataset in %s (%d environments)\n",
-                 s.name.c_str(), s.version, dir.c_str(), s.count);
+                 "bench: suite %s version %d: building its %s in %s (%d environments)\n",
+                 s.name.c_str(), s.version, split.c_str(), dir.c_str(), count);
   int rc = run_child(args);  // stdout onto stderr: bench keeps stdout for its table
   int done = done_environments(dir);
-  if (rc != 0 || done != s.count) {
+  if (rc != 0 || done != count) {
     throw Error(
         "suite " + s.name + ": its dataset in " + dir.string() + " could not be built (" +
         (rc ? "autogdm dataset build exited " + std::to_string(rc)
-            : std::to_string(done) + " of " + std::to_string(s.count) + " environments done") +
+            : std::to_string(done) + " of " + std::to_string(count) + " environments done") +
         "; " + (dir / "manifest.json").string() +
         " says why); nothing was scored. Run the same command again to resume.");
   }

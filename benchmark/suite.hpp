@@ -18,12 +18,17 @@ struct Suite {
   int version = 0;
   std::filesystem::path file;
   std::string sha256;  // of the suite file, in the report
-  int count = 0;
-  long long seed = 1;
+  int count = 0;       // environments of the dev split (fixed seed: the ones to tune on)
+  long long seed = 1;  // the dev split's dataset seed
+  int test_count = 0;  // environments of a test split (dataset seed given at evaluation time)
   std::string preset;
   Json config;  // sections per stage, as `autogdm dataset build --config`; null when none
   std::vector<std::pair<std::string, std::string>> protocol;  // option name -> value
   std::string folder_name() const { return name + "-v" + std::to_string(version); }
+  // The test split drawn from dataset seed N: NAME-vVERSION-test-N.
+  std::string test_folder_name(long long test_seed) const {
+    return folder_name() + "-test-" + std::to_string(test_seed);
+  }
 };
 
 // Where suite files are looked for: $AUTOGDM_SUITES (':'-separated), the installed
@@ -38,10 +43,12 @@ std::vector<Suite> list_suites();
 // is refused (the suite fixes it), one that bench does not have is an error naming the file.
 void apply_suite_protocol(const Suite& suite, OptionSet& options);
 
-// The suite's dataset in root/NAME-vVERSION: used as it is when complete, else built (or
-// resumed) with `autogdm dataset build` first. Throws when it cannot be built.
+// The suite's dev split in root/NAME-vVERSION, or with test_seed >= 0 its test split of
+// test_count environments from dataset seed test_seed in root/NAME-vVERSION-test-SEED: used as it
+// is when complete, else built (or resumed) with `autogdm dataset build` first. Throws when it
+// cannot be built, when the suite has no test split, or when the test seed is the dev split's.
 std::filesystem::path ensure_suite_dataset(const Suite& suite, const std::filesystem::path& root,
-                                           bool quiet, int jobs = 1);
+                                           bool quiet, int jobs = 1, long long test_seed = -1);
 // $XDG_CACHE_HOME/autogdm/suites, else ~/.cache/autogdm/suites.
 std::filesystem::path default_suite_root();
 

@@ -17,6 +17,9 @@ struct BuiltinController {
   std::string name;
   std::string summary;
   std::string source;  // the publication it follows
+  // What its parameters and design were tuned on, so a score on those environments is read as
+  // in-sample (docs/benchmark.md, "Held-out evaluation").
+  std::string tuned_on = "nothing here: its publication's parameters";
   std::vector<ParamSpec> params;
   std::map<std::string, std::map<std::string, double>> presets;
   std::function<std::unique_ptr<Controller>(const Params&)> make;

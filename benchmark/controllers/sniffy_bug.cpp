@@ -375,6 +375,9 @@ BuiltinController sniffy_bug_controller() {
   c.source =
       "Duisterhof et al., Sniffy Bug, IROS 2021 (Table I); code: Duisterhof/sniffybug-swarmulator "
       "b3fec82, sw/simulation/controllers/bug_repulsion/bug_repulsion.{h,cpp}";
+  c.tuned_on =
+      "preset evolved: the paper's evolution, on AutoGDM's own environments (Table I); preset "
+      "manual: the paper's hand-tuned values; none of autogdm's suites";
   add_sniffy_bug_table1(c);
   c.params.push_back({"threshold", 0.0, 0, 100,
                       "PSO seeking starts once the swarm's best reading exceeds this, ppm (the "

@@ -101,8 +101,10 @@ class SurgeMap : public PerAgentController<Mapper> {
     Observation& ob = merged_;  // (kept between steps: no allocation for the neighbour list)
     ob = raw;
     for (int k = 0; k < 4; ++k) {
+      // A remembered hit was marked where the laser's reading ended, so its clearance compares
+      // with the readings as they are, whatever the simulator's laser rule.
       double remembered = s.hits.clearance(raw.position, laser_direction(k), band_, kReach);
-      ob.laser[k] = std::min(raw.laser[k], remembered + kLaserOffset);
+      ob.laser[k] = std::min(raw.laser[k], remembered);
     }
 
     if (!moth_.heading(ob, s.detected, s.direction)) explore(s, ob);  // surge-cast's programme
@@ -127,7 +129,6 @@ class SurgeMap : public PerAgentController<Mapper> {
     }
   }
 
-  static constexpr double kLaserOffset = 0.05;  // Swarmulator's lasers read half a cell long
   static constexpr double kReach = 1.5;         // how far the hit grid is read along an axis, m
   SurgeCastProgramme moth_;
   double clearance_, band_, turn_;
@@ -147,6 +148,9 @@ BuiltinController surge_map_controller() {
   c.source =
       "surge-cast: Kanzaki et al. 1992, Russell et al. RAS 2003; frontier-seeking exploration: "
       "Yamauchi, CIRA 1997";
+  c.tuned_on =
+      "suite hard version 1's dev split: designed, and its parameters chosen, on env-0000 .. "
+      "env-0006 of its 20 environments (docs/benchmark.md)";
   c.params = surge_cast_programme_params();
   c.params.insert(
       c.params.end(),

@@ -581,7 +581,8 @@ BenchResults read_report_runs(const fs::path& report, Json* options) {
   return results;
 }
 
-void write_leaderboard(const fs::path& out, const Summary& summary, const Json& options) {
+void write_leaderboard(const fs::path& out, const Summary& summary, const Json& options,
+                       const Summary* dev) {
   std::vector<size_t> order(summary.controllers.size());
   for (size_t c = 0; c < order.size(); ++c) order[c] = c;
   auto mean = [&](size_t c, size_t m) {
@@ -599,16 +600,38 @@ void write_leaderboard(const fs::path& out, const Summary& summary, const Json& 
   };
   std::ostringstream md;
   md << "# Leaderboard\n\n";
-  if (options.value("suite", Json()).is_object()) {
-    const Json& s = options["suite"];
-    md << "Suite " << s.value("name", std::string()) << " version " << s.value("version", 0)
-       << " (SHA-256 " << s.value("sha256", std::string()).substr(0, 12) << "). ";
+  const Json suite = options.value("suite", Json());
+  const bool test = suite.is_object() && suite.value("split", std::string()) == "test";
+  if (suite.is_object()) {
+    md << "Suite " << suite.value("name", std::string()) << " version " << suite.value("version", 0)
+       << " (SHA-256 " << suite.value("sha256", std::string()).substr(0, 12) << "), ";
+    if (test)
+      md << "test split drawn from seed " << suite.value("test_seed", -1)
+         << " (held out: no controller was tuned on it); ranked on it, with the dev split (the "
+            "environments built-ins may have been tuned on) beside. ";
+    else
+      md << "dev split (the environments built-ins may have been tuned on; rank on a held-out "
+            "test split with --test-seed N). ";
   }
   md << "Ranked by success, then average distance; 95 % bootstrap intervals; p: paired bootstrap "
         "p-value of the success difference with the next one down. Every run counts: a failed "
         "run is a miss.\n\n"
      << "| rank | controller | success [%] | avg distance [m] | avg time to source [s] | p vs "
-        "next | runs | failed |\n|---|---|---|---|---|---|---|---|\n";
+        "next | runs | failed |"
+     << (dev ? " dev success [%] |" : "") << "\n|---|---|---|---|---|---|---|---|"
+     << (dev ? "---|" : "") << "\n";
+  auto dev_success = [&](const std::string& label) {
+    if (!dev) return std::string();
+    for (const ControllerSummary& d : dev->controllers)
+      if (d.label == label && d.counted) {
+        std::string cell(1, ' ');
+        cell.append(format_significant(d.metrics[0].mean, 3)).append(" [");
+        cell.append(format_significant(d.metrics[0].low, 3)).append(", ");
+        cell.append(format_significant(d.metrics[0].high, 3)).append("] |");
+        return cell;
+      }
+    return std::string(" - |");
+  };
   auto interval = [&](const Estimate& e) {
     return format_significant(e.mean, 3) + " [" + format_significant(e.low, 3) + ", " +
            format_significant(e.high, 3) + "]";
@@ -618,14 +641,16 @@ void write_leaderboard(const fs::path& out, const Summary& summary, const Json& 
     md << "| " << k + 1 << " | " << c.label << (c.trusted.empty() ? "" : " (trusted: " + c.trusted + ")")
        << " | ";
     if (!c.counted) {
-      md << "- | - | - | - | " << c.runs << " | " << c.runs - c.completed << " |\n";
+      md << "- | - | - | - | " << c.runs << " | " << c.runs - c.completed << " |"
+         << dev_success(c.label) << "\n";
       continue;
     }
     double p = k + 1 < order.size() ? p_value(c.label, summary.controllers[order[k + 1]].label)
                                     : std::nan("");
     md << interval(c.metrics[0]) << " | " << interval(c.metrics[1]) << " | "
        << interval(c.metrics[2]) << " | " << (std::isnan(p) ? "" : format_significant(p, 2))
-       << " | " << c.counted << " | " << c.runs - c.completed << " |\n";
+       << " | " << c.counted << " | " << c.runs - c.completed << " |" << dev_success(c.label)
+       << "\n";
   }
   write_file_atomic(out / "leaderboard.md", md.str());
 
@@ -659,8 +684,11 @@ void write_leaderboard(const fs::path& out, const Summary& summary, const Json& 
   write_png(out / "leaderboard.png", image);
 }
 
-void merge_reports(const std::vector<fs::path>& reports, const fs::path& out, int resamples,
-                   bool allow_trusted) {
+namespace {
+
+// Merges `reports` into `out` (the report, no leaderboard); returns the summary and the options.
+std::pair<Summary, Json> merge_into(const std::vector<fs::path>& reports, const fs::path& out,
+                                    int resamples, bool allow_trusted) {
   if (reports.size() < 2) throw Error("bench merge needs at least two report folders");
   BenchResults merged;
   Json first_options;
@@ -684,6 +712,10 @@ void merge_reports(const std::vector<fs::path>& reports, const fs::path& out, in
       merged.trusted.clear();
     } else {
       const Json &a = first_options["suite"], &b = options["suite"];
+      if (!same(a, b, "split") || !same(a, b, "test_seed"))
+        throw Error(report.string() + " and " + first +
+                    " scored different splits of the suite (dev, or test from another seed): "
+                    "their environments differ");
       if (!same(a, b, "name") || !same(a, b, "version") || !same(a, b, "sha256"))
         throw Error(report.string() + " was run on suite " + b.value("name", std::string()) +
                     " version " + std::to_string(b.value("version", 0)) + ", " + first + " on " +
@@ -727,6 +759,26 @@ void merge_reports(const std::vector<fs::path>& reports, const fs::path& out, in
   for (const fs::path& report : reports) sources.push_back(fs::absolute(report).string());
   options["merged_from"] = sources;
   write_report(out, merged, summary, options);
+  return {summary, options};
+}
+
+}  // namespace
+
+void merge_reports(const std::vector<fs::path>& reports, const fs::path& out, int resamples,
+                   bool allow_trusted) {
+  auto [summary, options] = merge_into(reports, out, resamples, allow_trusted);
+  // Test-split reports carry their dev split's report in dev/: merged alike, shown beside.
+  if (options["suite"].value("split", std::string()) == "test") {
+    std::vector<fs::path> devs;
+    for (const fs::path& r : reports) {
+      if (!fs::exists(r / "dev" / "runs.json"))
+        throw Error(r.string() + ": a test-split report without its dev/ report");
+      devs.push_back(r / "dev");
+    }
+    Summary dev = merge_into(devs, out / "dev", resamples, allow_trusted).first;
+    write_leaderboard(out, summary, options, &dev);
+    return;
+  }
   write_leaderboard(out, summary, options);
 }
 

@@ -77,8 +77,9 @@ BenchResults read_report_runs(const std::filesystem::path& report, Json* options
 // leaderboard.md and leaderboard.png in `out`: controllers ranked by success (then average
 // distance), with 95 % intervals and the paired p-value against the next one down; the suite and
 // version named at the top.
+// A test split's leaderboard shows the dev split's success (`dev`) beside its own.
 void write_leaderboard(const std::filesystem::path& out, const Summary& summary,
-                       const Json& options);
+                       const Json& options, const Summary* dev = nullptr);
 
 // autogdm bench merge R1 R2 ... --out L: one leaderboard from reports of the same suite version
 // (same environments, repeats and seed); a controller label in two reports, reports of other

@@ -2,12 +2,16 @@
 # agent, 300 s runs, success within 1.0 m, a MOX sensor read at 4 Hz, 90 runs per environment
 # (GSL-Bench: 9 start positions x 10 runs; here 90 drawn starts). GSL-Bench's own scenes are
 # Isaac Sim warehouses; these are generated offices.
+# Version 2 (2026-12-22): an agent that never arrives counts the run length (300 s) in the time
+# to source, not 100 s (arriving at 250 s no longer scores worse than never arriving); a test
+# split of 10 drawn at evaluation time (--test-seed N); failed runs count as misses.
 suite: gsl-bench
-version: 1
+version: 2
 description: GSL-Bench's protocol (one agent, 300 s, 1.0 m, MOX at 4 Hz) on ten office environments
 dataset:
-  count: 10
+  count: 10  # the dev split
   seed: 2024
+  test_count: 10  # a test split: --test-seed N
   preset: office
   config:
     case:
@@ -22,3 +26,4 @@ protocol:
   repeats: 90
   gas_sensor: mox
   sensor_rate: 4
+  never_time: 0  # the run length

@@ -6,12 +6,16 @@
 # export grid thick so the mesh keeps them). Measured on two cores: at the default mesh a 20 x 20 m
 # hall is 250k cells and 0.65 s per simpleFoam iteration (up to 1000); at 0.2 m the whole dataset
 # (20 environments, every stage) took 52 min.
+# Version 2 (2026-12-22): version 1's dev split (the same 20 environments, so the same data), and
+# a test split of 10 drawn at evaluation time (--test-seed N: dataset seed N); leaderboards rank
+# on the test split. Scores of version 2 count failed runs as misses.
 suite: hard
-version: 1
+version: 2
 description: 20 x 20 m cluttered halls, 2 agents, 1.0 m, MOX at 4 Hz
 dataset:
-  count: 20
+  count: 20  # the dev split (seed 4242): the environments controllers may be tuned on
   seed: 4242
+  test_count: 10  # a test split: --test-seed N
   preset: cluttered
   config:
     envgen:

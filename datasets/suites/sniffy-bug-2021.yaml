@@ -1,12 +1,15 @@
 # The Sniffy Bug paper's protocol (Duisterhof et al. 2021, section VI): AutoGDM-style random
 # 10 x 10 m indoor environments, 3 agents, 100 s runs, success within 1.5 m of the source, the
 # paper's simulator rules (Swarmulator's code), an ideal gas reading.
+# Version 2 (2026-12-22): a test split of 10 drawn at evaluation time (--test-seed N); failed
+# runs count as misses. The paper's never time (100 s, its run length) is kept.
 suite: sniffy-bug-2021
-version: 1
+version: 2
 description: the Sniffy Bug paper's protocol on ten 10 x 10 m generated environments
 dataset:
-  count: 10
+  count: 10  # the dev split
   seed: 2021
+  test_count: 10  # a test split: --test-seed N
   preset: classic
   config:
     case:

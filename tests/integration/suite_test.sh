@@ -87,4 +87,27 @@ merge_error "$work/r1" "$work/r5"
 grep -qF "was not confined" "$work/merge.err" || fail "merge took an unconfined report: $(cat "$work/merge.err")"
 "$bin/autogdm" bench merge "$work/r1" "$work/r5" --allow-trusted --out "$work/board2" 2> /dev/null
 grep -qF "(trusted: " "$work/board2/leaderboard.md" || fail "the merged board does not mark it"
+# Held-out evaluation: --test-seed N builds and scores a test split (dataset seed N), the dev split
+# in dev/, the leaderboard ranked on test with dev beside; the dev seed itself is refused.
+bench --suite "$suite" --test-seed 9 --controller random-walker --controller surge-cast --out "$work/t9" > /dev/null
+grep -qF "test split drawn from seed 9" "$work/t9/leaderboard.md" || fail "the test board does not name its split"
+grep -qF "dev success [%]" "$work/t9/leaderboard.md" || fail "the test board shows no dev column"
+[ -s "$work/t9/dev/summary.json" ] && [ -d "$work/suites/tiny-test-v1-test-9" ] || fail "no dev/ report or test split folder"
+python3 - "$work" <<'PY'
+import json, sys
+w = sys.argv[1]
+t = json.load(open(w + "/t9/summary.json"))["options"]["suite"]
+d = json.load(open(w + "/t9/dev/summary.json"))["options"]["suite"]
+assert t["split"] == "test" and t["test_seed"] == 9 and t["dataset"].endswith("tiny-test-v1-test-9"), t
+assert d["split"] == "dev" and d["dataset"].endswith("tiny-test-v1"), d
+names = lambda r: [e["gas_sha256"] for e in json.load(open(r + "/summary.json"))["environments"]]
+assert not set(names(w + "/t9")) & set(names(w + "/t9/dev")), "test and dev share an environment"
+PY
+expect_error "is the seed of suite tiny-test's dev split" --suite "$suite" --test-seed 5
+expect_error "--test-seed draws a suite's test split: it needs --suite" --dataset "$work/suites/tiny-test-v1" --test-seed 3
+merge_error "$work/r1" "$work/t9"
+grep -qF "scored different splits" "$work/merge.err" || fail "merge mixed splits: $(cat "$work/merge.err")"
+bench --suite "$suite" --test-seed 9 --controller ecoli --out "$work/t9b" > /dev/null
+"$bin/autogdm" bench merge "$work/t9" "$work/t9b" --out "$work/board3" 2> /dev/null
+grep -qF "| ecoli |" "$work/board3/leaderboard.md" && grep -qF "dev success" "$work/board3/leaderboard.md" || fail "merged test board"
 echo "suite: built, reused, refused what it must, and merged into one leaderboard"
