@@ -46,7 +46,8 @@ RecordedFields recorded_fields(const fs::path& dataset) {
   r.manifest = manifest.string();
   Json m = read_json_file(manifest);
   for (const Json& e : m.value("environments", Json::array())) {
-    if (e.value("status", "") != "done" || !e.contains("files") || !e["files"].is_object()) continue;
+    if (e.value("status", "") != "done" || !e.contains("files") || !e["files"].is_object())
+      continue;
     auto& files = r.sha[e.value("name", "")];
     for (const char* f : {"gas.h5", "wind.h5"})
       if (e["files"].contains(f) && e["files"][f].is_string()) files[f] = e["files"][f];

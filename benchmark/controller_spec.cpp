@@ -143,10 +143,9 @@ struct HostedPythonSource {
             {"parameters", values_with_defaults()}};
   }
   std::unique_ptr<Controller> make(const RunContext& context) const {
-    return std::make_unique<ExecController>(
-        command, values_with_defaults(), context.log,
-        ExecLimits{context.start_timeout, context.step_timeout, context.run_timeout,
-                   context.limits});
+    return std::make_unique<ExecController>(command, values_with_defaults(), context.log,
+                                            ExecLimits{context.start_timeout, context.step_timeout,
+                                                       context.run_timeout, context.limits});
   }
   std::vector<ParamSpec> parameters() const { return specs; }
   Json parameter_values() const { return params_json; }
@@ -218,8 +217,8 @@ HostedPythonSource hosted_python(const std::string& given, const std::string& fi
   try {
     text = run_confined(command("--describe ", class_name), context.limits, context.start_timeout);
   } catch (const Error& e) {
-    throw Error("--controller " + given + ": reading the class (confined, --py-isolation host): " +
-                e.what());
+    throw Error("--controller " + given +
+                ": reading the class (confined, --py-isolation host): " + e.what());
   }
   Json d;
   try {

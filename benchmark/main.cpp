@@ -1,6 +1,6 @@
 // autogdm bench: scores gas-source-localization controllers on gas tensors (docs/benchmark.md).
-#include <sys/prctl.h>
 #include <signal.h>
+#include <sys/prctl.h>
 
 #include <iostream>
 

@@ -184,12 +184,13 @@ fs::path ensure_suite_dataset(const Suite& s, const fs::path& root, bool quiet, 
                 "'s dev split: a test split must be other environments");
   const int count = test ? s.test_count : s.count;
   const long long seed = test ? test_seed : s.seed;
-  const std::string split = test ? "test split (seed " + std::to_string(test_seed) + ")" : "dev split";
+  const std::string split =
+      test ? "test split (seed " + std::to_string(test_seed) + ")" : "dev split";
   fs::path dir = root / (test ? s.test_folder_name(test_seed) : s.folder_name());
   if (done_environments(dir) == count) {
     if (!quiet)
-      std::fprintf(stderr, "bench: suite %s version %d: %s %s ready\n", s.name.c_str(),
-                   s.version, split.c_str(), dir.c_str());
+      std::fprintf(stderr, "bench: suite %s version %d: %s %s ready\n", s.name.c_str(), s.version,
+                   split.c_str(), dir.c_str());
     return dir;
   }
   fs::create_directories(root);
@@ -213,8 +214,7 @@ fs::path ensure_suite_dataset(const Suite& s, const fs::path& root, bool quiet, 
   }
   if (quiet) args.push_back("--quiet");
   if (!quiet)
-    std::fprintf(stderr,
-                 "bench: suite %s version %d: building its %s in %s (%d environments)\n",
+    std::fprintf(stderr, "bench: suite %s version %d: building its %s in %s (%d environments)\n",
                  s.name.c_str(), s.version, split.c_str(), dir.c_str(), count);
   int rc = run_child(args);  // stdout onto stderr: bench keeps stdout for its table
   int done = done_environments(dir);

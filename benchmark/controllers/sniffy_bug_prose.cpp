@@ -220,7 +220,8 @@ BuiltinController sniffy_bug_prose_controller() {
   c.source =
       "Duisterhof et al., Sniffy Bug: a fully autonomous swarm of gas-seeking nano quadcopters "
       "in cluttered environments, IROS 2021 (section III-B, Algorithm 1, Table I)";
-  c.tuned_on = "the paper's Table I values (evolved on AutoGDM's environments); none of autogdm's suites";
+  c.tuned_on =
+      "the paper's Table I values (evolved on AutoGDM's environments); none of autogdm's suites";
   add_sniffy_bug_table1(c);
   c.params.push_back(
       {"r_range", 10.0, 0, 20, "size of the square random points come from, m (r_range)", false});

@@ -129,7 +129,7 @@ class SurgeMap : public PerAgentController<Mapper> {
     }
   }
 
-  static constexpr double kReach = 1.5;         // how far the hit grid is read along an axis, m
+  static constexpr double kReach = 1.5;  // how far the hit grid is read along an axis, m
   SurgeCastProgramme moth_;
   double clearance_, band_, turn_;
   int candidates_;

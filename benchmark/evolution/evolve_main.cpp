@@ -1,6 +1,6 @@
 // autogdm evolve: evolves a controller's parameters with pagmo2 on the generated environments.
-#include <sys/prctl.h>
 #include <signal.h>
+#include <sys/prctl.h>
 
 #include <iostream>
 

@@ -61,8 +61,10 @@ inline Namespaces enter_namespaces(std::string& notes) {
     if (unshare(CLONE_NEWUSER) == 0) {
       ns.user = true;
       write_text_file("/proc/self/setgroups", "deny");
-      if (!write_text_file("/proc/self/uid_map", std::to_string(uid) + " " + std::to_string(uid) + " 1") ||
-          !write_text_file("/proc/self/gid_map", std::to_string(gid) + " " + std::to_string(gid) + " 1"))
+      if (!write_text_file("/proc/self/uid_map",
+                           std::to_string(uid) + " " + std::to_string(uid) + " 1") ||
+          !write_text_file("/proc/self/gid_map",
+                           std::to_string(gid) + " " + std::to_string(gid) + " 1"))
         notes += "user namespace without an id map; ";
     } else {
       notes += std::string("no user namespace (") + strerror(errno) + "); ";
@@ -98,7 +100,8 @@ inline bool private_mounts(const Namespaces& ns, const std::string& run_dir, uns
     notes += std::string("no /proc of its own (") + strerror(errno) + "); ";
   if (run_dir.empty()) return false;
   std::string options = "size=" + std::to_string(mb) + "m,mode=0700";
-  if (geteuid() == 0) options += ",uid=" + std::to_string(kNobody) + ",gid=" + std::to_string(kNobody);
+  if (geteuid() == 0)
+    options += ",uid=" + std::to_string(kNobody) + ",gid=" + std::to_string(kNobody);
   if (mount("autogdm-run", run_dir.c_str(), "tmpfs", MS_NOSUID | MS_NODEV, options.c_str()) != 0) {
     notes += std::string("run directory on disk, not a tmpfs (") + strerror(errno) + "); ";
     return false;
@@ -123,12 +126,12 @@ inline std::string drop_privileges() {
 }
 
 // Landlock's rights (linux/landlock.h of newer kernels than the headers here may lack some).
-inline constexpr uint64_t kLlExecute = 1ULL << 0, kLlWriteFile = 1ULL << 1,
-                          kLlReadFile = 1ULL << 2, kLlReadDir = 1ULL << 3,
-                          kLlTruncate = 1ULL << 14, kLlIoctlDev = 1ULL << 15;
+inline constexpr uint64_t kLlExecute = 1ULL << 0, kLlWriteFile = 1ULL << 1, kLlReadFile = 1ULL << 2,
+                          kLlReadDir = 1ULL << 3, kLlTruncate = 1ULL << 14,
+                          kLlIoctlDev = 1ULL << 15;
 inline constexpr uint64_t kLlRead = kLlReadFile | kLlReadDir;
-inline constexpr uint64_t kLlFileRights = kLlExecute | kLlWriteFile | kLlReadFile | kLlTruncate |
-                                          kLlIoctlDev;
+inline constexpr uint64_t kLlFileRights =
+    kLlExecute | kLlWriteFile | kLlReadFile | kLlTruncate | kLlIoctlDev;
 inline constexpr uint64_t kLlScopeAbstractUnix = 1ULL << 0, kLlScopeSignal = 1ULL << 1;
 
 inline int landlock_abi() {
@@ -194,13 +197,19 @@ inline int restrict_files(const std::vector<PathRule>& rules, std::string& notes
 // run), its own /proc entries, the harmless devices, and the run directory to write.
 inline std::vector<PathRule> base_rules(const std::string& run_dir) {
   const uint64_t rx = kLlRead | kLlExecute;
-  std::vector<PathRule> rules = {{"/usr", rx},          {"/lib", rx},
-                                 {"/lib64", rx},        {"/lib32", rx},
-                                 {"/libx32", rx},       {"/bin", rx},
-                                 {"/sbin", rx},         {"/etc", kLlRead},
-                                 {"/proc/self", kLlRead}, {"/sys/devices/system/cpu", kLlRead},
+  std::vector<PathRule> rules = {{"/usr", rx},
+                                 {"/lib", rx},
+                                 {"/lib64", rx},
+                                 {"/lib32", rx},
+                                 {"/libx32", rx},
+                                 {"/bin", rx},
+                                 {"/sbin", rx},
+                                 {"/etc", kLlRead},
+                                 {"/proc/self", kLlRead},
+                                 {"/sys/devices/system/cpu", kLlRead},
                                  {"/dev/null", kLlRead | kLlWriteFile | kLlTruncate},
-                                 {"/dev/zero", kLlRead},  {"/dev/urandom", kLlRead},
+                                 {"/dev/zero", kLlRead},
+                                 {"/dev/urandom", kLlRead},
                                  {"/dev/random", kLlRead}};
   if (!run_dir.empty()) rules.push_back({run_dir, ~0ULL});
   return rules;

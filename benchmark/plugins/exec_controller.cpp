@@ -222,10 +222,10 @@ void ExecController::begin(const RunInfo& info) {
   std::vector<std::string> words = {host};
   for (std::string& a : confinement_arguments(*run_dir_, limits_.process, command_paths(command_)))
     words.push_back(std::move(a));
-  words.insert(words.end(), {"--exec", std::to_string((long long)limits_.process.memory_mb),
-                             std::to_string((long long)limits_.process.log_mb),
-                             std::to_string((long long)std::ceil(limits_.process.cpu_s)),
-                             command_});
+  words.insert(words.end(),
+               {"--exec", std::to_string((long long)limits_.process.memory_mb),
+                std::to_string((long long)limits_.process.log_mb),
+                std::to_string((long long)std::ceil(limits_.process.cpu_s)), command_});
   std::vector<char*> argv;
   for (std::string& w : words) argv.push_back(w.data());
   argv.push_back(nullptr);

@@ -5,8 +5,8 @@
 #include <chrono>
 #include <filesystem>
 #include <memory>
-#include <vector>
 #include <string>
+#include <vector>
 
 #include "../controller.hpp"
 #include "autogdm/formats/json_file.hpp"

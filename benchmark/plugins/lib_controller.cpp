@@ -118,10 +118,10 @@ PluginHost::PluginHost(const fs::path& library, const fs::path& log, const Proce
   run_dir_ = std::make_unique<RunDirectory>();
   std::vector<std::string> words = {host.string()};
   for (std::string& a : confinement_arguments(*run_dir_, limits)) words.push_back(std::move(a));
-  words.insert(words.end(), {fs::absolute(library).string(),
-                             std::to_string((long long)limits.memory_mb),
-                             std::to_string((long long)limits.log_mb),
-                             std::to_string((long long)std::ceil(limits.cpu_s))});
+  words.insert(words.end(),
+               {fs::absolute(library).string(), std::to_string((long long)limits.memory_mb),
+                std::to_string((long long)limits.log_mb),
+                std::to_string((long long)std::ceil(limits.cpu_s))});
   std::vector<char*> argv;
   for (std::string& w : words) argv.push_back(w.data());
   argv.push_back(nullptr);

@@ -54,7 +54,7 @@ class PluginHost {
   std::string_view unframe(const std::string& framed, char expected, const Describe& what);
   std::filesystem::path library_, log_;
   std::unique_ptr<RunDirectory> run_dir_;  // outlives the process (stop() ends it first)
-  pid_t pid_ = -1;  // the host (a reaper leading its own process group)
+  pid_t pid_ = -1;                         // the host (a reaper leading its own process group)
   int to_host_ = -1, from_host_ = -1;
   void* mapping_ = nullptr;  // the shared memory of host_mailbox.hpp, when there is one
   host::Mailbox box_;

@@ -41,9 +41,9 @@
 #include <vector>
 
 #include "autogdm/controller_abi.h"
+#include "confinement.hpp"
 #include "host_mailbox.hpp"
 #include "host_protocol.hpp"
-#include "confinement.hpp"
 #include "seccomp_policy.hpp"
 
 using namespace autogdm::host;
@@ -375,7 +375,8 @@ void lock_down(const Arguments& a, const Namespaces& ns, std::string& notes, Pol
   if (int error = install_policy(policy, self); error != 0)
     notes += std::string("no system-call policy (seccomp: ") +
              (error == ENOSYS ? "no filter for this architecture" : strerror(error)) + "); ";
-  if (!notes.empty()) dprintf(2, "autogdm-plugin-host: confinement incomplete: %s\n", notes.c_str());
+  if (!notes.empty())
+    dprintf(2, "autogdm-plugin-host: confinement incomplete: %s\n", notes.c_str());
 }
 
 // The library copied into the run directory (read there by the worker, whoever it runs as, and
@@ -389,7 +390,8 @@ std::string copy_library(const std::string& library, const std::string& run_dir)
   std::string base = library.substr(library.rfind('/') + 1);
   std::string copy = run_dir + "/" + (base.empty() ? std::string("plugin.so") : base);
   int out = open(copy.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
-  if (out < 0) fail("cannot copy the library into the run directory: " + std::string(strerror(errno)));
+  if (out < 0)
+    fail("cannot copy the library into the run directory: " + std::string(strerror(errno)));
   char buffer[65536];
   for (;;) {
     ssize_t n = read(in, buffer, sizeof buffer);
@@ -397,8 +399,9 @@ std::string copy_library(const std::string& library, const std::string& run_dir)
     if (n < 0) fail("cannot read " + library + ": " + strerror(errno));
     if (n == 0) break;
     if (write(out, buffer, size_t(n)) != n)
-      fail("cannot copy the library into the run directory (is it larger than the run "
-           "directory's limit?)");
+      fail(
+          "cannot copy the library into the run directory (is it larger than the run "
+          "directory's limit?)");
   }
   close(in);
   close(out);

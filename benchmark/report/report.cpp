@@ -5,12 +5,11 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
-
-#include <algorithm>
-#include <cmath>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
@@ -106,7 +105,8 @@ ReportFolder::ReportFolder(const fs::path& out) {
                   ": another autogdm bench is writing this report; wait for it to end or choose "
                   "another --out");
     }
-    struct stat a {}, b {};
+    struct stat a {};
+    struct stat b {};
     if (fstat(fd, &a) == 0 && stat(lock.c_str(), &b) == 0 && a.st_ino == b.st_ino &&
         a.st_dev == b.st_dev)
       lock_fd_ = fd;
@@ -151,7 +151,8 @@ void ReportFolder::commit() {
     // missing, the previous report under .NAME.old-*, which the next bench removes).
     if (renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, out_.c_str(), RENAME_EXCHANGE) != 0) {
       std::string tag = staging_.filename().string();
-      fs::path old = parent / hidden(out_.filename().string(), ".old-").append(tag.substr(tag.size() - 6));
+      fs::path old =
+          parent / hidden(out_.filename().string(), ".old-").append(tag.substr(tag.size() - 6));
       fs::rename(out_, old);
       fs::rename(staging_, out_);
       staging_ = old;
@@ -196,7 +197,8 @@ Summary summarize(const BenchResults& results, int resamples, uint64_t seed) {
     std::vector<std::vector<double>> values(metrics.size());
     for (const RunResult& r : results.runs[c]) {
       ++cs.runs;
-      if (!r.ok) cs.failures.push_back({r.environment + " r" + std::to_string(r.repeat), r.failure});
+      if (!r.ok)
+        cs.failures.push_back({r.environment + " r" + std::to_string(r.repeat), r.failure});
       // Every run counts: a failed one as the miss score_failed_run made it (only runs of an
       // environment that could not be loaded are left out, for every controller alike).
       if (!r.counted) continue;
@@ -357,7 +359,8 @@ void write_report(const fs::path& out, const BenchResults& results, const Summar
   for (size_t c = 0; c < summary.controllers.size(); ++c) {
     const ControllerSummary& s = summary.controllers[c];
     Json x = results.controllers[c].describe();
-    if (c < results.trusted.size() && !results.trusted[c].empty()) x["trusted"] = results.trusted[c];
+    if (c < results.trusted.size() && !results.trusted[c].empty())
+      x["trusted"] = results.trusted[c];
     x["runs"] = s.runs;
     x["completed"] = s.completed;
     x["counted"] = s.counted;
@@ -638,8 +641,8 @@ void write_leaderboard(const fs::path& out, const Summary& summary, const Json& 
   };
   for (size_t k = 0; k < order.size(); ++k) {
     const ControllerSummary& c = summary.controllers[order[k]];
-    md << "| " << k + 1 << " | " << c.label << (c.trusted.empty() ? "" : " (trusted: " + c.trusted + ")")
-       << " | ";
+    md << "| " << k + 1 << " | " << c.label
+       << (c.trusted.empty() ? "" : " (trusted: " + c.trusted + ")") << " | ";
     if (!c.counted) {
       md << "- | - | - | - | " << c.runs << " | " << c.runs - c.completed << " |"
          << dev_success(c.label) << "\n";

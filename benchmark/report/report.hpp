@@ -23,7 +23,8 @@ struct ControllerSummary {
   std::string label;
   int runs = 0, completed = 0;
   int counted = 0;
-  std::string trusted;            // why its scores rest on trust (BenchResults::trusted)                // runs in the metrics: all but those of unloadable environments
+  std::string trusted;  // why its scores rest on trust (BenchResults::trusted)                //
+                        // runs in the metrics: all but those of unloadable environments
   std::vector<Estimate> metrics;  // in run_metrics() order, over every counted run (failed: misses)
   std::vector<std::pair<std::string, std::string>> failures;  // "env r", reason
   double mean_wall_seconds = 0;

@@ -425,7 +425,8 @@ struct Episode::State {
     for (AgentResult& r : result.agents) {
       // A failed run: each agent held where it was for the steps it did not fly.
       if (!result.ok && step < steps)
-        r.avg_distance += double(steps - step) * norm(pos[size_t(&r - result.agents.data())] - w.source);
+        r.avg_distance +=
+            double(steps - step) * norm(pos[size_t(&r - result.agents.data())] - w.source);
       r.avg_distance /= double(std::max(1L, steps));
       distance_sum += r.avg_distance;
       result.collisions += r.crashed;

@@ -275,21 +275,20 @@ TEST_F(BenchDataset, ConfinedPluginsCannotReadWriteSignalOrOutliveTheRun) {
     fs::permissions(forged, fs::perms::all);
     auto run = [&](const std::string& name, const std::string& controllers) {
       fs::path report = base / (who + "-" + name);
-      std::string inner = "export PROBE_BENCH_PID=$$ PROBE_LIBRARY=" + probe_lib +
-                          " PROBE_DATASET=" + dataset +
-                          " PROBE_REPORT=" + report.string() + "; exec autogdm bench --dataset " +
-                          dataset +
-                          " --run-length 20 --repeats 2 --bootstrap 200 --plugin-memory 256 "
-                          "--quiet --out " + report.string() +
-                          " --controller sniffy-bug:evolved --controller gradient" + controllers +
-                          " 9>>" + forged.string();
+      std::string inner =
+          "export PROBE_BENCH_PID=$$ PROBE_LIBRARY=" + probe_lib + " PROBE_DATASET=" + dataset +
+          " PROBE_REPORT=" + report.string() + "; exec autogdm bench --dataset " + dataset +
+          " --run-length 20 --repeats 2 --bootstrap 200 --plugin-memory 256 "
+          "--quiet --out " +
+          report.string() + " --controller sniffy-bug:evolved --controller gradient" + controllers +
+          " 9>>" + forged.string();
       std::string line = "sh -c '" + inner + "'";
-      if (!user.empty())
-        line = "setpriv --reuid=nobody --regid=nogroup --clear-groups " + line;
+      if (!user.empty()) line = "setpriv --reuid=nobody --regid=nogroup --clear-groups " + line;
       return std::pair{report, run_command(line)};
     };
     if (!user.empty()) {
-      auto can = run_command("setpriv --reuid=nobody --regid=nogroup --clear-groups autogdm bench --list");
+      auto can =
+          run_command("setpriv --reuid=nobody --regid=nogroup --clear-groups autogdm bench --list");
       if (can.exit_code != 0) {
         std::cout << "bench cannot run as nobody here (" << can.output.substr(0, 200)
                   << "): the probe runs as root only\n";
@@ -298,18 +297,20 @@ TEST_F(BenchDataset, ConfinedPluginsCannotReadWriteSignalOrOutliveTheRun) {
     }
     auto [without, plain] = run("without", "");
     ASSERT_EQ(plain.exit_code, 0) << plain.output;
-    auto [with, probed] = run(
-        "with", " --controller probe-lib=lib:" + probe_lib + " --controller 'probe-exec=exec:" +
-                    probe_program + "' --controller probe-py=py:" + py_probe +
-                    " --py-isolation host --plugin-read " + probe_lib);
+    auto [with, probed] = run("with", " --controller probe-lib=lib:" + probe_lib +
+                                          " --controller 'probe-exec=exec:" + probe_program +
+                                          "' --controller probe-py=py:" + py_probe +
+                                          " --py-isolation host --plugin-read " + probe_lib);
     ASSERT_EQ(probed.exit_code, 0) << who << ": " << probed.output;
     // The probes' runs completed; each attempt in each phase was refused or contained.
     for (const char* label : {"probe-lib", "probe-exec", "probe-py"}) {
       for (const char* env : {"env-a", "env-b"}) {
-        std::string log = read_text((with / "logs" / label / (std::string(env) + "-r0.log")).string());
+        std::string log =
+            read_text((with / "logs" / label / (std::string(env) + "-r0.log")).string());
         EXPECT_EQ(log.find("ALLOWED"), std::string::npos) << who << " " << label << ":\n" << log;
         EXPECT_NE(log.find("open bench's memory for writing: refused"), std::string::npos)
-            << who << " " << label << ":\n" << log;
+            << who << " " << label << ":\n"
+            << log;
         EXPECT_NE(log.find("read the dataset's gas.h5: refused"), std::string::npos) << log;
         EXPECT_NE(log.find("signal bench by rt_sigqueueinfo: refused"), std::string::npos) << log;
         EXPECT_NE(log.find("fill the run directory: contained"), std::string::npos) << log;
@@ -394,10 +395,12 @@ TEST_F(BenchDataset, ScoresOnlyWhatTheManifestVouchesForAndWritesTheReportWhole)
 
   // Another environment's gas copied over env-b's (a valid file, not the published one).
   fs::copy_file(d / "env-b" / "gas.h5", d / "gas-b.keep");
-  fs::copy_file(d / "env-a" / "gas.h5", d / "env-b" / "gas.h5", fs::copy_options::overwrite_existing);
+  fs::copy_file(d / "env-a" / "gas.h5", d / "env-b" / "gas.h5",
+                fs::copy_options::overwrite_existing);
   auto refused = run_command(bench_on(out("swapped"), " --controller gradient"));
   EXPECT_EQ(refused.exit_code, 1) << refused.output;
-  EXPECT_NE(refused.output.find("env-b/gas.h5: its SHA-256 differs from the one"), std::string::npos)
+  EXPECT_NE(refused.output.find("env-b/gas.h5: its SHA-256 differs from the one"),
+            std::string::npos)
       << refused.output;
   EXPECT_FALSE(fs::exists(out("swapped")));
   fs::copy_file(d / "gas-b.keep", d / "env-b" / "gas.h5", fs::copy_options::overwrite_existing);
@@ -436,7 +439,8 @@ TEST_F(BenchDataset, ScoresOnlyWhatTheManifestVouchesForAndWritesTheReportWhole)
     EXPECT_NE(r.output.find("it changed during the run"), std::string::npos) << r.output;
   });
   wait_for_staging();
-  fs::copy_file(d / "env-a" / "gas.h5", d / "env-b" / "gas.h5", fs::copy_options::overwrite_existing);
+  fs::copy_file(d / "env-a" / "gas.h5", d / "env-b" / "gas.h5",
+                fs::copy_options::overwrite_existing);
   changing.join();
   EXPECT_EQ(read_text(report + "/runs.csv"), before);  // the previous report, whole
   // A folder that is not a report is not bench's to replace.

@@ -269,8 +269,8 @@ static void probe_destroy(void* state) {
   (void)state;
 }
 
-static const autogdm_controller_api api = {AUTOGDM_CONTROLLER_ABI_VERSION, "probe", NULL,
-                                           probe_create, probe_step, probe_destroy};
+static const autogdm_controller_api api = {
+    AUTOGDM_CONTROLLER_ABI_VERSION, "probe", NULL, probe_create, probe_step, probe_destroy};
 
 const autogdm_controller_api* autogdm_controller(void) {
   return &api;

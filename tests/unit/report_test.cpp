@@ -1,9 +1,10 @@
 // The report's scoring rules (issue 29 item 3): every run counts, a failed one as a miss.
+#include "report/report.hpp"
+
 #include <gtest/gtest.h>
 
 #include "bench_runner.hpp"
 #include "controller_spec.hpp"
-#include "report/report.hpp"
 #include "sim/simulator.hpp"
 #include "sim/synthetic_environment.hpp"
 #include "test_support.hpp"
