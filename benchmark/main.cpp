@@ -61,7 +61,8 @@ void bind_what(Binding& b) {
         &BenchSettings::suite_dir);
   b.add({"suite_jobs",
          "environments built at once when a suite's dataset is built (autogdm dataset build "
-         "--jobs; each solve gets cores / jobs); the dataset is the same for any count",
+         "--jobs; each solve runs the recipe's CFD processes); the dataset is the same for any "
+         "count",
          1LL, false, false, false},
         &BenchSettings::suite_jobs, Bounds::at_least(1).at_most(256));
   b.add({"list_suites", "list the benchmark suites, then exit", false, false, false, false},

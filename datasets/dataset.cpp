@@ -61,7 +61,17 @@ DatasetPlan prepare_dataset(const DatasetPlan& plan) {
                   ": this folder holds a dataset built with another seed, preset or config; "
                   "use another --out, or the same options to resume it");
     }
+    // Resumed with the process count it was begun with (folders begun before the count was part
+    // of the recipe recorded cores / jobs), so its environments stay alike.
+    DatasetPlan resumed = plan;
+    resumed.solver_cores = old.solver_cores;
+    return write_plan(resumed);
   }
+  return write_plan(plan);
+}
+
+DatasetPlan write_plan(const DatasetPlan& plan) {
+  fs::path path = plan.dir / kPlanFile;
   Json j = {{"format", "autogdm.dataset-plan"},
             {"version", 1},
             {"count", plan.count},

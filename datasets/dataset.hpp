@@ -9,6 +9,10 @@
 
 namespace autogdm {
 
+// CFD processes per environment when the recipe does not say (solve: np): a dataset's bytes
+// depend on it, so it is never derived from the machine or the job count.
+inline constexpr int kDefaultSolverProcesses = 2;
+
 // A dataset folder D (docs/dataset.md):
 //   D/dataset.json           what was asked: count, seed, preset, the config, the command
 //   D/configs/env-K.yaml     the config `autogdm run` gets for environment K (seeds, cores)
@@ -25,7 +29,7 @@ struct DatasetPlan {
   std::string command;             // as typed, for the card
   int retries = 2;                 // fresh boundary choices after a CFD failure
   bool require_converged = false;  // an unsteady or capped solve counts as a CFD failure
-  int solver_cores = 1;            // solve --np of each environment
+  int solver_cores = 2;            // solve --np of each environment: part of the recipe
 };
 
 std::string environment_name(int index, int count);
@@ -39,7 +43,10 @@ EnvironmentSeeds environment_seeds(uint64_t seed, int index, int attempt);
 
 // Writes D/dataset.json, or checks that an existing one asks for the same dataset (count may
 // grow); returns the plan as recorded.
+// Writes the plan (dataset.json) for a new folder; for one begun before, checks that seed, preset
+// and config agree and keeps the CFD process count it was begun with. Returns the plan to build.
 DatasetPlan prepare_dataset(const DatasetPlan& plan);
+DatasetPlan write_plan(const DatasetPlan& plan);
 DatasetPlan read_plan(const std::filesystem::path& dir);
 
 // Builds environment `index` with `autogdm run` (the executable next to this one), retrying CFD

@@ -47,7 +47,9 @@ int main(int argc, char** argv) {
   build->add_option("--preset", preset, "envgen preset (classic, cluttered, office)");
   build->add_option("--config", config, "YAML config, a section per stage (as autogdm run)")
       ->check(CLI::ExistingFile);
-  build->add_option("--jobs", jobs, "environments at once (local); each solve gets cores / jobs")
+  build->add_option("--jobs", jobs,
+                    "environments at once (local); each solve runs the recipe's CFD processes "
+                    "(solve np in --config, 2 by default) whatever this is")
       ->capture_default_str();
   build->add_option("--retries", plan.retries, "fresh boundary choices after a CFD failure")
       ->capture_default_str();
@@ -57,7 +59,7 @@ int main(int argc, char** argv) {
   build->add_option("--executor", executor, "local or slurm")
       ->check(CLI::IsMember({"local", "slurm"}))
       ->capture_default_str();
-  build->add_option("--slurm-cpus", slurm.cpus, "slurm: CPUs per task (and solve --np)")
+  build->add_option("--slurm-cpus", slurm.cpus, "slurm: CPUs per task (not the solve's --np)")
       ->capture_default_str();
   build->add_option("--slurm-mem", slurm.memory, "slurm: memory per task")->capture_default_str();
   build->add_option("--slurm-time", slurm.time, "slurm: time limit per task")
@@ -103,10 +105,25 @@ int main(int argc, char** argv) {
       }
       plan.config = config.empty() ? Json::object() : yaml_file_to_json(config);
       plan.command = command_line(argc, argv);
-      int cores = int(std::max(1u, std::thread::hardware_concurrency()));
-      plan.solver_cores = executor == "slurm" ? slurm.cpus : std::max(1, cores / std::max(1, jobs));
+      // The CFD process count is part of the recipe (it changes the wind in its last digits,
+      // and so the gas): the config's `solve: np`, else 2, whatever --jobs or --slurm-cpus say
+      // (they decide only how many environments run at once and what each task may use).
+      plan.solver_cores = kDefaultSolverProcesses;
+      if (plan.config.contains("solve") && plan.config["solve"].contains("np")) {
+        const Json& np = plan.config["solve"]["np"];
+        try {
+          plan.solver_cores = np.is_number() ? np.get<int>() : std::stoi(np.get<std::string>());
+        } catch (const std::exception&) {
+          throw Error(config + ": solve np must be a whole number, not " + np.dump());
+        }
+        if (plan.solver_cores < 1 || plan.solver_cores > 1024)
+          throw Error(config + ": solve np must be 1 to 1024, not " + np.dump());
+      }
+      if (executor == "slurm" && slurm.cpus < plan.solver_cores)
+        std::cerr << "dataset: --slurm-cpus " << slurm.cpus << " is fewer than the recipe's "
+                  << plan.solver_cores << " CFD processes (solve np): each solve will share them\n";
       if (plan.retries < 0) throw Error("--retries cannot be negative");
-      prepare_dataset(plan);
+      plan = prepare_dataset(plan);
       int failed = executor == "slurm" ? (slurm.jobs = jobs, build_slurm(plan, slurm))
                                        : build_local(plan, jobs, quiet);
       return failed ? 3 : 0;

@@ -410,12 +410,15 @@ TEST_F(BenchDataset, ScoresOnlyWhatTheManifestVouchesForAndWritesTheReportWhole)
   // report kept.
   std::string slow = " --controller 'slow=exec:python3 " +
                      source_path("tests/plugins/misbehaving_controller.py") + " slow'";
-  // (until the run's staging folder is there: bench holds the lock and has begun)
+  // (until the slow controller's first run has started in the staging folder: bench holds the
+  // lock and has checked the dataset)
   auto wait_for_staging = [&] {
-    for (int k = 0; k < 200; ++k) {
+    for (int k = 0; k < 400; ++k) {
       for (const auto& e : fs::directory_iterator(dir_->path()))
-        if (e.path().filename().string().rfind(".verified.partial-", 0) == 0) return;
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        if (e.path().filename().string().rfind(".verified.partial-", 0) == 0 &&
+            fs::exists(e.path() / "logs" / "slow"))
+          return;
+      std::this_thread::sleep_for(std::chrono::milliseconds(25));
     }
   };
   std::thread first([&] {

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <thread>
 
+#include "autogdm/formats/field_file.hpp"
 #include "autogdm/formats/json_file.hpp"
 #include "autogdm/formats/sha256.hpp"
 #include "test_support.hpp"
@@ -94,6 +95,33 @@ TEST(Dataset, KilledMidwayResumesWithoutRecomputingAndVerifies) {
   auto refused = run_command("autogdm dataset publish " + d + " --out " + (dir / "pub").string());
   EXPECT_EQ(refused.exit_code, 1);
   EXPECT_NE(refused.output.find("does not verify"), std::string::npos);
+}
+
+// Issue 30 item 1: the CFD process count is part of the recipe (solve np, 2 by default), so the
+// same environments built one at a time and two at once have the same wind and gas, value for
+// value (before, each solve got cores / jobs processes, and np 1 and np 2 differ).
+TEST(Dataset, TheJobCountDoesNotChangeAnEnvironment) {
+  TempDir dir;
+  std::string a = (dir / "one").string(), b = (dir / "two").string();
+  for (auto [out, jobs] : {std::pair{a, "1"}, std::pair{b, "2"}}) {
+    auto r = run_command("autogdm dataset build --out " + out + " --count 2 --seed 5 --config " +
+                         tiny() + " --jobs " + jobs + " --quiet");
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    EXPECT_EQ(read_json_file(out + "/dataset.json")["solver_cores"], 2) << out;
+  }
+  int arrays = 0;
+  for (const char* env : {"env-0000", "env-0001"}) {
+    for (const char* field : {"gas.h5", "wind.h5"}) {
+      FieldFile fa(a + "/" + env + "/" + field), fb(b + "/" + env + "/" + field);
+      ASSERT_EQ(fa.frame_count(), fb.frame_count()) << env << " " << field;
+      EXPECT_EQ(fa.times(), fb.times());
+      for (size_t k = 0; k < fa.frame_count(); ++k) {
+        EXPECT_EQ(fa.read_frame(k), fb.read_frame(k)) << env << " " << field << " frame " << k;
+        ++arrays;
+      }
+    }
+  }
+  EXPECT_GT(arrays, 4);
 }
 
 TEST(Dataset, PublishedArchiveUnpacksToADatasetThatVerifiesAndBenches) {
