@@ -46,6 +46,11 @@ EnvironmentSeeds environment_seeds(uint64_t seed, int index, int attempt);
 // Writes the plan (dataset.json) for a new folder; for one begun before, checks that seed, preset
 // and config agree and keeps the CFD process count it was begun with. Returns the plan to build.
 DatasetPlan prepare_dataset(const DatasetPlan& plan);
+// A tar archive through zstd (`level`), each (file, name in the archive) streamed in: what
+// publish writes; exposed for the tests. Files of 8 GiB and more get GNU base-256 sizes.
+void write_tar_zstd(const std::filesystem::path& archive,
+                    const std::vector<std::pair<std::filesystem::path, std::string>>& files,
+                    int level);
 DatasetPlan write_plan(const DatasetPlan& plan);
 DatasetPlan read_plan(const std::filesystem::path& dir);
 

@@ -1,6 +1,8 @@
 #include <zstd.h>
 
+#include <cstring>
 #include <fstream>
+#include <vector>
 
 #include "autogdm/formats/atomic_file.hpp"
 #include "autogdm/formats/error.hpp"
@@ -23,8 +25,15 @@ class TarZstdWriter {
   }
   ~TarZstdWriter() { ZSTD_freeCCtx(cctx_); }
 
+  // Streams `source` into the archive as `name`, in 1 MiB pieces. Sizes past ustar's 11 octal
+  // digits (8 GiB and more) are written in GNU tar's base-256 form, which GNU tar, bsdtar and
+  // Python's tarfile read. A file that changes size while it is read is refused.
   void add_file(const fs::path& source, const std::string& name) {
-    std::string data = read_file_bytes(source);
+    std::ifstream in(source, std::ios::binary);
+    if (!in) throw Error(source.string() + ": cannot read");
+    std::error_code ec;
+    const uint64_t size = fs::file_size(source, ec);
+    if (ec) throw Error(source.string() + ": cannot read its size: " + ec.message());
     char header[512] = {};
     std::string prefix, base = name;
     if (base.size() > 100) {
@@ -43,7 +52,13 @@ class TarZstdWriter {
     octal(100, 8, 0644);
     octal(108, 8, 0);
     octal(116, 8, 0);
-    octal(124, 12, data.size());
+    if (size < (uint64_t(1) << 33)) {
+      octal(124, 12, size);
+    } else {
+      header[124] = char(0x80);  // base-256: the flag, then the size big-endian in 11 bytes
+      uint64_t v = size;
+      for (int d = 11; d >= 1; --d, v >>= 8) header[124 + d] = char(v & 0xff);
+    }
     auto mtime = std::chrono::duration_cast<std::chrono::seconds>(
                      fs::last_write_time(source).time_since_epoch() -
                      (fs::file_time_type::clock::now().time_since_epoch() -
@@ -60,9 +75,20 @@ class TarZstdWriter {
     octal(148, 7, sum);  // six digits, a NUL, then the space already there
 
     write(header, 512);
-    write(data.data(), data.size());
+    std::vector<char> piece(size_t(1) << 20);
+    uint64_t copied = 0;
+    while (copied < size) {
+      in.read(piece.data(), std::streamsize(std::min<uint64_t>(piece.size(), size - copied)));
+      std::streamsize got = in.gcount();
+      if (got <= 0) break;
+      write(piece.data(), size_t(got));
+      copied += uint64_t(got);
+    }
+    if (copied != size || in.peek() != std::char_traits<char>::eof())
+      throw Error(source.string() + ": changed while it was archived (" +
+                  std::to_string(copied) + " of " + std::to_string(size) + " bytes)");
     static const char zeros[512] = {};
-    if (data.size() % 512) write(zeros, 512 - data.size() % 512);
+    if (size % 512) write(zeros, size_t(512 - size % 512));
   }
 
   void finish() {
@@ -97,6 +123,13 @@ class TarZstdWriter {
 
 }  // namespace
 
+void write_tar_zstd(const fs::path& archive,
+                    const std::vector<std::pair<fs::path, std::string>>& files, int level) {
+  TarZstdWriter tar(archive, level);
+  for (const auto& [source, name] : files) tar.add_file(source, name);
+  tar.finish();
+}
+
 fs::path publish_dataset(const fs::path& dir, const fs::path& archive_dir) {
   std::vector<std::string> problems = verify_dataset(dir);
   if (!problems.empty()) {
@@ -122,7 +155,8 @@ fs::path publish_dataset(const fs::path& dir, const fs::path& archive_dir) {
     }
     tar.finish();
   }
-  fs::rename(partial, archive);
+  fsync_file(partial);
+  durable_rename(partial, archive);
   write_file_atomic(archive_dir / (name + ".tar.zst.sha256"),
                     sha256_file_hex(archive) + "  " + archive.filename().string() + "\n");
   fs::copy_file(dir / "README.md", archive_dir / (name + ".README.md"),

@@ -11,7 +11,7 @@ packages=(
   libcgal-dev libgmp-dev libmpfr-dev libboost-dev libpagmo-dev
   libassimp-dev libeigen3-dev
   libcli11-dev nlohmann-json3-dev libyaml-cpp-dev
-  libhdf5-dev libzstd-dev zlib1g-dev libopencv-videoio-dev
+  libhdf5-dev libzstd-dev zstd zlib1g-dev libopencv-videoio-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-h5py python3-hdf5plugin python3-numpy
   python3-dev pybind11-dev python3-pybind11 python3-pytest python3-matplotlib

@@ -40,7 +40,7 @@ target_link_libraries(disperse_test PRIVATE autogdm_disperse autogdm_hdf5)
 # Real OpenFOAM runs (tiny cases); they need the openfoam package (scripts/setup.sh).
 autogdm_test(convergence_test unit/convergence_test.cpp)
 target_link_libraries(convergence_test PRIVATE autogdm_solve)
-autogdm_test(solve_test integration/solve_test.cpp)
+autogdm_test(solve_test integration/solve_test.cpp unit/solve_commit_test.cpp)
 target_link_libraries(solve_test PRIVATE autogdm_solve)
 autogdm_test(bench_sim_test unit/bench_sim_test.cpp unit/bench_rules_test.cpp unit/sensors_test.cpp
              unit/report_test.cpp
@@ -80,6 +80,7 @@ target_link_libraries(evolve_test PRIVATE autogdm_evolution)
 add_dependencies(evolve_test autogdm autogdm-evolve autogdm-bench spiral_controller)
 # Real OpenFOAM on tiny environments (datasets/presets/tiny.yaml).
 autogdm_test(dataset_test integration/dataset_test.cpp)
+target_link_libraries(dataset_test PRIVATE autogdm_datasets)
 add_dependencies(dataset_test autogdm autogdm-dataset autogdm-bench autogdm-envgen autogdm-stl autogdm-case
                  autogdm-solve autogdm-disperse)
 # Ctrl-C during solve and disperse keeps the previous complete outputs (real OpenFOAM, tiny case).

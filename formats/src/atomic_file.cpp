@@ -73,6 +73,31 @@ void AtomicFile::write(std::string_view bytes) {
   }
 }
 
+void fsync_file(const fs::path& path) {
+  int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw Error(path.string() + ": cannot open to flush: " + std::strerror(errno));
+  int rc = ::fsync(fd);
+  int err = errno;
+  ::close(fd);
+  if (rc != 0) throw Error(path.string() + ": cannot flush: " + std::strerror(err));
+}
+
+void fsync_folder(const fs::path& dir) {
+  int fd = ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) return;
+  ::fsync(fd);
+  ::close(fd);
+}
+
+void durable_rename(const fs::path& from, const fs::path& to) {
+  std::error_code ec;
+  fs::rename(from, to, ec);
+  if (ec)
+    throw Error(to.string() + ": cannot move " + from.string() + " into place: " + ec.message());
+  fsync_folder(to.parent_path());
+  if (from.parent_path() != to.parent_path()) fsync_folder(from.parent_path());
+}
+
 void AtomicFile::commit() {
   std::error_code ec;
   fs::rename(temp_, target_, ec);
@@ -80,6 +105,7 @@ void AtomicFile::commit() {
     throw Error(target_.string() + ": cannot move finished file into place: " + ec.message());
   }
   committed_ = true;
+  fsync_folder(target_.parent_path());  // (the data was flushed by write())
 }
 
 void write_file_atomic(const fs::path& target, std::string_view bytes) {

@@ -584,10 +584,12 @@ void FieldWriter::finish() {
   check_status(H5Fflush(h_->file.get(), H5F_SCOPE_GLOBAL), path_.string() + ": flush");
   h_->file.reset();
   write_check_header(temp_, path_.string());
+  fsync_file(temp_);  // its data on disk before its name is
   std::error_code ec;
   fs::rename(temp_, path_, ec);
   if (ec)
     throw Error(path_.string() + ": cannot move the finished file into place: " + ec.message());
+  fsync_folder(path_.parent_path());
   untrack_temporary(temp_);
   finished_ = true;
   write_xdmf_sidecar(path_, meta_, times_);

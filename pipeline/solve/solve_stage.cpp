@@ -1,6 +1,8 @@
 #include "solve_stage.hpp"
 
 #include <algorithm>
+#include <csignal>
+#include <cstdlib>
 #include <cmath>
 #include <deque>
 #include <fstream>
@@ -370,11 +372,14 @@ double largest_speed(const std::vector<WindFrame>& frames) {
 
 // Writes wind.h5 (and wind.xdmf) from frames on the export grid; the old file is replaced only
 // when the new one is complete (FieldWriter writes a temporary file and renames it).
+// Writes the new wind into wind.new/ (commit_solve_outputs puts it into place).
 Json write_wind(const fs::path& dir, const FieldMetadata& meta,
                 const std::vector<WindFrame>& frames, double max_speed, size_t cfd_cells,
                 Resample method, Log& log) {
   const Grid3& g = meta.grid;
-  FieldWriter writer(dir / "wind.h5", meta);
+  fs::remove_all(dir / "wind.new");
+  fs::create_directories(dir / "wind.new");
+  FieldWriter writer(dir / "wind.new" / "wind.h5", meta);
   for (const WindFrame& f : frames) writer.append_frame(f.time, f.values);
   writer.finish();
   log.info("wind.h5: " + std::to_string(g.nx) + " x " + std::to_string(g.ny) + " x " +
@@ -453,10 +458,10 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
   SolverSettings settings = solver_settings(o);
   auto note = [&log](const std::string& line) { log.info(line); };
   fs::path case_dir = args.case_path.empty() ? dir / "case" : fs::path(args.case_path);
-  // A solve works in cfd.new/ and replaces cfd/ and wind.h5 only when it has succeeded, so a
-  // failure or Ctrl-C keeps the previous complete flow; leftovers of a killed run go first.
-  fs::remove_all(dir / "cfd.new");
-  fs::remove_all(dir / "cfd.old");
+  // A solve works in cfd.new/ and wind.new/ and replaces cfd/ and wind.h5 only when it has
+  // succeeded, so a failure or Ctrl-C keeps the previous complete flow; a commit a kill cut
+  // short is finished or undone first.
+  recover_solve_outputs(dir);
 
   if (args.export_only) {
     // By default the solve stage's own finished copy, else case/.
@@ -470,6 +475,7 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
     std::vector<WindFrame> frames = on_grid(backend->frames(false), meta, geo, method);
     Json result =
         write_wind(dir, meta, frames, largest_speed(frames), geo.centres.size(), method, log);
+    commit_solve_outputs(dir);  // (no new case: the wind alone)
     status["attempts"].push_back({{"outcome", "exported"}, {"steps", backend->steps()}});
     write_status("exported");
     return result;
@@ -568,11 +574,8 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
                                             format_number(inlet_speed) + " m/s"};
       }
       Json exported = write_wind(dir, meta, frames, max_speed, geo.centres.size(), method, log);
-      // The finished case replaces the previous one: renames, so a crash in between leaves
-      // cfd.old/ (removed by the next run), never a half case in cfd/.
-      if (fs::exists(dir / "cfd")) fs::rename(dir / "cfd", dir / "cfd.old");
-      fs::rename(work, dir / "cfd");
-      fs::remove_all(dir / "cfd.old");
+      // The finished case and its wind replace the previous pair, whole (the journal's order).
+      commit_solve_outputs(dir);
       record["outcome"] = state;
       record["steps"] = backend->steps();
       record["export"] = exported;
@@ -636,6 +639,71 @@ const Stage& solve_stage() {
       {"wind.h5", "wind.xdmf", "status.json"},
       run};
   return stage;
+}
+
+namespace {
+
+void fault_point(int step) {
+  static const int kill_after = [] {
+    const char* v = std::getenv("AUTOGDM_FAULT_SOLVE_COMMIT");
+    return v && *v ? std::atoi(v) : -1;
+  }();
+  if (step == kill_after) raise(SIGKILL);
+}
+
+void rename_in(const fs::path& dir, const fs::path& from, const fs::path& to) {
+  durable_rename(dir / from, dir / to);
+}
+
+}  // namespace
+
+void commit_solve_outputs(const fs::path& dir) {
+  fault_point(0);
+  write_file_atomic(dir / "solve.commit",
+                    "# autogdm solve: the outputs in cfd.new/ and wind.new/ replace cfd/ and "
+                    "wind.h5; a run that finds this file finishes the replacement\n");
+  fault_point(1);
+  const bool new_case = fs::exists(dir / "cfd.new");
+  if (new_case && fs::exists(dir / "cfd")) rename_in(dir, "cfd", "cfd.old");
+  fault_point(2);
+  if (new_case) rename_in(dir, "cfd.new", "cfd");
+  fault_point(3);
+  for (const char* f : {"wind.h5", "wind.xdmf"})
+    if (fs::exists(dir / "wind.new" / f)) rename_in(dir, fs::path("wind.new") / f, f);
+  fs::remove_all(dir / "wind.new");
+  fault_point(4);
+  fs::remove(dir / "solve.commit");
+  fsync_folder(dir);
+  fault_point(5);
+  fs::remove_all(dir / "cfd.old");
+  fault_point(6);
+}
+
+void recover_solve_outputs(const fs::path& dir) {
+  if (fs::exists(dir / "solve.commit")) {
+    // Decided: finish it, from wherever it stopped.
+    if (fs::exists(dir / "cfd.new")) {
+      if (fs::exists(dir / "cfd")) {
+        fs::remove_all(dir / "cfd.old");
+        rename_in(dir, "cfd", "cfd.old");
+      }
+      rename_in(dir, "cfd.new", "cfd");
+    }
+    for (const char* f : {"wind.h5", "wind.xdmf"})
+      if (fs::exists(dir / "wind.new" / f)) rename_in(dir, fs::path("wind.new") / f, f);
+    fs::remove_all(dir / "wind.new");
+    fs::remove(dir / "solve.commit");
+    fsync_folder(dir);
+    fs::remove_all(dir / "cfd.old");
+    return;
+  }
+  // Not decided: the previous outputs stay.
+  fs::remove_all(dir / "cfd.new");
+  fs::remove_all(dir / "wind.new");
+  if (!fs::exists(dir / "cfd") && fs::exists(dir / "cfd.old"))
+    rename_in(dir, "cfd.old", "cfd");
+  else
+    fs::remove_all(dir / "cfd.old");
 }
 
 }  // namespace autogdm

@@ -29,4 +29,19 @@ std::vector<float> resample_to_grid(const Grid3& grid, const std::vector<uint8_t
                                     const std::vector<std::array<double, 3>>& velocity,
                                     Resample method);
 
+// The solve's outputs replace the previous ones in a fixed order, with a journal, so that a kill at
+// any point leaves the previous case (cfd/) and wind.h5 or the new ones, each pair complete:
+//  0. (before) the new case complete in cfd.new/ (absent for --export-only), the new wind in
+//     wind.new/ (wind.h5 and wind.xdmf, flushed);
+//  1. the journal solve.commit written (flushed): from here on the new outputs win;
+//  2. cfd/ renamed to cfd.old/;  3. cfd.new/ to cfd/;  4. wind.new/'s files over wind.h5 and
+//     wind.xdmf;  5. the journal removed;  6. cfd.old/ removed;
+// each rename followed by an fsync of the folder. AUTOGDM_FAULT_SOLVE_COMMIT=N (tests) kills the
+// process right after step N.
+void commit_solve_outputs(const std::filesystem::path& dir);
+// What every solve does first: a commit with its journal is finished, one without is undone
+// (cfd.new/ and wind.new/ removed; a cfd.old/ left by a run killed between the renames of the
+// versions before the journal is put back when cfd/ is missing).
+void recover_solve_outputs(const std::filesystem::path& dir);
+
 }  // namespace autogdm

@@ -6,9 +6,13 @@
 #include <fstream>
 #include <thread>
 
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include "autogdm/formats/field_file.hpp"
 #include "autogdm/formats/json_file.hpp"
 #include "autogdm/formats/sha256.hpp"
+#include "dataset.hpp"
 #include "test_support.hpp"
 
 namespace autogdm {
@@ -122,6 +126,40 @@ TEST(Dataset, TheJobCountDoesNotChangeAnEnvironment) {
     }
   }
   EXPECT_GT(arrays, 4);
+}
+
+// Issue 30 item 4: publish streams each file (no file is read whole into memory) and writes sizes
+// past ustar's 8 GiB in GNU base-256, so a 9 GiB file (sparse here) comes back whole: tar lists
+// its size, its last bytes are the file's, and the file after it is intact.
+TEST(Dataset, AFileOf9GiBRoundTripsThroughThePublishedArchive) {
+  TempDir dir;
+  const std::string big = (dir / "big.bin").string(), small = (dir / "small.txt").string();
+  const off_t size = off_t(9) << 30;
+  {
+    std::ofstream(small) << "after the big one\n";
+    std::ofstream f(big, std::ios::binary);
+  }
+  ASSERT_EQ(truncate(big.c_str(), size - 16), 0);
+  {
+    std::ofstream f(big, std::ios::binary | std::ios::app);
+    f << "autogdm-the-end!";
+  }
+  struct stat st {};
+  ASSERT_EQ(stat(big.c_str(), &st), 0);
+  if (st.st_size != size || off_t(st.st_blocks) * 512 > (off_t(1) << 30)) {
+    GTEST_SKIP() << "this file system does not keep a 9 GiB file sparse: the round trip would "
+                    "write 9 GiB";
+  }
+  const std::string archive = (dir / "set.tar.zst").string();
+  write_tar_zstd(archive, {{big, "set/big.bin"}, {small, "set/small.txt"}}, 1);
+  EXPECT_LT(std::filesystem::file_size(archive), size_t(64) << 20);
+  // tar reads the first header's size (base-256) as 9 GiB...
+  auto listed = run_command("zstd -dc " + archive + " | head -c 512 | tar -tvf - 2>&1");
+  EXPECT_NE(listed.output.find(std::to_string(size)), std::string::npos) << listed.output;
+  EXPECT_NE(listed.output.find("set/big.bin"), std::string::npos) << listed.output;
+  // ... and in one pass through the whole archive, the big file's end, then the small file.
+  auto tail = run_command("zstd -dc " + archive + " | tar -xOf - | tail -c 34");
+  EXPECT_EQ(tail.output, "autogdm-the-end!after the big one\n");
 }
 
 TEST(Dataset, PublishedArchiveUnpacksToADatasetThatVerifiesAndBenches) {

@@ -27,6 +27,12 @@ class AtomicFile {
 };
 
 void write_file_atomic(const std::filesystem::path& target, std::string_view bytes);
+// Durability: fsync of a file's data (throws naming it), and of a folder's entries (best effort:
+// some file systems refuse to sync a folder), so a rename into place survives a power cut.
+void fsync_file(const std::filesystem::path& path);
+void fsync_folder(const std::filesystem::path& dir);
+// rename(from, to), then fsync of the folder(s) that changed; throws naming both.
+void durable_rename(const std::filesystem::path& from, const std::filesystem::path& to);
 // Removes TARGET.tmp-PID siblings left by processes that no longer run (a killed stage), so a
 // Ctrl-C leaves no lasting litter; a live process's temporary is left alone. Returns how many.
 int sweep_stale_temporaries(const std::filesystem::path& target);
