@@ -47,9 +47,10 @@ int main(int argc, char** argv) {
   build->add_option("--preset", preset, "envgen preset (classic, cluttered, office)");
   build->add_option("--config", config, "YAML config, a section per stage (as autogdm run)")
       ->check(CLI::ExistingFile);
-  build->add_option("--jobs", jobs,
-                    "environments at once (local); each solve runs the recipe's CFD processes "
-                    "(solve np in --config, 2 by default) whatever this is")
+  build
+      ->add_option("--jobs", jobs,
+                   "environments at once (local); each solve runs the recipe's CFD processes "
+                   "(solve np in --config, 2 by default) whatever this is")
       ->capture_default_str();
   build->add_option("--retries", plan.retries, "fresh boundary choices after a CFD failure")
       ->capture_default_str();

@@ -85,8 +85,8 @@ class TarZstdWriter {
       copied += uint64_t(got);
     }
     if (copied != size || in.peek() != std::char_traits<char>::eof())
-      throw Error(source.string() + ": changed while it was archived (" +
-                  std::to_string(copied) + " of " + std::to_string(size) + " bytes)");
+      throw Error(source.string() + ": changed while it was archived (" + std::to_string(copied) +
+                  " of " + std::to_string(size) + " bytes)");
     static const char zeros[512] = {};
     if (size % 512) write(zeros, size_t(512 - size % 512));
   }

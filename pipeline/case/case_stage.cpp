@@ -186,6 +186,13 @@ CaseChoice choose_case(const fs::path& dir, const OptionSet& o, int attempt) {
   double height = owned.height_m, cell = owned.cell;
   const Json result = env.result("stl");
   if (result.is_null()) throw Error(env.file().string() + ": no stl record; run autogdm stl first");
+  // The case's patches are flow_volume.stl's named solids (one per wall, the floor, the
+  // ceiling); a binary STL has no names, and snappyHexMesh would fail on them much later.
+  if (result.value("format", std::string()) == "binary")
+    throw Error((dir / "flow_volume.stl").string() +
+                ": written by autogdm stl --binary, which keeps no solid names, and the case "
+                "needs one per wall for its inlet, outlet and walls; rerun autogdm stl " +
+                dir.string() + " without --binary (--no-binary)");
   struct Candidate {
     std::string name;
     double area;

@@ -1,9 +1,9 @@
 #include "solve_stage.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <csignal>
 #include <cstdlib>
-#include <cmath>
 #include <deque>
 #include <fstream>
 #include <sstream>

@@ -54,7 +54,10 @@ struct StlSettings {
 void bind(OptionBinding<StlSettings>& b) {
   b.add({"dir", "environment folder holding occupancy.png", std::string(), true, true, false},
         &StlSettings::dir);
-  b.add({"binary", "write binary STL through assimp (loses the solid names)", false},
+  b.add({"binary",
+         "write binary STL through assimp (loses the solid names: the case stage refuses it; "
+         "for other tools)",
+         false},
         &StlSettings::binary);
   b.add({"cell", "cell size in metres; 0 = from env.json (given, it must match it)", 0.0},
         &StlSettings::cell, Bounds::at_least(0).at_most(2));

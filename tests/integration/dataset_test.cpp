@@ -1,18 +1,18 @@
 // autogdm dataset with real OpenFOAM on tiny environments: build, SIGKILL and resume, verify,
 // a flipped byte, publish and unpack with tar, a failing environment, a plan that does not match.
+#include "dataset.hpp"
+
 #include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <fstream>
 #include <thread>
 
-#include <sys/stat.h>
-#include <unistd.h>
-
 #include "autogdm/formats/field_file.hpp"
 #include "autogdm/formats/json_file.hpp"
 #include "autogdm/formats/sha256.hpp"
-#include "dataset.hpp"
 #include "test_support.hpp"
 
 namespace autogdm {

@@ -60,9 +60,8 @@ TEST(SolveCommit, AKillAfterAnyStepLeavesTheOldPairOrTheNewOneComplete) {
     std::string sidecar = text(dir / "wind.xdmf");
     bool old_pair = c == "old case" && wind == "old wind" && sidecar == "old sidecar";
     bool new_pair = c == "new case" && wind == "new wind" && sidecar == "new sidecar";
-    EXPECT_TRUE(old_pair || new_pair)
-        << "step " << step << ": case '" << c << "', wind '" << wind << "', sidecar '"
-        << sidecar << "'";
+    EXPECT_TRUE(old_pair || new_pair) << "step " << step << ": case '" << c << "', wind '" << wind
+                                      << "', sidecar '" << sidecar << "'";
     saw_old += old_pair;
     saw_new += new_pair;
     for (const char* left : {"cfd.new", "cfd.old", "wind.new", "solve.commit"})

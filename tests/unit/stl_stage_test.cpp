@@ -12,6 +12,7 @@
 #include "autogdm/formats/occupancy_image.hpp"
 #include "autogdm/formats/stl_file.hpp"
 #include "autogdm/pipeline/environment.hpp"
+#include "case_stage.hpp"
 #include "envgen_stage.hpp"
 #include "image_import.hpp"
 #include "test_support.hpp"
@@ -132,6 +133,15 @@ TEST(StlStage, BinaryOnRequest) {
   EXPECT_EQ(std::filesystem::file_size(dir / "e" / "flow_volume.stl"), 84 + 50 * c.triangles);
   // float32 coordinates: the volume holds to single precision.
   EXPECT_NEAR(c.volume, free_volume(dir / "e"), 1e-5 * free_volume(dir / "e"));
+  // It has no solid names, so the case stage refuses it up front, naming stl --binary (issue 30),
+  // instead of writing patches snappyHexMesh cannot find.
+  try {
+    run(case_stage(), "dir", dir / "e", {});
+    ADD_FAILURE() << "the case stage took a binary STL";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("autogdm stl --binary"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "e" / "case"));
 }
 
 // Hand-made plans, through the image import and the stage's checks, at several cell sizes.
