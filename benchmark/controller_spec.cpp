@@ -229,26 +229,11 @@ HostedPythonSource hosted_python(const std::string& given, const std::string& fi
   }
   source.class_name = d.value("class", class_name);
   const Json& list = d.contains("parameters") ? d["parameters"] : Json::array();
-  if (!list.is_array())
-    throw Error(file + ": " + source.class_name +
-                ".parameters must be a list of {name, default, min, max}");
-  for (const Json& p : list) {
-    if (!p.is_object() || !p.contains("name") || !p["name"].is_string() || !p.contains("default") ||
-        !p["default"].is_number())
-      throw Error(file + ": " + source.class_name + ".parameters: " + p.dump() +
-                  " needs a name and a numeric default");
-    ParamSpec s;
-    s.name = p["name"];
-    s.default_value = p["default"];
-    s.min = p.value("min", s.default_value);
-    s.max = p.value("max", s.default_value);
-    s.help = p.value("help", "");
-    s.evolve = p.value("evolve", true);
-    if (s.min > s.max || s.default_value < s.min || s.default_value > s.max)
-      throw Error(file + ": " + source.class_name + ".parameters: " + s.name +
+  source.specs = param_specs_from_json(list, file + ": " + source.class_name + ".parameters");
+  for (const ParamSpec& p : source.specs)
+    if (p.default_value < p.min || p.default_value > p.max)
+      throw Error(file + ": " + source.class_name + ".parameters: " + p.name +
                   ": the default must lie in [min, max]");
-    source.specs.push_back(s);
-  }
   source.command = command("", source.class_name);
   return source;
 }

@@ -34,10 +34,15 @@ class GiveUpAtTheEnd : public Controller {
   RunInfo info_;
 };
 
+// The synthetic room (a wall with a door) as bench loads it.
+World synthetic_room(const test::TempDir& dir) {
+  write_synthetic_environment(dir.path() / "room", {});
+  return load_world(dir.path() / "room", {});
+}
+
 TEST(Report, AControllerThatFailsItsLostRunsRanksNoHigherThanCompletingThem) {
   test::TempDir dir;
-  write_synthetic_environment(dir.path() / "room", {});
-  World world = load_world(dir.path() / "room", {});
+  World world = synthetic_room(dir);
   SimOptions sim;
   sim.run_length = 20;
   sim.never_time = 0;
@@ -81,8 +86,7 @@ TEST(Report, AControllerThatFailsItsLostRunsRanksNoHigherThanCompletingThem) {
 
 TEST(Report, ARunThatFailsBeforeItsFirstStepScoresItsSpawnDistance) {
   test::TempDir dir;
-  write_synthetic_environment(dir.path() / "room", {});
-  World world = load_world(dir.path() / "room", {});
+  World world = synthetic_room(dir);
   SimOptions sim;
   sim.run_length = 30;
   sim.never_time = 100;
