@@ -13,8 +13,9 @@ cd "$(dirname "$0")/.."
 suite=${1:-hard}
 seed=${2:-7}
 out=${3:-suite-figures}
-autogdm=autogdm
-command -v autogdm > /dev/null || autogdm=build/bin/autogdm
+# This checkout's build when there is one (bash scripts/setup.sh makes it), else the installed tool.
+autogdm=build/bin/autogdm
+[ -x "$autogdm" ] || autogdm=autogdm
 controllers=(sniffy-bug:evolved sniffy-bug-prose:evolved pso ecoli random-walker dung-beetle
              surge-cast gradient surge-map)
 args=()
