@@ -21,7 +21,7 @@ struct BenchSettings {
   BenchConfig config;
   StringList controllers;
   bool list = false, list_suites = false;
-  std::string suite, suite_dir;
+  std::string suite, suite_dir, suite_data;
   bool allow_trusted = false;
   int suite_jobs = 1, bootstrap = 10000;
   long long test_seed = -1;
@@ -59,6 +59,12 @@ void bind_what(Binding& b) {
   b.add({"suite_dir", "where suites' datasets are built and kept; empty: ~/.cache/autogdm/suites",
          std::string()},
         &BenchSettings::suite_dir);
+  b.add({"suite_data",
+         "with --suite: score this dataset folder, or the archive autogdm dataset publish wrote, "
+         "as the suite's split (the test split with --test-seed, else the dev split) instead of "
+         "building it; it must verify, follow the suite's recipe and equal its published data",
+         std::string()},
+        &BenchSettings::suite_data);
   b.add({"suite_jobs",
          "environments built at once when a suite's dataset is built (autogdm dataset build "
          "--jobs; each solve runs the recipe's CFD processes); the dataset is the same for any "
@@ -220,12 +226,17 @@ int main(int argc, char** argv) {
                                        ? default_suite_root()
                                        : std::filesystem::path(settings.suite_dir);
       const long long test_seed = settings.test_seed;
+      const bool given = !settings.suite_data.empty();
       std::filesystem::path dir =
-          ensure_suite_dataset(suite, root, settings.config.quiet, settings.suite_jobs);
+          given && test_seed < 0
+              ? use_suite_data(suite, root, settings.suite_data, -1, settings.config.quiet)
+              : ensure_suite_dataset(suite, root, settings.config.quiet, settings.suite_jobs);
       std::filesystem::path scored = dir;
       if (test_seed >= 0)
-        scored = ensure_suite_dataset(suite, root, settings.config.quiet, settings.suite_jobs,
-                                      test_seed);
+        scored = given ? use_suite_data(suite, root, settings.suite_data, test_seed,
+                                        settings.config.quiet)
+                       : ensure_suite_dataset(suite, root, settings.config.quiet,
+                                              settings.suite_jobs, test_seed);
       o.set("dataset", scored.string(), OptionSource::kConfig);
       suite_record = {{"name", suite.name},
                       {"version", suite.version},
@@ -237,9 +248,16 @@ int main(int argc, char** argv) {
         suite_record["test_seed"] = test_seed;
         suite_record["dev_dataset"] = dir.string();
       }
+      // Whether the data equal the suite's published data, array for array.
+      const std::string split = test_seed >= 0 ? "test-" + std::to_string(test_seed) : "dev";
+      suite_record["data"] = compare_with_published(suite, split, scored, settings.config.quiet);
+      if (test_seed >= 0)
+        suite_record["dev_data"] = compare_with_published(suite, "dev", dir, settings.config.quiet);
       settings = Binding::read(o, bind);  // with the suite's protocol and dataset
     } else if (settings.test_seed >= 0) {
       throw Error("--test-seed draws a suite's test split: it needs --suite");
+    } else if (!settings.suite_data.empty()) {
+      throw Error("--suite-data is a suite's data: it needs --suite (else --dataset)");
     }
     BenchConfig& c = settings.config;
     if (c.dataset.empty()) throw Error("--dataset is required");
@@ -287,8 +305,9 @@ int main(int argc, char** argv) {
       Json dev_options = options;
       dev_options["suite"]["split"] = "dev";
       dev_options["suite"]["dataset"] = dev.dataset.string();
-      dev_options["suite"].erase("test_seed");
-      dev_options["suite"].erase("dev_dataset");
+      dev_options["suite"]["data"] = dev_options["suite"]["dev_data"];
+      for (const char* key : {"test_seed", "dev_dataset", "dev_data"})
+        dev_options["suite"].erase(key);
       write_report(dev.out, dev_results, dev_summary, dev_options);
     }
     if (!suite_record.is_null()) {

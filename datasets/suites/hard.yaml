@@ -38,3 +38,8 @@ protocol:
   gas_sensor: mox
   sensor_rate: 4
   never_time: 0
+# The data the figures in docs/benchmark.md were scored on, array for array (bench says whether a
+# build matches; --suite-data scores the published archive itself).
+published:
+  dev: eb517f486168484c29614b4b7abd43f5ce5afa0d540668860014dd4737235ef0
+  test-7: 1e8111ff0fbdb7f74d0e21474e07912693afe4198eb4eb7408807e0ded100ae0

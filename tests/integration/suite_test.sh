@@ -110,4 +110,20 @@ grep -qF "scored different splits" "$work/merge.err" || fail "merge mixed splits
 bench --suite "$suite" --test-seed 9 --controller ecoli --out "$work/t9b" > /dev/null
 "$bin/autogdm" bench merge "$work/t9" "$work/t9b" --out "$work/board3" 2> /dev/null
 grep -qF "| ecoli |" "$work/board3/leaderboard.md" && grep -qF "dev success" "$work/board3/leaderboard.md" || fail "merged test board"
+# Published data: the dev split as autogdm dataset publish archives it, scored with --suite-data
+# in a fresh suite folder (nothing built there), gives the same runs.csv as the local build; data
+# of another recipe are refused.
+"$bin/autogdm" dataset publish "$work/suites/tiny-test-v1" --out "$work/pub" 2> /dev/null
+"$bin/autogdm" bench --quiet --suite-dir "$work/fresh" --suite "$suite" --suite-data "$work/pub/tiny-test-v1.tar.zst" --controller random-walker --out "$work/r7" > /dev/null
+cmp -s "$work/r1/runs.csv" "$work/r7/runs.csv" || fail "the published archive gave other runs than the local build"
+[ ! -e "$work/fresh/tiny-test-v1" ] && [ -s "$work/fresh/tiny-test-v1-published/manifest.json" ] || fail "the archive was not used as it is"
+python3 - "$work" <<'PY'
+import json, sys
+w = sys.argv[1]
+a = json.load(open(w + "/r1/summary.json"))["options"]["suite"]["data"]["arrays_sha256"]
+b = json.load(open(w + "/r7/summary.json"))["options"]["suite"]["data"]["arrays_sha256"]
+assert a == b and len(a) == 64, (a, b)
+PY
+expect_error "not suite tiny-test version 1's dev split (its seed differs" --suite "$suite" --suite-data "$work/suites/tiny-test-v1-test-9"
+expect_error "--suite-data is a suite's data: it needs --suite" --dataset "$work/suites/tiny-test-v1" --suite-data "$work/pub/tiny-test-v1.tar.zst"
 echo "suite: built, reused, refused what it must, and merged into one leaderboard"
