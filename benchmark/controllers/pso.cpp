@@ -45,8 +45,12 @@ class Pso : public PerAgentController<Particle> {
     bool new_best = s.best.update(ob, threshold_);
     if (new_best || norm(s.goal - x) < d_wp_ || ob.t - s.waypoint_time > t_wp_) {
       if (s.best.swarm > threshold_) {
-        s.velocity = w_ * s.velocity + c1_ * s.rng.uniform() * (s.best.own_position - x) +
-                     c2_ * s.rng.uniform() * (s.best.swarm_position - x);
+        // The two draws in a fixed order. As operands of + their order was the compiler's choice,
+        // and GCC and Clang builds flew pso differently; this is the order GCC took (the social
+        // term's draw first), so runs and every table made with a GCC build stay as they were.
+        const double r2 = s.rng.uniform(), r1 = s.rng.uniform();
+        s.velocity = w_ * s.velocity + c1_ * r1 * (s.best.own_position - x) +
+                     c2_ * r2 * (s.best.swarm_position - x);
       } else {
         // No gas yet: inertia plus a random kick explores.
         s.velocity = w_ * s.velocity + Vec2{s.rng.uniform(-1, 1), s.rng.uniform(-1, 1)} * v_max_;

@@ -389,7 +389,7 @@ FieldWriter::FieldWriter(fs::path path, FieldMetadata metadata, int zstd_level)
   const char* axes[3] = {"x", "y", "z"};
   int counts[3] = {g.nx, g.ny, g.nz};
   for (int a = 0; a < 3; ++a) {
-    std::vector<double> centres(size_t(counts[a]));
+    std::vector<double> centres(static_cast<size_t>(counts[a]));
     for (int i = 0; i < counts[a]; ++i) centres[i] = g.origin[a] + (i + 0.5) * g.cell;
     Hid s = space({hsize_t(counts[a])});
     Hid dcpl = untimed_dcpl("axis properties");

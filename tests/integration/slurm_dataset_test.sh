@@ -31,3 +31,22 @@ assert m["done"] == 2, m["done"]
 assert all(e["status"] == "done" for e in m["environments"])
 print("slurm dataset: 2 environments done and verified")
 PY
+# The same recipe built locally, one at a time: the same arrays as through Slurm (whose tasks had
+# one CPU each: the CFD process count is the recipe's, not the task's).
+"$bin/autogdm" dataset build --out "$work/local" --count 2 --seed 4 \
+  --config "$source_dir/datasets/presets/tiny.yaml" --jobs 1 --quiet
+/usr/bin/python3 - "$work/set" "$work/local" <<'PY'
+import sys
+import h5py
+import hdf5plugin  # noqa: F401 (the zstd filter)
+import numpy as np
+slurm, local = sys.argv[1], sys.argv[2]
+compared = 0
+for env in ("env-0000", "env-0001"):
+    for name, field in (("gas.h5", "concentration"), ("wind.h5", "wind")):
+        with h5py.File("%s/%s/%s" % (slurm, env, name)) as a, h5py.File("%s/%s/%s" % (local, env, name)) as b:
+            for key in (field, "time", "occupancy"):
+                assert np.array_equal(a[key][...], b[key][...]), (env, name, key)
+                compared += 1
+print("slurm and local builds: %d arrays identical" % compared)
+PY
