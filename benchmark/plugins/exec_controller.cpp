@@ -319,8 +319,27 @@ std::string ExecController::receive(std::chrono::steady_clock::time_point deadli
   }
 }
 
+void ExecController::check_quiet(double t) {
+  // One answer per message (docs/controller-protocol.md): anything already waiting is an answer
+  // nobody asked for.
+  for (;;) {
+    pollfd p{from_child_, POLLIN, 0};
+    if (poll(&p, 1, 0) <= 0 || !(p.revents & POLLIN)) break;
+    char chunk[4096];
+    ssize_t n = read(from_child_, chunk, sizeof chunk);
+    if (n <= 0) break;
+    buffer_.append(chunk, size_t(n));
+    if (buffer_.size() > 65536) break;
+  }
+  if (buffer_.find_first_not_of(" \t\r\n") != std::string::npos)
+    fail("it wrote a line nobody asked for before t = " + format_number(t) +
+         " s (two answers to one message?): '" + buffer_.substr(0, 80) + "'");
+  buffer_.clear();
+}
+
 void ExecController::step(std::span<const Observation> obs, std::span<Command> commands) {
   double t = obs.empty() ? 0 : obs[0].t;
+  check_quiet(t);
   // Written by hand: this message goes out every step, nlohmann would build a tree for it.
   std::string& m = message_;
   m.clear();

@@ -50,6 +50,7 @@ class ExecController : public Controller {
   std::string receive(std::chrono::steady_clock::time_point deadline, double t,
                       const std::string& waiting_for, double limit_s);
   [[noreturn]] void fail(const std::string& why);
+  void check_quiet(double t);  // fails the run when an unasked-for answer is waiting
   void stop();
   std::string exit_description();
 

@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -114,7 +115,34 @@ void write_file_atomic(const fs::path& target, std::string_view bytes) {
   file.commit();
 }
 
+void require_regular_file(const fs::path& path, unsigned long long max_bytes) {
+  int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
+  if (fd < 0) {
+    int err = errno;
+    throw Error(
+        path.string() + ": cannot open " +
+        (err == ENOENT ? std::string("(it does not exist)") : std::string(std::strerror(err))));
+  }
+  struct stat st {};
+  int rc = ::fstat(fd, &st);
+  ::close(fd);
+  if (rc != 0) throw Error(path.string() + ": cannot read its type: " + std::strerror(errno));
+  if (!S_ISREG(st.st_mode)) {
+    const char* what = S_ISDIR(st.st_mode)    ? "a folder"
+                       : S_ISFIFO(st.st_mode) ? "a FIFO (named pipe)"
+                       : S_ISCHR(st.st_mode)  ? "a character device"
+                       : S_ISBLK(st.st_mode)  ? "a block device"
+                       : S_ISSOCK(st.st_mode) ? "a socket"
+                                              : "not a regular file";
+    throw Error(path.string() + ": is " + std::string(what) + ", not a regular file; refused");
+  }
+  if (max_bytes > 0 && (unsigned long long)st.st_size > max_bytes)
+    throw Error(path.string() + ": " + std::to_string(st.st_size) + " bytes, more than the " +
+                std::to_string(max_bytes) + " such a file may have; refused");
+}
+
 std::string read_file_bytes(const fs::path& path) {
+  require_regular_file(path);
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     throw Error(

@@ -604,6 +604,7 @@ FieldFile::FieldFile(const fs::path& path) : path_(path), h_(std::make_unique<Ha
   register_zstd_filter();
   const std::string where = path.string();
   if (!fs::exists(path)) throw Error(where + ": file does not exist");
+  require_regular_file(path);  // (a FIFO would hang the check header's open)
   verify_check_header(path, where);
   htri_t is_hdf5 = H5Fis_hdf5(path.c_str());
   if (is_hdf5 <= 0) {

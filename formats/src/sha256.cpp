@@ -5,6 +5,7 @@
 #include <fstream>
 #include <vector>
 
+#include "autogdm/formats/atomic_file.hpp"
 #include "autogdm/formats/error.hpp"
 
 namespace autogdm {
@@ -104,6 +105,7 @@ std::string sha256_hex(std::string_view bytes) {
 }
 
 std::string sha256_file_hex(const std::filesystem::path& path) {
+  require_regular_file(path);  // (a device such as /dev/zero would never end)
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(path.string() + ": cannot open file to compute its checksum");
   Sha256 hash;

@@ -90,14 +90,14 @@ TEST_F(BenchDataset, BuiltinsAndBothPluginKindsRunAndMisbehavingPluginsFailTheir
   args += " --controller lib-error=lib:" + plugin("misbehaving_controller_3");
   args += " --controller lib-refuses=lib:" + plugin("misbehaving_controller_4");
   std::string py = "python3 " + source_path("tests/plugins/misbehaving_controller.py");
-  for (const char* mode : {"garbage", "hang", "exit", "short"})
+  for (const char* mode : {"garbage", "hang", "exit", "short", "twice"})
     args += std::string(" --controller 'exec-") + mode + "=exec:" + py + " " + mode + "'";
   auto r = run_command(bench(args));
   ASSERT_EQ(r.exit_code, 3) << r.output;  // report complete, some runs failed
   EXPECT_NE(r.output.find("| sniffy-bug:evolved |"), std::string::npos) << r.output;
 
   Json summary = read_json_file(report + "/summary.json");
-  ASSERT_EQ(summary["controllers"].size(), 19u);
+  ASSERT_EQ(summary["controllers"].size(), 20u);
   for (const char* good : {"sniffy-bug:evolved", "pso", "random-walker", "surge-cast", "surge-map",
                            "lib:libspiral_controller", "exec:upwind_ecoli.py"}) {
     const Json* c = controller(summary, good);
@@ -128,11 +128,14 @@ TEST_F(BenchDataset, BuiltinsAndBothPluginKindsRunAndMisbehavingPluginsFailTheir
       << reason("exec-exit");
   EXPECT_NE(reason("exec-exit").find("giving up"), std::string::npos);  // its stderr
   EXPECT_NE(reason("exec-short").find("not {\"commands\""), std::string::npos);
+  // One answer per step, as the protocol says (issue 35): a second one fails the run.
+  EXPECT_NE(reason("exec-twice").find("(two answers to one message?)"), std::string::npos)
+      << reason("exec-twice");
 
   // The rest of the report: one CSV row per run and agent (one per failed run), the table, plots.
   std::string csv = read_text(report + "/runs.csv");
   size_t rows = size_t(std::count(csv.begin(), csv.end(), '\n')) - 1;
-  EXPECT_EQ(rows, 11u * 4 * 3 + 8u * 4);
+  EXPECT_EQ(rows, 11u * 4 * 3 + 9u * 4);
   std::string md = read_text(report + "/summary.md");
   EXPECT_NE(md.find("| controller | success [%] | avg distance [m] | avg time to source [s]"),
             std::string::npos);

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 
+#include <chrono>
 #include <fstream>
 
 #include "autogdm/formats/field_file.hpp"
@@ -348,4 +349,52 @@ TEST(Cli, StageFailureInRunNamesTheStage) {
   EXPECT_TRUE(has(result.output, "missing.png")) << result.output;
 }
 
+}  // namespace autogdm
+
+namespace autogdm {
+namespace {
+
+// Issue 35 items 1-2: a FIFO or a device where a file is expected, and a kilobyte of nested YAML
+// aliases, are refused by name within two seconds (before, each hung its reader).
+TEST(Cli, SpecialFilesAndAliasBombsAreRefusedQuickly) {
+  test::TempDir dir;
+  const std::string fifo = (dir / "gas.h5").string();
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0644), 0);
+  std::filesystem::create_symlink("/dev/zero", dir / "wind.h5");
+  // 10 levels of 9 aliases each: 9^10 values once expanded.
+  std::ofstream bomb(dir / "bomb.yaml");
+  bomb << "a0: &a0 [x, x, x, x, x, x, x, x, x]\n";
+  for (int k = 1; k <= 10; ++k) {
+    bomb << "a" << k << ": &a" << k << " [";
+    for (int j = 0; j < 9; ++j) bomb << (j ? ", " : "") << "*a" << k - 1;
+    bomb << "]\n";
+  }
+  bomb.close();
+  const std::string fifo_yaml = (dir / "fifo.yaml").string();
+  ASSERT_EQ(mkfifo(fifo_yaml.c_str(), 0644), 0);
+  struct Case {
+    std::string command, expected;
+  };
+  for (const Case& c :
+       {Case{"autogdm inspect " + fifo, "gas.h5: is a FIFO (named pipe), not a regular file"},
+        Case{"autogdm inspect " + (dir / "wind.h5").string(),
+             "wind.h5: is a character device, not a regular file"},
+        Case{"autogdm envgen --out " + (dir / "e").string() + " --config " +
+                 (dir / "bomb.yaml").string(),
+             "bomb.yaml: expands to more than 200000 values"},
+        Case{"autogdm envgen --out " + (dir / "f").string() + " --config " + fifo_yaml,
+             "fifo.yaml: is a FIFO (named pipe), not a regular file"}}) {
+    auto started = std::chrono::steady_clock::now();
+    auto r = run_command("timeout 20 " + c.command);
+    double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    EXPECT_NE(r.exit_code, 0) << c.command;
+    EXPECT_NE(r.exit_code, 124) << c.command << ": it hung";
+    EXPECT_LT(seconds, 2.0) << c.command;
+    EXPECT_NE(r.output.find(c.expected), std::string::npos) << c.command << ":\n" << r.output;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "e"));
+}
+
+}  // namespace
 }  // namespace autogdm

@@ -4,7 +4,7 @@
 MODE: garbage (prints non-JSON), hang (stops answering), exit (exits mid-run), short (too few
 commands), silent (never answers the begin message), escape (flies well but starts a process
 that tries to leave its session, then orphans itself, and would sleep for ten minutes), slow
-(flies well, 20 ms a step)."""
+(flies well, 20 ms a step), twice (answers every step twice)."""
 import json
 import subprocess
 import sys
@@ -45,3 +45,5 @@ for line in sys.stdin:
         if mode == "short":
             agents -= 1
     print(json.dumps({"commands": [[0.1, 0.0]] * agents}), flush=True)
+    if mode == "twice":
+        print(json.dumps({"commands": [[0.1, 0.0]] * agents}), flush=True)

@@ -4,6 +4,7 @@
 
 #include <fstream>
 
+#include "autogdm/formats/error.hpp"
 #include "test_support.hpp"
 
 namespace autogdm {
@@ -23,6 +24,16 @@ TEST(Sha256, FileEqualsBytes) {
   text[1234567] = 'y';
   std::ofstream(dir / "f", std::ios::binary) << text;
   EXPECT_EQ(sha256_file_hex(dir / "f"), sha256_hex(text));
+}
+
+TEST(Sha256, ADeviceIsRefusedNotReadForever) {
+  try {
+    sha256_file_hex("/dev/zero");
+    ADD_FAILURE() << "/dev/zero was hashed";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("/dev/zero: is a character device"), std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace autogdm

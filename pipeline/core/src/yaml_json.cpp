@@ -6,6 +6,7 @@
 #include <map>
 #include <vector>
 
+#include "autogdm/formats/atomic_file.hpp"
 #include "autogdm/formats/error.hpp"
 
 namespace autogdm {
@@ -47,7 +48,15 @@ void emit(YAML::Emitter& out, const Json& j) {
   }
 }
 
-void check_unique_keys(const YAML::Node& node, const std::filesystem::path& path) {
+// A config file's values, aliases expanded, may number at most this many: a kilobyte of nested
+// aliases ("billion laughs") expands to billions, and every walk over it would hang.
+constexpr long kMostNodes = 200000;
+
+void check_unique_keys(const YAML::Node& node, const std::filesystem::path& path, long& budget) {
+  if (--budget < 0)
+    throw Error(path.string() + ": expands to more than " + std::to_string(kMostNodes) +
+                " values (aliases, *name, repeating parts of the file); a config file is refused "
+                "past that");
   if (node.IsMap()) {
     std::map<std::string, int> first_line;
     for (const auto& item : node) {
@@ -60,16 +69,17 @@ void check_unique_keys(const YAML::Node& node, const std::filesystem::path& path
                       "); say it once");
         }
       }
-      check_unique_keys(item.second, path);
+      check_unique_keys(item.second, path, budget);
     }
   } else if (node.IsSequence()) {
-    for (const auto& item : node) check_unique_keys(item, path);
+    for (const auto& item : node) check_unique_keys(item, path, budget);
   }
 }
 
 }  // namespace
 
 YAML::Node load_yaml_file(const std::filesystem::path& path) {
+  require_regular_file(path, 16ULL << 20);  // a config file is text of at most 16 MiB
   YAML::Node root;
   try {
     root = YAML::LoadFile(path.string());
@@ -103,7 +113,8 @@ YAML::Node load_yaml_file(const std::filesystem::path& path) {
     throw Error(path.string() + ": holds " + std::to_string(documents) +
                 " YAML documents (separated by ---); a config file is one");
   }
-  check_unique_keys(root, path);
+  long budget = kMostNodes;
+  check_unique_keys(root, path, budget);
   return root;
 }
 

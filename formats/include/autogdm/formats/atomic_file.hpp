@@ -37,5 +37,9 @@ void durable_rename(const std::filesystem::path& from, const std::filesystem::pa
 // Ctrl-C leaves no lasting litter; a live process's temporary is left alone. Returns how many.
 int sweep_stale_temporaries(const std::filesystem::path& target);
 std::string read_file_bytes(const std::filesystem::path& path);
+// The one rule for every file the tools read: it must be a regular file (a FIFO, a device or a
+// folder would hang a reader or never end), checked by opening it without blocking and fstat;
+// and, when max_bytes > 0, no larger than that. Throws Error naming the file and what it is.
+void require_regular_file(const std::filesystem::path& path, unsigned long long max_bytes = 0);
 
 }  // namespace autogdm
