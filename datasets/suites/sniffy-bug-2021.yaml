@@ -23,3 +23,8 @@ protocol:
   success_radius: 1.5
   repeats: 10
   gas_sensor: ideal
+# The data the figures in docs/benchmark.md were scored on, array for array (bench says whether a
+# build matches; --suite-data scores the published archive itself).
+published:
+  dev: d524dc6e8c579ee8eae9f585edac9555bbdd7cf869e0217e5964e33a2118b237
+  test-7: f0e127082a97c3df9fd2ae92611347cbbf1a37ea78b4435102d867520850a731
