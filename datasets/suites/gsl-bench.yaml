@@ -27,3 +27,8 @@ protocol:
   gas_sensor: mox
   sensor_rate: 4
   never_time: 0  # the run length
+# The data the figures in docs/benchmark.md were scored on, array for array (bench says whether a
+# build matches; --suite-data scores the published archive itself).
+published:
+  dev: 1f8e85f0006fd2e90fb818515f82c40e5cd98ff66512134c2320f634048cbaa2
+  test-7: b747388b357a68866031630fbade598f95742660d6498a9bac795a5ac7ab652e
