@@ -2,6 +2,7 @@
 
 import builtins
 import json
+import math
 import os
 
 import numpy as np
@@ -42,6 +43,8 @@ class Field:
 
     def frame_at(self, t):
         """The frame held at time t (the last one at or before t, clamped to the first)."""
+        if not math.isfinite(t):
+            raise ValueError("frame_at(%r): t must be a finite time in seconds" % (t,))
         k = max(0, int(np.searchsorted(self.times, t, side="right")) - 1)
         return self._reader.frame(k)
 
@@ -95,6 +98,9 @@ class Environment:
         self.path = folder
         self.name = os.path.basename(os.path.abspath(folder))
         self.gas = Field(gas_path)
+        if self.gas.kind != "gas":
+            raise ValueError("%s: is a %s file, not a gas file (open the environment folder, or "
+                             "its gas.h5)" % (gas_path, self.gas.kind))
         wind_path = os.path.join(folder, "wind.h5")
         self.wind = Field(wind_path) if os.path.exists(wind_path) else None
         self.record = self._json("env.json")

@@ -94,7 +94,14 @@ class Simulator:
             if environment not in names:
                 raise ValueError("no environment %r in %s" % (environment, ", ".join(names)))
             environment = names.index(environment)
-        return self._core.reset(int(environment or 0), int(repeat or 0), self.seed)
+        environment, repeat = int(environment or 0), int(repeat or 0)
+        if not 0 <= environment < len(self.environments):
+            raise ValueError("reset(environment=%d): there are %d environments (0 .. %d)" %
+                             (environment, len(self.environments), len(self.environments) - 1))
+        if repeat < 0:
+            raise ValueError("reset(repeat=%d): a repeat is a number from 0 (bench's repeat "
+                             "index, which draws the spawns)" % repeat)
+        return self._core.reset(environment, repeat, self.seed)
 
     def step(self, actions):
         return self._core.step(actions)

@@ -1,5 +1,7 @@
 // autogdm._core: the C++ side of the Python package (python/autogdm, docs/python.md). Field files
 // as numpy, the swarm simulator step by step, and the seeded random numbers the built-ins use.
+#include <cmath>
+
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -85,7 +87,15 @@ class FieldReader {
     if (time != "hold" && time != "linear")
       throw py::value_error("time must be 'hold' or 'linear', not '" + time + "'");
     TimeMode mode = time == "hold" ? TimeMode::kHold : TimeMode::kLinear;
+    if (!std::isfinite(t)) throw py::value_error("t must be a finite time in seconds");
     const py::ssize_t m = points.shape(0);
+    // Nothing that is not a number reaches the sampler (a NaN coordinate made an index there).
+    for (py::ssize_t i = 0; i < m; ++i)
+      for (int k = 0; k < 3; ++k)
+        if (!std::isfinite(points.data()[3 * i + k]))
+          throw py::value_error("points[" + std::to_string(i) + "] holds " +
+                                std::string(std::isnan(points.data()[3 * i + k]) ? "NaN" : "inf") +
+                                ": every coordinate must be a finite number of metres");
     const int c = meta().components();
     py::array_t<float> out =
         c == 1 ? py::array_t<float>({m}) : py::array_t<float>({m, py::ssize_t(3)});

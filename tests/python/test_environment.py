@@ -76,3 +76,19 @@ def test_missing_and_damaged_files_raise_clear_errors(env, tmp_path):
     (bad / "gas.h5").write_bytes(b"not an HDF5 file at all")
     with pytest.raises(autogdm.Error, match="gas.h5"):
         autogdm.open(bad)
+
+
+def test_what_crosses_into_cpp_is_checked(env):
+    """Issue 35 item 7: NaN points, a NaN time and a wind file given as gas raise Python
+    exceptions; nothing reaches the C++ sampler that could crash the interpreter."""
+    e = autogdm.open(env)
+    for bad in ([[np.nan, 1.0, 1.0]], [[1.0, np.inf, 0.5]]):
+        with pytest.raises(ValueError, match="every coordinate must be a finite number"):
+            e.gas.sample(np.array(bad), 1.0)
+    with pytest.raises(ValueError, match="finite time"):
+        e.gas.sample(np.array([[1.0, 1.0, 0.5]]), float("nan"))
+    with pytest.raises(ValueError, match="finite time"):
+        e.gas.frame_at(float("nan"))
+    with pytest.raises(ValueError, match="is a wind file, not a gas file"):
+        autogdm.open(env / "wind.h5")
+    assert np.isfinite(e.gas.sample(np.array([[1.0, 1.0, 0.5]]), 1.0)).all()

@@ -87,6 +87,10 @@ def test_bad_actions_and_options_raise(env):
     with pytest.raises(ValueError, match=r"actions\[1\] is not finite"):
         sim.step(bad)
     sim.step(np.zeros((3, 2)))  # the episode is still usable
+    with pytest.raises(ValueError, match=r"reset\(repeat=-1\)"):
+        sim.reset(repeat=-1)
+    with pytest.raises(ValueError, match=r"reset\(environment=5\): there are 1 environments"):
+        sim.reset(environment=5)
     with pytest.raises(ValueError, match="did you mean 'success_radius'"):
         autogdm.Simulator(env, sucess_radius=1)
     with pytest.raises(autogdm.Error, match="--gas-sensor"):
