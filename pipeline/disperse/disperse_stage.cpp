@@ -1,7 +1,9 @@
 #include "disperse_stage.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <map>
 
 #include "autogdm/formats/error.hpp"
@@ -17,6 +19,27 @@
 namespace autogdm {
 namespace fs = std::filesystem;
 namespace {
+
+// How many sources a --sources value names (random:N counts N), without placing them; a value
+// place_sources would refuse counts 1 here and is refused there, naming itself.
+double source_count(const std::string& spec) {
+  double n = 0;
+  size_t start = 0;
+  while (start <= spec.size()) {
+    size_t end = spec.find(';', start);
+    if (end == std::string::npos) end = spec.size();
+    std::string part = spec.substr(start, end - start);
+    if (part.rfind("random:", 0) == 0) {
+      char* stop = nullptr;
+      double k = std::strtod(part.c_str() + 7, &stop);
+      n += (stop && *stop == '\0' && k >= 1) ? k : 1;
+    } else if (!part.empty()) {
+      n += 1;
+    }
+    start = end + 1;
+  }
+  return std::max(1.0, n);
+}
 
 // Specific gravity (density relative to air) of gases users ask for.
 const std::map<std::string, double>& gases() {
@@ -138,12 +161,21 @@ void resolve(OptionSet& o) {
     throw Error("--save-dt " + format_number(save) + " s must be a whole number of --dt " +
                 format_number(dt) + " s");
   }
-  // Filaments are held in memory (about 40 bytes each) and rendered every frame.
+  // Filaments are held in memory (about 40 bytes each) and rendered every frame; each source
+  // releases at the rate, so the bound is on the product of the three.
   double most = args.filaments_per_s.max;
-  if (!(most * sim <= 5e7))
+  const double sources = source_count(args.sources);
+  const std::string per = sources > 1 ? " from " + format_significant(sources, 3) + " sources" : "";
+  if (!(most * sim * sources <= 5e7))
     throw Error("--filaments-per-s " + format_number(most) + " for --sim-time " +
-                format_number(sim) + " s would release " + format_significant(most * sim, 3) +
-                " filaments; at most 5e7 fit a run");
+                format_number(sim) + " s" + per + " would release " +
+                format_significant(most * sim * sources, 3) + " filaments; at most 5e7 fit a run");
+  // A run that releases nothing writes a gas.h5 of zeros that says nothing.
+  if (!(most * sim * sources >= 1))
+    throw Error("--filaments-per-s " + format_number(most) + " for --sim-time " +
+                format_number(sim) + " s" + per + " would release " +
+                format_significant(most * sim * sources, 3) +
+                " filaments: less than one, an empty plume; refused (the previous gas.h5 is kept)");
 }
 
 // The wind grid must be the environment's grid when env.json describes one.
@@ -287,9 +319,13 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
       }
     }
   }
+  const FilamentCounts& c = engine.counts();
+  if (c.released == 0)
+    throw Error("released no filament in " + format_number(sim_time) + " s (--filaments-per-s " +
+                format_number(rate) + "): an empty plume says nothing; refused, the previous " +
+                (dir / "gas.h5").string() + " is kept");
   writer.finish();
   double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  const FilamentCounts& c = engine.counts();
   log.info(
       "released " + std::to_string(c.released) + " filaments, " +
       std::to_string(c.removed_at_outlet) + " left through outlets, " + std::to_string(c.alive) +

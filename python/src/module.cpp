@@ -1,12 +1,11 @@
 // autogdm._core: the C++ side of the Python package (python/autogdm, docs/python.md). Field files
 // as numpy, the swarm simulator step by step, and the seeded random numbers the built-ins use.
-#include <cmath>
-
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 #include <pybind11/stl/filesystem.h>
 
+#include <cmath>
 #include <memory>
 #include <optional>
 

@@ -474,6 +474,12 @@ TEST(Dispersion, BadInputsAreRefused) {
                     disperse(dir.path(), {{"filaments_per_s", "50000"}, {"sim_time", "5000"}});
                   }),
                   "would release 2.5e+08 filaments; at most 5e7"));
+  // The bound is on sources x rate x time (issue 35 item 3): a billion random sources at the
+  // default rate are refused before anything is placed.
+  EXPECT_TRUE(has(error_of([&] {
+                    disperse(dir.path(), {{"sources", "random:1000000000"}});
+                  }),
+                  "from 1e+09 sources would release 7e+12 filaments; at most 5e7"));
   EXPECT_TRUE(has(error_of([&] { disperse(dir.path(), {{"sigma0_cm", "-1"}}); }), "--sigma0-cm"));
   EXPECT_TRUE(has(error_of([&] {
                     disperse(dir.path(), {{"save_dt", "0.25"}});
@@ -488,6 +494,27 @@ TEST(Dispersion, BadInputsAreRefused) {
                   }),
                   "not point, sphere"));
   EXPECT_FALSE(std::filesystem::exists(dir / "gas.h5"));
+
+  // A run that would release nothing (issue 35 item 4) is refused and keeps the previous gas.h5,
+  // byte for byte: up front when even the expected count is below one, after the run when the
+  // release drew none.
+  disperse(dir.path(), {{"sim_time", "2"}, {"save_dt", "1"}});
+  const std::string good = test::read_text(dir / "gas.h5");
+  EXPECT_TRUE(has(error_of([&] {
+                    disperse(dir.path(), {{"filaments_per_s", "1e-300"}});
+                  }),
+                  "less than one, an empty plume; refused"));
+  EXPECT_TRUE(has(error_of([&] {
+                    disperse(dir.path(), {{"filaments_per_s", "0.5"},
+                                          {"sim_time", "2"},
+                                          {"save_dt", "1"},
+                                          {"poisson_release", "true"},
+                                          {"seed", "1"}});
+                  }),
+                  "released no filament in 2 s"));
+  EXPECT_EQ(test::read_text(dir / "gas.h5"), good);
+  std::filesystem::remove(dir / "gas.h5");
+  std::filesystem::remove(dir / "gas.xdmf");
 
   // NaN in a wind file written by someone else.
   hid_t file = H5Fopen((dir / "wind.h5").c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
