@@ -23,6 +23,12 @@ Json read_params(const fs::path& path) {
   return j;
 }
 
+// A process that wrote nothing to stderr leaves no empty log behind.
+void remove_if_empty(const fs::path& log) {
+  std::error_code ec;
+  if (fs::exists(log) && fs::file_size(log, ec) == 0) fs::remove(log, ec);
+}
+
 // The four kinds autogdm knows, one ControllerSource each.
 
 struct BuiltinSource {
@@ -89,11 +95,7 @@ struct ExecSource {
                                             ExecLimits{context.start_timeout, context.step_timeout,
                                                        context.run_timeout, context.limits});
   }
-  // A process that wrote nothing to stderr leaves no empty log behind.
-  void after_run(const fs::path& log) const {
-    std::error_code ec;
-    if (fs::exists(log) && fs::file_size(log, ec) == 0) fs::remove(log, ec);
-  }
+  void after_run(const fs::path& log) const { remove_if_empty(log); }
 };
 
 struct PythonSource {
@@ -160,10 +162,7 @@ struct HostedPythonSource {
     s.params_json[name] = value;
     return s;
   }
-  void after_run(const fs::path& log) const {
-    std::error_code ec;
-    if (fs::exists(log) && fs::file_size(log, ec) == 0) fs::remove(log, ec);
-  }
+  void after_run(const fs::path& log) const { remove_if_empty(log); }
 };
 
 // A word for /bin/sh -c, quoted.

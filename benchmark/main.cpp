@@ -283,8 +283,12 @@ int main(int argc, char** argv) {
     BenchResults results = run_benchmark(c, [&](const World& w, size_t e, const BenchResults& r) {
       if (int(e) < c.plot_runs) write_trajectory_plots(c.out, w, e, r);
     });
-    for (auto& runs : results.runs)
-      for (RunResult& r : runs) r.failure = folder.final_text(r.failure);
+    // Failure messages name logs by where they will be, not in the staging folder.
+    auto name_final_paths = [&](BenchResults& r) {
+      for (auto& runs : r.runs)
+        for (RunResult& run : runs) run.failure = folder.final_text(run.failure);
+    };
+    name_final_paths(results);
     Summary summary = summarize(results, resamples, c.seed);
     Json options = o.to_json();
     if (!suite_record.is_null()) options["suite"] = suite_record;
@@ -299,8 +303,7 @@ int main(int argc, char** argv) {
       dev.out = c.out / "dev";
       dev.plot_runs = 0;
       BenchResults dev_results = run_benchmark(dev, {});
-      for (auto& runs : dev_results.runs)
-        for (RunResult& r : runs) r.failure = folder.final_text(r.failure);
+      name_final_paths(dev_results);
       dev_summary = summarize(dev_results, resamples, c.seed);
       Json dev_options = options;
       dev_options["suite"]["split"] = "dev";

@@ -63,6 +63,19 @@ std::vector<std::string> command_paths(const std::string& command) {
   return out;
 }
 
+// autogdm-plugin-host's command line for `command` as an exec: program: the host, its
+// confinement options (the run directory, what the command names, --plugin-read), the limits.
+std::vector<std::string> exec_host_command(const RunDirectory& run_dir, const ProcessLimits& limits,
+                                           const std::string& command) {
+  std::vector<std::string> words = {plugin_host_path().string()};
+  for (std::string& a : confinement_arguments(run_dir, limits, command_paths(command)))
+    words.push_back(std::move(a));
+  words.insert(words.end(), {"--exec", std::to_string((long long)limits.memory_mb),
+                             std::to_string((long long)limits.log_mb),
+                             std::to_string((long long)std::ceil(limits.cpu_s)), command});
+  return words;
+}
+
 std::string run_confined(const std::string& command, const ProcessLimits& limits,
                          double timeout_s) {
   ignore_plugin_signals();
@@ -72,13 +85,10 @@ std::string run_confined(const std::string& command, const ProcessLimits& limits
   FILE* err = tmpfile();
   if (!err) throw Error(std::string("cannot make a temporary file: ") + std::strerror(errno));
   RunDirectory run_dir;
-  std::string host = plugin_host_path().string();
-  std::vector<std::string> words = {host};
-  for (std::string& a : confinement_arguments(run_dir, limits, command_paths(command)))
-    words.push_back(std::move(a));
-  words.insert(words.end(), {"--exec", std::to_string((long long)limits.memory_mb),
-                             std::to_string((long long)limits.log_mb),
-                             std::to_string((long long)std::ceil(timeout_s + 10)), command});
+  ProcessLimits bounded = limits;
+  bounded.cpu_s = timeout_s + 10;
+  std::vector<std::string> words = exec_host_command(run_dir, bounded, command);
+  const std::string& host = words[0];
   std::vector<char*> argv;
   for (std::string& w : words) argv.push_back(w.data());
   argv.push_back(nullptr);
@@ -218,14 +228,8 @@ void ExecController::begin(const RunInfo& info) {
   // Confined as a lib: plug-in is (confinement.hpp), with processes and programs allowed; it
   // may read the files and folders its command names (and --plugin-read's).
   run_dir_ = std::make_unique<RunDirectory>();
-  std::string host = plugin_host_path().string();
-  std::vector<std::string> words = {host};
-  for (std::string& a : confinement_arguments(*run_dir_, limits_.process, command_paths(command_)))
-    words.push_back(std::move(a));
-  words.insert(words.end(),
-               {"--exec", std::to_string((long long)limits_.process.memory_mb),
-                std::to_string((long long)limits_.process.log_mb),
-                std::to_string((long long)std::ceil(limits_.process.cpu_s)), command_});
+  std::vector<std::string> words = exec_host_command(*run_dir_, limits_.process, command_);
+  const std::string host = words[0];
   std::vector<char*> argv;
   for (std::string& w : words) argv.push_back(w.data());
   argv.push_back(nullptr);
