@@ -2,6 +2,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <map>
@@ -142,6 +143,34 @@ RunResult run_controller(const ControllerSpec& spec, const World& world, const S
   return out;
 }
 
+// Every run's result is held in memory until the report is written, and with --tracks all every
+// track point too: the products of the options are checked against a stated budget before any
+// run (issue 35 item 3), with the estimate in the message.
+namespace {
+constexpr double kMaxRuns = 1e7;         // results of about 0.5 kB each
+constexpr double kMaxTrackPoints = 1e8;  // about 64 bytes each in memory and in tracks.csv
+
+void check_bench_budget(const BenchConfig& config, size_t controllers, size_t environments) {
+  const double runs = double(controllers) * double(environments) * double(config.repeats);
+  const std::string product = std::to_string(controllers) + " controller(s) x " +
+                              std::to_string(environments) + " environment(s) x --repeats " +
+                              std::to_string(config.repeats);
+  if (!(runs <= kMaxRuns))
+    throw Error(product + " = " + format_significant(runs, 3) +
+                " runs, more than the 1e7 one bench may hold; split the dataset or lower "
+                "--repeats");
+  if (config.tracks != "all") return;
+  const double points =
+      runs * double(config.sim.agents) * std::ceil(config.sim.run_length / config.track_dt);
+  if (!(points <= kMaxTrackPoints))
+    throw Error("--tracks all: " + product + " x --agents " + std::to_string(config.sim.agents) +
+                " x (--run-length " + format_number(config.sim.run_length) + " s / --track-dt " +
+                format_number(config.track_dt) + " s) = " + format_significant(points, 3) +
+                " track points, more than the 1e8 (about 6 GB) one tracks.csv may hold; use "
+                "--tracks plots, a longer --track-dt or fewer runs");
+}
+}  // namespace
+
 uint64_t spawn_seed(uint64_t seed, const std::string& environment, int repeat) {
   return mix_seed(mix_seed(seed, fnv1a(environment)), uint64_t(repeat));
 }
@@ -187,6 +216,7 @@ BenchResults run_benchmark(
     }
   }
   std::vector<fs::path> paths = find_environments(config.dataset);
+  check_bench_budget(config, results.controllers.size(), paths.size());
   // Open every gas file first: a bad one stops the benchmark before any run, naming the file.
   for (const fs::path& p : paths) FieldFile check(fs::is_directory(p) ? p / "gas.h5" : p);
   // What is scored is what the dataset's manifest vouches for, before the runs and after them.

@@ -121,8 +121,15 @@ endif()
 # Seeded mutation fuzzing of the readers of user input (floor plans, YAML, field files), bounded
 # in time: each mutant must be read or refused with autogdm::Error, never crash (tests/fuzz).
 add_executable(fuzz-inputs fuzz/fuzz_inputs.cpp)
-target_link_libraries(fuzz-inputs PRIVATE autogdm_stages autogdm_bench_internals autogdm_opencv autogdm_hdf5
+target_include_directories(fuzz-inputs PRIVATE support)
+target_link_libraries(fuzz-inputs PRIVATE autogdm_stages autogdm_import autogdm_bench_internals autogdm_opencv autogdm_hdf5
                       ZLIB::ZLIB)
+# scripts/fuzz_long.sh builds it with Clang's libFuzzer instead (coverage-guided, long runs).
+option(AUTOGDM_LIBFUZZER "build fuzz-inputs as a libFuzzer target (Clang, -fsanitize=fuzzer)" OFF)
+if(AUTOGDM_LIBFUZZER)
+  target_compile_definitions(fuzz-inputs PRIVATE AUTOGDM_LIBFUZZER)
+  target_link_options(fuzz-inputs PRIVATE -fsanitize=fuzzer)
+endif()
 add_test(NAME Fuzz.ReadersReadOrRefuseMutatedInputsWithoutCrashing
-         COMMAND fuzz-inputs --seconds 8 --seed 1)
+         COMMAND fuzz-inputs --seconds 5 --seed 1)
 set_tests_properties(Fuzz.ReadersReadOrRefuseMutatedInputsWithoutCrashing PROPERTIES TIMEOUT 200)

@@ -3,6 +3,8 @@
 #include <cmath>
 
 #include "autogdm/formats/field_file.hpp"
+#include "autogdm/formats/json_file.hpp"
+#include "autogdm/formats/sha256.hpp"
 
 namespace autogdm {
 
@@ -67,6 +69,11 @@ void write_synthetic_environment(const std::filesystem::path& dir, const Synthet
     gas.append_frame(f, c);
   }
   gas.finish();
+  // Recorded like an import, so that disperse takes this known wind as vouched for.
+  Json outputs = Json::object();
+  for (const char* name : {"wind.h5", "gas.h5"}) outputs[name] = sha256_file_hex(dir / name);
+  write_json_file(dir / "env.json",
+                  {{"import", {{"format", "autogdm-synthetic"}, {"outputs", outputs}}}});
 }
 
 }  // namespace autogdm

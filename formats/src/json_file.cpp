@@ -9,7 +9,7 @@ Json read_json_file(const std::filesystem::path& path) {
   std::string text = read_file_bytes(path);
   try {
     return Json::parse(text);
-  } catch (const Json::parse_error& e) {
+  } catch (const Json::exception& e) {  // a syntax error, or a number that overflows a double
     throw Error(path.string() + ": not valid JSON: " + e.what());
   }
 }

@@ -115,6 +115,17 @@ void bind(OptionBinding<CaseSettings>& b) {
         &CaseSettings::snap);
 }
 
+// k and epsilon at the inlet must stay above OpenFOAM's floor, or the first iteration divides
+// zero by zero; CAUSE names the option that set the speed.
+void check_inlet_turbulence(const FoamCaseSpec& spec, const std::string& cause) {
+  if (spec.k_inlet >= kFoamTurbulenceFloor && spec.epsilon_inlet >= kFoamTurbulenceFloor) return;
+  throw Error(cause + " with --turbulence-intensity and --length-scale gives an inlet k of " +
+              format_significant(spec.k_inlet, 3) + " m^2/s^2 and epsilon of " +
+              format_significant(spec.epsilon_inlet, 3) + " m^2/s^3, below the 1e-15 OpenFOAM's " +
+              "k-epsilon model takes (k = 1.5 (U I)^2, epsilon = 0.09^0.75 k^1.5 / L): the solve " +
+              "would divide by zero; give a faster inlet or a larger intensity");
+}
+
 void declare(OptionSet& o) {
   OptionBinding<CaseSettings>::declare(o, bind);
 }
@@ -142,6 +153,15 @@ void resolve(OptionSet& o) {
   }
   if (!args.inlet.empty() && args.inlet == args.outlet) {
     throw Error("--inlet and --outlet name the same surface '" + args.inlet + "'");
+  }
+  // What OpenFOAM cannot take is refused here, before any stage of a run writes (issue 35 item 6).
+  if (std::string why = openfoam_path_problem(args.dir); !why.empty())
+    throw Error("the environment folder " + why);
+  if (args.inlet_flow == 0 && args.air_changes == 0) {
+    FoamCaseSpec slowest;
+    slowest.inlet_speed = args.inlet_speed.min;
+    set_inlet_turbulence(slowest, args.turbulence_intensity, args.length_scale);
+    check_inlet_turbulence(slowest, "--inlet-speed " + format_number(args.inlet_speed.min));
   }
 }
 
@@ -316,6 +336,11 @@ CaseChoice choose_case(const fs::path& dir, const OptionSet& o, int attempt) {
   spec.outlet = outlet;
   spec.inlet_speed = speed;
   set_inlet_turbulence(spec, args.turbulence_intensity, args.length_scale);
+  check_inlet_turbulence(
+      spec, (flow > 0 ? args.air_changes > 0 ? "--air-changes " + format_number(args.air_changes)
+                                             : "--inlet-flow " + format_number(flow)
+                      : "--inlet-speed") +
+                std::string(" (an inlet speed of ") + format_number(speed) + " m/s)");
   double b = args.background_cell;
   // The background box starts one background cell outside the volume, on the cell lattice, so
   // refined cells line up with the walls.

@@ -13,6 +13,7 @@
 #include "autogdm/pipeline/option_binding.hpp"
 #include "autogdm/pipeline/parallel.hpp"
 #include "autogdm/pipeline/random.hpp"
+#include "autogdm/pipeline/stage.hpp"
 #include "filament_engine.hpp"
 #include "source_placement.hpp"
 
@@ -75,6 +76,7 @@ struct DisperseSettings {
   double source_clearance{};
   long long threads{};
   long long zstd_level{};
+  bool unrecorded_wind{};
 };
 
 void bind(OptionBinding<DisperseSettings>& b) {
@@ -138,6 +140,11 @@ void bind(OptionBinding<DisperseSettings>& b) {
         &DisperseSettings::threads, Bounds::at_least(0).at_most(1024));
   b.add({"zstd_level", "compression level of gas.h5", 3LL}, &DisperseSettings::zstd_level,
         Bounds::at_least(1).at_most(22));
+  b.add({"unrecorded_wind",
+         "use a wind.h5 that no solve or import record in env.json vouches for (a wind field "
+         "from another solver, put there by hand); gas.h5's provenance says so",
+         false, false, false, false},
+        &DisperseSettings::unrecorded_wind);
 }
 
 void declare(OptionSet& o) {
@@ -195,10 +202,32 @@ void check_against_environment(const fs::path& dir, const FieldMetadata& wind) {
 Json run(const fs::path& dir, const OptionSet& o, Log& log) {
   const DisperseSettings args = OptionBinding<DisperseSettings>::read(o, bind);
   fs::path wind_path = dir / "wind.h5";
+  // A missing or wiped record is no reason to skip the input check: the wind must be what a
+  // solve or an import wrote (check_inputs_against_record has compared its SHA-256), or the user
+  // says it comes from elsewhere.
+  const std::string wind_writer = recorded_writer(dir, "wind.h5", "disperse");
+  if (wind_writer.empty() && fs::exists(wind_path) && !args.unrecorded_wind)
+    throw Error(wind_path.string() + ": nothing in " + (dir / kEnvFileName).string() +
+                (fs::exists(dir / kEnvFileName) ? "" : " (missing)") +
+                " vouches for it: no solve or import record lists it; run `autogdm solve " +
+                dir.string() + "` to make it, or pass --unrecorded-wind to disperse a wind field " +
+                "from another solver as it is (gas.h5's provenance then says so)");
   FieldFile wind(wind_path);
   if (wind.meta().kind != FieldKind::kWind)
     throw Error(wind_path.string() + ": is a gas file, not a wind file");
   check_against_environment(dir, wind.meta());
+  {  // grid cells x frames: the gas.h5 this run would write, before compression
+    const double frames = std::floor(args.sim_time / args.save_dt + 1e-9) + 1;
+    const double cells = double(wind.meta().grid.cells());
+    if (!(cells * frames <= 2.5e10))
+      throw Error("--sim-time " + format_number(args.sim_time) + " s / --save-dt " +
+                  format_number(args.save_dt) + " s = " + format_significant(frames, 3) +
+                  " frames of the " + format_significant(cells, 3) + " cells of " +
+                  wind_path.string() + " would be " +
+                  format_significant(cells * frames * 4 / 1e9, 3) +
+                  " GB of concentration before compression, more than the 100 GB a gas.h5 may "
+                  "hold; give a longer --save-dt or a shorter --sim-time");
+  }
   std::vector<std::vector<float>> wind_frames;
   double max_speed = 0;
   for (size_t k = 0; k < wind.frame_count(); ++k) {
@@ -273,8 +302,12 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
   Json env = EnvironmentRecord::read(dir).json();
   meta.provenance = {{"environment", env.value("stages", Json::object())},
                      {"wind", wind.meta().provenance},
+
                      {"disperse", o.to_json()},
                      {"tool", env.value("tool", Json::object())}};
+  if (wind_writer.empty())
+    meta.provenance["wind_unrecorded"] =
+        "wind.h5 was vouched for by no record in env.json; used as it is (--unrecorded-wind)";
 
   double sim_time = args.sim_time;
   long long steps = std::llround(sim_time / p.dt_s);

@@ -61,19 +61,35 @@ int run_command(int argc, char** argv) {
         options.apply_config_file(config);
       }
     }
+    auto stage_options = [&](const Stage& stage) {
+      OptionSet options(stage.name);
+      stage.declare(options);
+      options.set(stage.dir_option, dir, OptionSource::kCommandLine);
+      if (fs::exists(fs::path(dir) / kEnvFileName)) {
+        Json record = stage_record(dir, stage.name);
+        if (!record.is_null()) options.apply_record(record);
+      }
+      if (!config.empty()) options.apply_config_file(config);
+      stage.resolve(options);
+      return options;
+    };
+    // And every stage's options are resolved together up front: a value a later stage cannot
+    // take (an inlet speed that makes k zero, a path OpenFOAM refuses) stops the run before the
+    // first stage writes anything.
+    for (const Stage* stage : stages) {
+      try {
+        stage_options(*stage);
+      } catch (const Error& e) {
+        throw Error("stage " + stage->name + ": " + e.what());
+      }
+    }
     fs::create_directories(dir);
     FolderLock lock(dir);  // for the whole run, not stage by stage
     for (size_t k = 0; k < stages.size(); ++k) {
       const Stage& stage = *stages[k];
       std::string label =
           "[" + std::to_string(k + 1) + "/" + std::to_string(stages.size()) + "] " + stage.name;
-      OptionSet options(stage.name);
-      stage.declare(options);
-      options.set(stage.dir_option, dir, OptionSource::kCommandLine);
-      Json record = stage_record(dir, stage.name);
-      if (!record.is_null()) options.apply_record(record);
-      if (!config.empty()) options.apply_config_file(config);
-      stage.resolve(options);
+      OptionSet options = stage_options(stage);
       // A stage whose input no earlier stage here writes (wind.h5 until the solve stage lands)
       // ends the run, saying what to bring.
       for (const fs::path& input : stage.inputs(options)) {

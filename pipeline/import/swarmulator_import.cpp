@@ -447,9 +447,14 @@ ImportReport import_swarmulator(const fs::path& source, const fs::path& out, boo
     for (const char* name :
          {"walls.txt", "gas_data.bin", "spawn_pnts.txt", "headings.txt", "free_pnts.txt"})
       if (fs::exists(source / name)) files[name] = sha256_file_hex(source / name);
+    // What the import wrote, so a later stage (disperse on the imported wind) finds it vouched for.
+    Json outputs = Json::object();
+    for (const char* name : {"occupancy.png", "gas.h5", "wind.h5"})
+      if (fs::exists(temp / name)) outputs[name] = sha256_file_hex(temp / name);
     write_json_file(temp / "env.json",
                     {{"import",
                       {{"format", "swarmulator"},
+                       {"outputs", outputs},
                        {"source", fs::absolute(source).lexically_normal().string()},
                        {"inputs_sha256", files},
                        {"gas_from", report.gas_from},

@@ -285,6 +285,50 @@ void resolve(OptionSet& o) {
   if (convection != "upwind" && convection != "linearUpwind") {
     throw Error("--convection must be upwind or linearUpwind, not '" + convection + "'");
   }
+  // What OpenFOAM cannot take is refused before anything meshes (issue 35 item 6).
+  if (std::string why = openfoam_path_problem(args.dir); !why.empty())
+    throw Error("the environment folder " + why);
+  if (!args.case_path.empty())
+    if (std::string why = openfoam_path_problem(args.case_path); !why.empty())
+      throw Error("--case " + why);
+  if (solver == "pimpleFoam" && !args.export_only && args.wind_dt > args.end_time)
+    throw Error("--wind-dt " + format_number(args.wind_dt) + " s is longer than --end-time " +
+                format_number(args.end_time) +
+                " s: pimpleFoam would write no wind frame to export; give a --wind-dt of at most "
+                "the end time");
+}
+
+// The export grid's cells and the frames held in memory before wind.h5 is written must fit a
+// stated budget; checked before anything meshes, so --cell 0.0001 is refused with the estimate
+// instead of failing on an allocation.
+constexpr double kMaxExportCells = 2e8;
+constexpr double kMaxExportBytes = 8.0 * 1024 * 1024 * 1024;
+
+void check_export_budget(const fs::path& dir, const OptionSet& o) {
+  const SolveSettings args = OptionBinding<SolveSettings>::read(o, bind);
+  std::optional<EnvironmentGrid> owned = EnvironmentRecord::read(dir).grid();
+  if (!owned) return;  // the stage says what is missing
+  double cell = args.cell > 0 ? args.cell : owned->cell;
+  double nx = std::round(owned->width * owned->cell / cell);
+  double ny = std::round(owned->height * owned->cell / cell);
+  double nz = std::max(1.0, std::round(owned->height_m / cell));
+  double cells = nx * ny * nz;
+  double frames = 1;
+  if (args.solver == "pimpleFoam") frames = std::floor(args.end_time / args.wind_dt + 1e-9) + 1;
+  double bytes = cells * frames * 3 * sizeof(float);
+  std::string grid = format_significant(nx, 6) + " x " + format_significant(ny, 6) + " x " +
+                     format_significant(nz, 6) + " = " + format_significant(cells, 3) +
+                     " cells of " + format_number(cell) + " m";
+  if (!(cells <= kMaxExportCells))
+    throw Error("--cell " + format_number(args.cell) + ": the export grid would be " + grid +
+                ", more than the 2e8 a wind.h5 may hold; give a coarser --cell");
+  if (!(bytes <= kMaxExportBytes))
+    throw Error("the export grid of " + grid + " with " + format_significant(frames, 3) +
+                " frames (--end-time " + format_number(args.end_time) + " s / --wind-dt " +
+                format_number(args.wind_dt) + " s) would hold " +
+                format_significant(bytes / (1024.0 * 1024 * 1024), 3) +
+                " GiB of wind in memory, more than the 8 GiB allowed; give a coarser --cell or a "
+                "longer --wind-dt");
 }
 
 Grid3 export_grid(const fs::path& dir, const OptionSet& o, const EnvironmentGrid& owned,
@@ -458,6 +502,7 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
   SolverSettings settings = solver_settings(o);
   auto note = [&log](const std::string& line) { log.info(line); };
   fs::path case_dir = args.case_path.empty() ? dir / "case" : fs::path(args.case_path);
+  check_export_budget(dir, o);
   // A solve works in cfd.new/ and wind.new/ and replaces cfd/ and wind.h5 only when it has
   // succeeded, so a failure or Ctrl-C keeps the previous complete flow; a commit a kill cut
   // short is finished or undone first.

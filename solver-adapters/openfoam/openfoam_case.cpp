@@ -1,5 +1,6 @@
 #include "openfoam_case.hpp"
 
+#include <cctype>
 #include <cmath>
 
 #include "autogdm/formats/atomic_file.hpp"
@@ -155,6 +156,27 @@ std::string field(const std::string& cls, const std::string& object, const std::
 }
 
 }  // namespace
+
+std::string openfoam_path_problem(const fs::path& path) {
+  const std::string text = fs::absolute(path).lexically_normal().string();
+  for (size_t i = 0; i < text.size(); ++i) {
+    unsigned char c = static_cast<unsigned char>(text[i]);
+    std::string what;
+    if (c == ' ')
+      what = "a space";
+    else if (c == '\'' || c == '"')
+      what = std::string("a quote (") + char(c) + ")";
+    else if (c == '\\')
+      what = "a backslash";
+    else if (c < 0x20 || c == 0x7f || std::isspace(c))
+      what = "a control or whitespace character (code " + std::to_string(int(c)) + ")";
+    if (!what.empty())
+      return "'" + text + "' holds " + what + " at character " + std::to_string(i + 1) +
+             ", which OpenFOAM cannot take in a case path (its file names refuse whitespace, "
+             "quotes and backslashes); use a folder whose path has none";
+  }
+  return {};
+}
 
 void set_inlet_turbulence(FoamCaseSpec& spec, double intensity, double length_scale) {
   spec.k_inlet = 1.5 * std::pow(spec.inlet_speed * intensity, 2);

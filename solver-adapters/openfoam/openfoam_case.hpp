@@ -57,6 +57,14 @@ struct FoamCaseSpec {
 // Inlet turbulence from intensity I and length scale L: k = 1.5 (U I)^2,
 // epsilon = C_mu^(3/4) k^(3/2) / L with C_mu = 0.09.
 void set_inlet_turbulence(FoamCaseSpec& spec, double intensity, double length_scale);
+// The smallest k and epsilon OpenFOAM's k-epsilon model keeps apart from zero (its kMin and
+// epsilonMin default to SMALL, 1e-15): an inlet below them starts a solve that divides by zero.
+inline constexpr double kFoamTurbulenceFloor = 1e-15;
+// Why OpenFOAM v1912 cannot take PATH (as a case folder or inside one), or empty: its fileName
+// refuses whitespace, quotes and backslashes ("For debug level (= 2) > 1 this is considered
+// fatal" from blockMesh), and control characters are refused with them. Checked on the absolute
+// path, since OpenFOAM is given that.
+std::string openfoam_path_problem(const std::filesystem::path& path);
 
 void write_openfoam_case(const FoamCaseSpec& spec);
 // Rewrites system/controlDict, fvSchemes, fvSolution and decomposeParDict for spec.solver.

@@ -1,14 +1,19 @@
 // A seeded mutation fuzzer for what autogdm reads from users: floor plans (PNG, PGM, JPEG), YAML
-// config and suite files, and gas.h5 / wind.h5 field files. Each target starts from valid inputs
-// made here, mutates them (bit flips, interesting bytes and words, truncation, insertion, chunk
-// copies; token edits for YAML) and feeds every mutant to the real reader. A reader may accept
-// the input or refuse it with autogdm::Error; any other exception is a finding (kept under
+// config and suite files, gas.h5 / wind.h5 field files, env.json records, STL surfaces, and
+// AutoGDM / Swarmulator environments (walls.txt, gas_data.bin, GADEN's zlib-compressed frames).
+// Each target starts from valid inputs made here, mutates them (bit flips, interesting bytes and
+// words, truncation, insertion, chunk copies; token edits for YAML) and feeds every mutant to the
+// real reader. A reader may accept the input or refuse it with autogdm::Error; any other exception
+// is a finding (kept under
 // --work/findings, the run fails), and a crash leaves the input that caused it in
 // --work/current.EXT. Iteration k of a run mutates with the stream (seed, target, k), so
 // `fuzz-inputs --target T --seed S --start K --iterations 1` replays one input.
 //
-//   fuzz-inputs [--target png|pgm|jpeg|config|suite|field|all] [--seconds S] [--iterations N]
-//               [--seed S] [--start K] [--work DIR]
+//   fuzz-inputs [--target png|pgm|jpeg|config|suite|field|envjson|stl|walls|gasbin|gadenframe|all]
+//               [--seconds S] [--iterations N] [--seed S] [--start K] [--work DIR]
+//
+// Hostile inputs found by hand (an alias bomb, a wiped record) are seeds too: each must be refused
+// quickly before fuzzing starts, and the mutants of them are fuzzed with the rest.
 
 #include <fcntl.h>
 #include <signal.h>
@@ -18,6 +23,7 @@
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <exception>
 #include <filesystem>
@@ -37,12 +43,21 @@
 #include "autogdm/formats/image_probe.hpp"
 #include "autogdm/formats/number_format.hpp"
 #include "autogdm/formats/occupancy_image.hpp"
+#include "autogdm/formats/stl_file.hpp"
+#include "autogdm/pipeline/environment.hpp"
 #include "autogdm/pipeline/option_set.hpp"
 #include "autogdm/pipeline/stage.hpp"
 #include "disperse_stage.hpp"
 #include "envgen_stage.hpp"
 #include "image_import.hpp"
 #include "suite.hpp"
+#include "swarmulator_fixture.hpp"
+#include "swarmulator_import.hpp"
+
+#ifdef AUTOGDM_LIBFUZZER
+// The mutation driver's helpers (main below) are not used by libFuzzer's entry points.
+#pragma clang diagnostic ignored "-Wunused-function"
+#endif
 
 namespace fs = std::filesystem;
 using Bytes = std::string;
@@ -146,6 +161,50 @@ std::vector<Bytes> suite_seeds() {
       "surface_level: 0\nprotocol:\n  agents: 2\n  run_length: 50\n  success_radius: 1.0\n  "
       "gas_sensor: mox\n",
   };
+}
+
+// 10 levels of 9 aliases each (9^10 values once expanded): issue 35's YAML bomb.
+Bytes alias_bomb() {
+  Bytes bomb = "a0: &a0 [x, x, x, x, x, x, x, x, x]\n";
+  for (int k = 1; k <= 10; ++k) {
+    bomb += "a" + std::to_string(k) + ": &a" + std::to_string(k) + " [";
+    for (int j = 0; j < 9; ++j) bomb += std::string(j ? ", " : "") + "*a" + std::to_string(k - 1);
+    bomb += "]\n";
+  }
+  return bomb;
+}
+
+// env.json as the stages write it: envgen's grid and walls, case and solve records with outputs.
+std::vector<Bytes> envjson_seeds() {
+  return {R"({"format": "autogdm-environment", "format_version": 1,
+ "tool": {"name": "autogdm", "version": "0.9"},
+ "stages": {
+  "envgen": {"options": {"seed": 2, "cell": 0.1}, "outputs": {"occupancy.png": "ab"},
+   "result": {"grid": {"cell": 0.1, "width": 40, "height": 30, "origin": [0, 0, 0], "height_m": 2.5},
+    "walls": [{"name": "wall_0", "from": [0, 0], "to": [4, 0], "outward_normal": [0, -1]},
+              {"name": "wall_1", "from": [4, 0], "to": [4, 3], "outward_normal": [1, 0]}]}},
+  "case": {"options": {}, "outputs": {"boundaries.json": "cd"},
+   "result": {"inlet": "wall_0", "outlet": "wall_1", "retries": []}},
+  "solve": {"options": {}, "outputs": {"wind.h5": "ef"}, "result": {}}}})",
+          R"({"import": {"format": "swarmulator", "outputs": {"wind.h5": "00"}, "cell": 0.1}})"};
+}
+
+// flow_volume.stl's kind of surface: a closed box with named solids, ASCII and binary.
+std::vector<Bytes> stl_seeds(const fs::path& work) {
+  using autogdm::Vec3;
+  const Vec3 p[8] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
+                     {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
+  auto quad = [&](int a, int b, int c, int d) {
+    return std::vector<autogdm::Triangle>{{{p[a], p[b], p[c]}}, {{p[a], p[c], p[d]}}};
+  };
+  autogdm::StlModel model = {{"floor", quad(0, 3, 2, 1)},  {"ceiling", quad(4, 5, 6, 7)},
+                             {"wall_0", quad(0, 1, 5, 4)}, {"wall_1", quad(1, 2, 6, 5)},
+                             {"wall_2", quad(2, 3, 7, 6)}, {"wall_3", quad(3, 0, 4, 7)}};
+  fs::path binary = work / "seed-binary.stl";
+  autogdm::write_binary_stl(binary, model);
+  Bytes bytes = read_bytes(binary);
+  fs::remove(binary);
+  return {autogdm::encode_ascii_stl(model), bytes};
 }
 
 Bytes field_seed(const fs::path& work) {
@@ -259,7 +318,29 @@ struct Target {
   std::vector<Bytes> seeds;
   bool text = false;
   std::function<void(const fs::path&)> read;  // returns or throws autogdm::Error
+  // Inputs that must be refused (autogdm::Error) within the hang limit; mutated like the seeds.
+  std::vector<Bytes> hostile = {};
+  // When set, the input is this file inside a folder of its own that prepare() fills first (an
+  // environment the reader takes as a whole).
+  std::string file = {};
+  std::function<void(const fs::path& folder)> prepare = {};
+  // Turns a mutated seed into the bytes on disk (GADEN's frames are zlib-compressed: the text is
+  // mutated, then compressed, so most mutants reach the parser).
+  std::function<Bytes(const Bytes&)> encode = {};
 };
+
+// The folder an environment-shaped target's input lives in.
+fs::path target_folder(const fs::path& work, const std::string& name) {
+  return work / ("in-" + name);
+}
+
+// Imports the Swarmulator environment around PATH into a sibling folder, replacing it.
+void import_around(const fs::path& path) {
+  fs::path folder = path.parent_path();
+  if (folder.filename() == "gas_simulations") folder = folder.parent_path();
+  autogdm::import_swarmulator(folder, folder.parent_path() / (folder.filename().string() + "-out"),
+                              true);
+}
 
 void read_image(const fs::path& path) {
   autogdm::probe_image(path);
@@ -291,12 +372,69 @@ std::vector<Target> targets(const fs::path& work) {
                  }});
   out.push_back({"suite", ".yaml", suite_seeds(), true,
                  [](const fs::path& path) { autogdm::load_suite(path.string()); }});
+  out.push_back({"envjson",
+                 ".json",
+                 envjson_seeds(),
+                 true,
+                 [](const fs::path& path) {
+                   fs::path dir = path.parent_path();
+                   autogdm::EnvironmentRecord env = autogdm::EnvironmentRecord::read(dir);
+                   env.result("case");
+                   env.wall("wall_0");
+                   if (env.has_stage("stl")) env.walls("the fuzzer");
+                   autogdm::recorded_writer(dir, "wind.h5", "disperse");
+                 },
+                 {"[]", "null", "\"stages\"", "{\"stages\": []}", "{\"stages\": {\"solve\": 1}}",
+                  "{\"import\": \"x\"}"},
+                 "env.json",
+                 [](const fs::path&) {}});
+  out.push_back({"stl",
+                 ".stl",
+                 stl_seeds(work),
+                 false,
+                 [](const fs::path& path) { autogdm::read_stl(path); },
+                 {"solid x\n  facet normal 0 0 1\n    outer loop\n      vertex nan 0 0\n"}});
+  namespace sw = autogdm::test::swarmulator;
+  auto environment = [](bool bin, bool frames) {
+    return [bin, frames](const fs::path& folder) { sw::write_environment(folder, bin, frames); };
+  };
+  Bytes walls =
+      "-1.0 1.0 1.0 1.0\n-1.0 -1.0 1.0 -1.0\n-1.0 -1.0 -1.0 1.0\n1.0 -1.0 1.0 1.0\n"
+      "0.0 1.0 0.0 0.0\n";
+  out.push_back({"walls",
+                 ".txt",
+                 {walls},
+                 true,
+                 import_around,
+                 {"", "nan nan nan nan\n"},
+                 "walls.txt",
+                 environment(true, false)});
+  out.push_back({"gasbin",
+                 ".bin",
+                 {sw::gas_bin(2), sw::gas_bin(1)},
+                 false,
+                 import_around,
+                 {sw::gas_bin(2).substr(0, 40)},
+                 "gas_data.bin",
+                 environment(true, false)});
+  out.push_back({"gadenframe",
+                 "",
+                 {sw::gaden_frame(0)},
+                 true,
+                 import_around,
+                 {"env_min(m) 0 0 0\n"},
+                 "gas_simulations/iteration_0",
+                 environment(false, true),
+                 [](const Bytes& text) { return sw::deflate(text); }});
   out.push_back({"field", ".h5", {field_seed(work)}, false, [](const fs::path& path) {
                    autogdm::FieldFile file(path);
                    for (size_t k = 0; k < std::min<size_t>(file.frame_count(), 4); ++k)
                      file.read_frame(k);
                    file.storage();
                  }});
+  for (Target& t : out)
+    if (t.name == "config" || t.name == "suite")
+      t.hostile = {alias_bomb(), "a0: &a0 [x, *a0]\n", "a: &m {b: *m}\n"};
   return out;
 }
 
@@ -306,21 +444,74 @@ uint64_t stream_seed(uint64_t seed, const std::string& target, uint64_t k) {
   return h;
 }
 
+// Where target T's input lives under WORK, its folder prepared when it is environment-shaped.
+fs::path prepare_input(const fs::path& work, Target& t) {
+  if (t.file.empty()) return work / ("current" + t.extension);
+  fs::remove_all(target_folder(work, t.name));
+  fs::create_directories(target_folder(work, t.name));
+  t.prepare(target_folder(work, t.name));
+  return target_folder(work, t.name) / t.file;
+}
+
+void put_input(const Target& t, const fs::path& current, const Bytes& input) {
+  write_bytes(current, t.encode ? t.encode(input) : input);
+}
+
 int usage(const char* message) {
   Say() << "fuzz-inputs: " << message
-        << "\nusage: fuzz-inputs [--target png|pgm|jpeg|config|suite|field|all] [--seconds S] "
-           "[--iterations N] [--seed S] [--start K] [--work DIR]\n";
+        << "\nusage: fuzz-inputs "
+           "[--target png|pgm|jpeg|config|suite|field|envjson|stl|walls|gasbin|gadenframe|all] "
+           "[--seconds S] [--iterations N] [--seed S] [--start K] [--work DIR] "
+           "[--write-seeds DIR]\n";
   return 2;
 }
 
 }  // namespace
 
+#ifdef AUTOGDM_LIBFUZZER
+// Built with clang -fsanitize=fuzzer (scripts/fuzz_long.sh): libFuzzer drives one target, named
+// by AUTOGDM_FUZZ_TARGET, with coverage feedback from the instrumented autogdm libraries; an
+// exception other than autogdm::Error aborts, so libFuzzer keeps the input as a crash.
+namespace {
+Target* fuzz_target = nullptr;
+fs::path fuzz_current;
+}  // namespace
+
+extern "C" int LLVMFuzzerInitialize(int*, char***) {
+  const char* name = std::getenv("AUTOGDM_FUZZ_TARGET");
+  fs::path work = fs::temp_directory_path() / ("autogdm-libfuzzer-" + std::to_string(getpid()));
+  static std::vector<Target> all = targets(work);
+  for (Target& t : all)
+    if (name && t.name == name) fuzz_target = &t;
+  if (!fuzz_target) {
+    std::fprintf(stderr, "fuzz-inputs: set AUTOGDM_FUZZ_TARGET to one target\n");
+    std::exit(2);
+  }
+  fuzz_current = prepare_input(work, *fuzz_target);
+  autogdm::register_zstd_filter();
+  return 0;
+}
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  put_input(*fuzz_target, fuzz_current, Bytes(reinterpret_cast<const char*>(data), size));
+  try {
+    fuzz_target->read(fuzz_current);
+  } catch (const autogdm::Error&) {
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "fuzz-inputs: FINDING: an exception other than autogdm::Error: %s\n",
+                 e.what());
+    std::abort();
+  }
+  return 0;
+}
+#else
 int main(int argc, char** argv) {
   std::string which = "all";
   double seconds = 10;
   uint64_t iterations = UINT64_MAX, seed = 1, start = 0;
   fs::path work = fs::temp_directory_path() / ("autogdm-fuzz-" + std::to_string(getpid()));
   bool own_work = true;
+  fs::path seeds_to;  // --write-seeds DIR: each target's seeds as DIR/TARGET/N, then exit
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
     if (i + 1 >= argc) return usage(("missing value after " + a).c_str());
@@ -338,6 +529,8 @@ int main(int argc, char** argv) {
         start = std::stoull(v);
       else if (a == "--work")
         work = v, own_work = false;
+      else if (a == "--write-seeds")
+        seeds_to = v;
       else
         return usage(("unknown option " + a).c_str());
     } catch (const std::exception&) {
@@ -345,6 +538,16 @@ int main(int argc, char** argv) {
     }
   }
   fs::create_directories(work / "findings");
+  if (!seeds_to.empty()) {
+    for (const Target& t : targets(work)) {
+      fs::create_directories(seeds_to / t.name);
+      int n = 0;
+      for (const auto* list : {&t.seeds, &t.hostile})
+        for (const Bytes& b : *list) write_bytes(seeds_to / t.name / std::to_string(n++), b);
+    }
+    fs::remove_all(work);
+    return 0;
+  }
   report_fd = dup(2);
   int null_fd = open("/dev/null", O_WRONLY);
   if (report_fd < 0 || null_fd < 0 || dup2(null_fd, 2) < 0) report_fd = 2;
@@ -356,13 +559,14 @@ int main(int argc, char** argv) {
   for (Target& t : targets(work)) {
     if (which != "all" && which != t.name) continue;
     known = true;
-    fs::path current = work / ("current" + t.extension);
+    fs::path current = prepare_input(work, t);
+    auto put = [&](const Bytes& input) { put_input(t, current, input); };
     hang_target = t.name.c_str();
     Say() << "fuzz-inputs: " << t.name << ", seed " << seed << ", from iteration " << start
           << " (a crash leaves its input in " << current.string() << ")\n";
     // The seeds themselves must be accepted: a fuzzer that only ever meets refusals tests little.
     for (const Bytes& s : t.seeds) {
-      write_bytes(current, s);
+      put(s);
       try {
         t.read(current);
       } catch (const std::exception& e) {
@@ -370,6 +574,28 @@ int main(int argc, char** argv) {
         return 1;
       }
     }
+    // The hostile ones must be refused, by autogdm::Error, before the alarm.
+    for (const Bytes& s : t.hostile) {
+      put(s);
+      alarm(kHangSeconds);
+      bool refused = false;
+      std::string other = "it was accepted";
+      try {
+        t.read(current);
+      } catch (const autogdm::Error&) {
+        refused = true;
+      } catch (const std::exception& e) {
+        other = std::string("an exception other than autogdm::Error: ") + e.what();
+      }
+      alarm(0);
+      if (!refused) {
+        Say() << "fuzz-inputs: " << t.name << ": a hostile seed (" << s.size()
+              << " bytes) is not refused with a message: " << other << "\n";
+        return 1;
+      }
+    }
+    std::vector<Bytes> pool = t.seeds;
+    pool.insert(pool.end(), t.hostile.begin(), t.hostile.end());
     auto begin = std::chrono::steady_clock::now();
     uint64_t k = start, accepted = 0, refused = 0;
     for (; k - start < iterations; ++k) {
@@ -377,9 +603,9 @@ int main(int argc, char** argv) {
           std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
       if (elapsed >= seconds) break;
       std::mt19937_64 rng(stream_seed(seed, t.name, k));
-      Bytes input = mutate(t.seeds[rng() % t.seeds.size()], rng, t.text);
+      Bytes input = mutate(pool[rng() % pool.size()], rng, t.text);
       if (t.name == "png" && rng() % 2) fix_png_crcs(input);
-      write_bytes(current, input);
+      put(input);
       std::string problem;
       alarm(kHangSeconds);
       try {
@@ -412,3 +638,4 @@ int main(int argc, char** argv) {
   if (findings == 0 && own_work) fs::remove_all(work);
   return findings == 0 ? 0 : 1;
 }
+#endif

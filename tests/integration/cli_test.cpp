@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <fstream>
+#include <map>
 
 #include "autogdm/formats/field_file.hpp"
 #include "autogdm/formats/occupancy_image.hpp"
@@ -370,6 +371,8 @@ TEST(Cli, SpecialFilesAndAliasBombsAreRefusedQuickly) {
     bomb << "]\n";
   }
   bomb.close();
+  // An alias inside its own anchor: a cycle every walk recursed over until the stack ran out.
+  std::ofstream(dir / "cycle.yaml") << "envgen:\n  a0: &a0 [x, *a0]\n";
   const std::string fifo_yaml = (dir / "fifo.yaml").string();
   ASSERT_EQ(mkfifo(fifo_yaml.c_str(), 0644), 0);
   struct Case {
@@ -382,6 +385,9 @@ TEST(Cli, SpecialFilesAndAliasBombsAreRefusedQuickly) {
         Case{"autogdm envgen --out " + (dir / "e").string() + " --config " +
                  (dir / "bomb.yaml").string(),
              "bomb.yaml: expands to more than 200000 values"},
+        Case{"autogdm envgen --out " + (dir / "e").string() + " --config " +
+                 (dir / "cycle.yaml").string(),
+             "cycle.yaml:2: nests deeper than 64 levels"},
         Case{"autogdm envgen --out " + (dir / "f").string() + " --config " + fifo_yaml,
              "fifo.yaml: is a FIFO (named pipe), not a regular file"}}) {
     auto started = std::chrono::steady_clock::now();
@@ -394,6 +400,115 @@ TEST(Cli, SpecialFilesAndAliasBombsAreRefusedQuickly) {
     EXPECT_NE(r.output.find(c.expected), std::string::npos) << c.command << ":\n" << r.output;
   }
   EXPECT_FALSE(std::filesystem::exists(dir / "e"));
+}
+
+// Each command must fail in under 2 s, without hanging, naming what it refuses.
+void expect_refused_quickly(const std::string& command, const std::string& expected) {
+  auto started = std::chrono::steady_clock::now();
+  auto r = run_command("timeout 20 " + command);
+  double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  EXPECT_NE(r.exit_code, 0) << command;
+  EXPECT_NE(r.exit_code, 124) << command << ": it hung";
+  EXPECT_LT(seconds, 2.0) << command;
+  EXPECT_TRUE(has(r.output, expected)) << command << ":\n" << r.output;
+}
+
+// Every file under DIR with its bytes, to show that a refusal changed nothing.
+std::map<std::string, std::string> snapshot(const std::filesystem::path& dir) {
+  std::map<std::string, std::string> files;
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(dir))
+    if (entry.is_regular_file() && entry.path().extension() != ".log")
+      files[entry.path().string()] = test::read_text(entry.path());
+  return files;
+}
+
+// What OpenFOAM cannot take is refused by the stage that takes the value, before OpenFOAM runs
+// and before anything is replaced (issue 35 item 6).
+TEST(Cli, ValuesOpenFoamCannotTakeAreRefusedUpFront) {
+  test::TempDir dir;
+  const std::string e = (dir / "e").string();
+  ASSERT_EQ(run_command("autogdm envgen --out " + e +
+                        " --seed 2 --size 4x3 --rooms 1 --boxes 0 --short-walls 0 && autogdm stl " +
+                        e + " && autogdm case " + e)
+                .exit_code,
+            0);
+  const auto before = snapshot(dir / "e");
+  expect_refused_quickly("autogdm case " + e + " --inlet-speed 1e-300",
+                         "--inlet-speed 1e-300 with --turbulence-intensity and --length-scale "
+                         "gives an inlet k of 0");
+  expect_refused_quickly("autogdm case " + e + " --inlet-flow 1e-200",
+                         "--inlet-flow 1e-200 (an inlet speed of");
+  expect_refused_quickly("autogdm solve " + e + " --cell 0.0001 --export-only",
+                         "--cell 1e-04: the export grid would be 40000 x 30000 x 20000 = "
+                         "2.4e+13 cells of 1e-04 m, more than the 2e8");
+  expect_refused_quickly("autogdm solve " + e + " --solver pimpleFoam --end-time 1 --wind-dt 5",
+                         "--wind-dt 5 s is longer than --end-time 1 s");
+  expect_refused_quickly("autogdm solve " + e + " --solver pimpleFoam --cell 0.01 --wind-dt 0.01",
+                         "frames (--end-time 10 s / --wind-dt 0.01 s) would hold");
+  EXPECT_EQ(snapshot(dir / "e"), before);
+
+  // A folder path OpenFOAM refuses: envgen and stl take it (no OpenFOAM there), case names it.
+  for (const std::string name : {"with space", "quo'te", "back\\slash"}) {
+    std::filesystem::path odd = dir / name / "e";
+    std::string quoted = "'" + odd.string() + "'";
+    if (name.find('\'') != std::string::npos) quoted = "\"" + odd.string() + "\"";
+    if (name.find('\\') != std::string::npos) quoted = "'" + odd.string() + "'";
+    ASSERT_EQ(run_command("autogdm envgen --out " + quoted +
+                          " --seed 2 --size 4x3 --rooms 1 --boxes 0 --short-walls 0 && "
+                          "autogdm stl " +
+                          quoted)
+                  .exit_code,
+              0)
+        << name;
+    const auto kept = snapshot(odd);
+    expect_refused_quickly("autogdm case " + quoted, "OpenFOAM cannot take in a case path");
+    expect_refused_quickly("autogdm solve " + quoted, "OpenFOAM cannot take in a case path");
+    EXPECT_EQ(snapshot(odd), kept) << name;
+    EXPECT_FALSE(std::filesystem::exists(odd / "case")) << name;
+  }
+  // autogdm run resolves every stage before the first: nothing is written at all.
+  std::ofstream(dir / "c.yaml") << "envgen:\n  seed: 2\n  size: 4x3\n  rooms: 1\n";
+  expect_refused_quickly("autogdm run '" + (dir / "run space" / "e").string() + "' --config " +
+                             (dir / "c.yaml").string(),
+                         "stage case: the environment folder '");
+  EXPECT_FALSE(std::filesystem::exists(dir / "run space" / "e" / "occupancy.png"));
+  std::ofstream(dir / "slow.yaml")
+      << "envgen:\n  seed: 2\n  size: 4x3\ncase:\n  inlet_speed: 1e-300\n";
+  expect_refused_quickly(
+      "autogdm run " + (dir / "r").string() + " --config " + (dir / "slow.yaml").string(),
+      "stage case: --inlet-speed 1e-300");
+  EXPECT_FALSE(std::filesystem::exists(dir / "r" / "occupancy.png"));
+}
+
+// Options that multiply one another are checked on their product before any work (issue 35
+// item 3): the runs bench holds and the track points of --tracks all.
+TEST(Cli, BenchOptionProductsAreBoundedUpFront) {
+  test::TempDir dir;
+  FieldMetadata m;
+  m.kind = FieldKind::kGas;
+  m.grid = {0.1, {0, 0, 0}, 20, 20, 5};
+  m.occupancy.assign(m.grid.cells(), kCellFree);
+  m.gas = "ethanol";
+  m.sources = {{"point", {1.0, 1.0, 0.25}, {0, 0, 0}}};
+  m.release = {{"filaments_per_s", 100}};
+  std::filesystem::create_directories(dir / "e");
+  {
+    FieldWriter writer(dir / "e" / "gas.h5", m);
+    writer.append_frame(0, std::vector<float>(m.frame_values(), 1.0f));
+    writer.finish();
+  }
+  const std::string gas = "--dataset " + (dir / "e").string(), out = (dir / "report").string();
+  std::string many;
+  for (int c = 0; c < 11; ++c) many += " --controller c" + std::to_string(c) + "=random-walker";
+  expect_refused_quickly("autogdm bench " + gas + " --out " + out + many + " --repeats 1000000",
+                         "11 controller(s) x 1 environment(s) x --repeats 1000000 = 1.1e+07 "
+                         "runs, more than the 1e7");
+  expect_refused_quickly("autogdm bench " + gas + " --out " + out +
+                             " --controller random-walker --repeats 1000 --agents 100 "
+                             "--run-length 100000 --tracks all",
+                         "= 5e+10 track points, more than the 1e8");
+  EXPECT_FALSE(std::filesystem::exists(dir / "report"));
 }
 
 }  // namespace

@@ -93,7 +93,7 @@ inline bool has(const std::string& text, const std::string& part) {
 
 // Runs a stage in-process on a folder, options given as on the command line.
 inline void run_stage_on(const Stage& stage, const std::filesystem::path& dir,
-                         std::initializer_list<std::pair<std::string, std::string>> extra = {}) {
+                         const std::vector<std::pair<std::string, std::string>>& extra = {}) {
   OptionSet o(stage.name);
   stage.declare(o);
   o.set_text(stage.dir_option, dir.string(), OptionSource::kCommandLine);

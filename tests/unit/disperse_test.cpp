@@ -8,6 +8,7 @@
 
 #include "autogdm/formats/error.hpp"
 #include "autogdm/formats/field_file.hpp"
+#include "autogdm/formats/sha256.hpp"
 #include "autogdm/pipeline/random.hpp"
 #include "disperse_stage.hpp"
 #include "envgen_stage.hpp"
@@ -64,9 +65,12 @@ void write_wind(const std::filesystem::path& dir, const Box& b) {
   writer.finish();
 }
 
+// The winds here are written by the tests, not by solve: --unrecorded-wind says so.
 void disperse(const std::filesystem::path& dir,
               std::initializer_list<std::pair<std::string, std::string>> extra) {
-  test::run_stage_on(disperse_stage(), dir, extra);
+  std::vector<std::pair<std::string, std::string>> options(extra);
+  options.emplace_back("unrecorded_wind", "true");
+  test::run_stage_on(disperse_stage(), dir, options);
 }
 
 // Mean of the frames with t in [from, to].
@@ -480,6 +484,12 @@ TEST(Dispersion, BadInputsAreRefused) {
                     disperse(dir.path(), {{"sources", "random:1000000000"}});
                   }),
                   "from 1e+09 sources would release 7e+12 filaments; at most 5e7"));
+  // And on grid cells x frames: the size of the gas.h5 before compression.
+  EXPECT_TRUE(
+      has(error_of([&] {
+            disperse(dir.path(), {{"dt", "0.001"}, {"save_dt", "0.001"}, {"sim_time", "100000"}});
+          }),
+          "GB of concentration before compression, more than the 100 GB"));
   EXPECT_TRUE(has(error_of([&] { disperse(dir.path(), {{"sigma0_cm", "-1"}}); }), "--sigma0-cm"));
   EXPECT_TRUE(has(error_of([&] {
                     disperse(dir.path(), {{"save_dt", "0.25"}});
@@ -513,6 +523,34 @@ TEST(Dispersion, BadInputsAreRefused) {
                   }),
                   "released no filament in 2 s"));
   EXPECT_EQ(test::read_text(dir / "gas.h5"), good);
+
+  // A missing or wiped record never lifts the input check (issue 35 item 5): a wind.h5 that no
+  // solve or import record vouches for is refused, naming the file and --unrecorded-wind, and the
+  // previous gas.h5 stays byte for byte; with the option it is used and gas.h5 says so.
+  auto unvouched = [&] {
+    return error_of([&] {
+      test::run_stage_on(disperse_stage(), dir.path(), {{"sim_time", "2"}, {"save_dt", "1"}});
+    });
+  };
+  for (const char* record : {"", "{}", "{\"stages\": {}}", "{\"import\": {\"format\": \"x\"}}"}) {
+    if (*record)
+      std::ofstream(dir / "env.json") << record;
+    else
+      std::filesystem::remove(dir / "env.json");
+    std::string why = unvouched();
+    EXPECT_TRUE(has(why, (dir / "wind.h5").string() + ": nothing in")) << record << ": " << why;
+    EXPECT_TRUE(has(why, "--unrecorded-wind")) << why;
+    EXPECT_EQ(test::read_text(dir / "gas.h5"), good) << record;
+  }
+  std::filesystem::remove(dir / "env.json");
+  disperse(dir.path(), {{"sim_time", "2"}, {"save_dt", "1"}});
+  EXPECT_TRUE(FieldFile(dir / "gas.h5").meta().provenance.contains("wind_unrecorded"));
+  // An import that lists wind.h5 among its outputs vouches for it.
+  write_json_file(dir / "env.json",
+                  {{"import", {{"outputs", {{"wind.h5", sha256_file_hex(dir / "wind.h5")}}}}}});
+  EXPECT_EQ(unvouched(), "no error");
+  EXPECT_FALSE(FieldFile(dir / "gas.h5").meta().provenance.contains("wind_unrecorded"));
+  std::filesystem::remove(dir / "env.json");
   std::filesystem::remove(dir / "gas.h5");
   std::filesystem::remove(dir / "gas.xdmf");
 

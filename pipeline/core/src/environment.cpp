@@ -15,6 +15,15 @@ Json load_env(const fs::path& path) {
   if (!fs::exists(path)) return Json::object();
   Json env = read_json_file(path);
   if (!env.is_object()) throw Error(path.string() + ": expected a JSON object");
+  for (const char* key : {"stages", "import"})
+    if (env.contains(key) && !env[key].is_object())
+      throw Error(path.string() + ": \"" + key + "\" must be an object of records, not " +
+                  std::string(env[key].type_name()) + "; the record is damaged");
+  if (env.contains("stages"))
+    for (const auto& [name, record] : env["stages"].items())
+      if (!record.is_object())
+        throw Error(path.string() + ": stages." + name + " must be an object, not " +
+                    std::string(record.type_name()) + "; the record is damaged");
   if (env.contains("format_version")) {
     const Json& v = env["format_version"];
     if (!v.is_number_integer() || v.get<long long>() < 1)

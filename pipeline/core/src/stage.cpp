@@ -95,13 +95,37 @@ FolderLock::~FolderLock() {
   }
 }
 
+namespace {
+// Every record in env.json that lists outputs: the stages' and an import's ("import").
+std::vector<std::pair<std::string, const Json*>> output_records(const Json& env) {
+  std::vector<std::pair<std::string, const Json*>> out;
+  if (env.contains("stages") && env["stages"].is_object())
+    for (const auto& [name, record] : env["stages"].items())
+      if (record.is_object() && record.contains("outputs") && record["outputs"].is_object())
+        out.emplace_back(name, &record["outputs"]);
+  if (env.contains("import") && env["import"].is_object() && env["import"].contains("outputs") &&
+      env["import"]["outputs"].is_object())
+    out.emplace_back("import", &env["import"]["outputs"]);
+  return out;
+}
+}  // namespace
+
+std::string recorded_writer(const fs::path& dir, const std::string& input,
+                            const std::string& except) {
+  if (!fs::exists(dir / kEnvFileName)) return {};
+  Json env = load_env(dir);
+  for (const auto& [name, outputs] : output_records(env))
+    if (name != except && outputs->contains(input)) return name;
+  return {};
+}
+
 void check_inputs_against_record(const Stage& stage, const OptionSet& options) {
   fs::path dir = stage_dir(stage, options);
   if (!fs::exists(dir / kEnvFileName)) return;
   if (const char* accept = std::getenv("AUTOGDM_ACCEPT_CHANGED_INPUTS"); accept && *accept == '1')
     return;
   Json env = load_env(dir);
-  if (!env.contains("stages") || !env["stages"].is_object()) return;
+  const auto records = output_records(env);
   for (const fs::path& input : stage.inputs(options)) {
     if (input.is_absolute()) continue;  // a user's file (an imported image): nobody recorded it
     fs::path path = dir / input;
@@ -111,20 +135,23 @@ void check_inputs_against_record(const Stage& stage, const OptionSet& options) {
     std::vector<std::string> writers;
     bool matches = false;
     std::string actual;
-    for (const auto& [name, record] : env["stages"].items()) {
-      if (name == stage.name || !record.is_object() || !record.contains("outputs")) continue;
-      const Json& outputs = record["outputs"];
-      if (!outputs.is_object() || !outputs.contains(input.string())) continue;
+    for (const auto& [name, outputs] : records) {
+      if (name == stage.name || !outputs->contains(input.string())) continue;
       writers.push_back(name);
       if (actual.empty()) actual = sha256_file_hex(path);
-      if (outputs[input.string()] == actual) matches = true;
+      if ((*outputs)[input.string()] == actual) matches = true;
     }
     if (writers.empty() || matches) continue;
-    throw Error(path.string() + ": is not what stage " + writers.front() +
+    const std::string& writer = writers.front();
+    const std::string again = writer == "import" ? "import it again (`autogdm import`)"
+                                                 : "run `autogdm " + writer + " " + dir.string() +
+                                                       "` (or `autogdm run " + dir.string() +
+                                                       "`) to make it again";
+    throw Error(path.string() + ": is not what " +
+                (writer == "import" ? std::string("the import") : "stage " + writer) +
                 " wrote (its SHA-256 differs from the one in " + (dir / kEnvFileName).string() +
-                "): changed, damaged or copied from elsewhere since; run `autogdm " +
-                writers.front() + " " + dir.string() + "` (or `autogdm run " + dir.string() +
-                "`) to make it again, or set AUTOGDM_ACCEPT_CHANGED_INPUTS=1 to use it as it is");
+                "): changed, damaged or copied from elsewhere since; " + again +
+                ", or set AUTOGDM_ACCEPT_CHANGED_INPUTS=1 to use it as it is");
   }
 }
 

@@ -52,11 +52,22 @@ void emit(YAML::Emitter& out, const Json& j) {
 // aliases ("billion laughs") expands to billions, and every walk over it would hang.
 constexpr long kMostNodes = 200000;
 
-void check_unique_keys(const YAML::Node& node, const std::filesystem::path& path, long& budget) {
+// And nest at most this deep: an alias inside its own anchor (a0: &a0 [*a0]) makes a cycle that
+// yaml-cpp hands over as such, and every walk over it recursed until the stack ran out (the
+// fuzzer found it).
+constexpr int kDeepest = 64;
+
+void check_unique_keys(const YAML::Node& node, const std::filesystem::path& path, long& budget,
+                       int depth = 0) {
   if (--budget < 0)
     throw Error(path.string() + ": expands to more than " + std::to_string(kMostNodes) +
                 " values (aliases, *name, repeating parts of the file); a config file is refused "
                 "past that");
+  if (depth > kDeepest)
+    throw Error(path.string() + ":" + std::to_string(node.Mark().line + 1) +
+                ": nests deeper than " + std::to_string(kDeepest) +
+                " levels (an alias inside its own anchor, *name within &name, loops forever); a "
+                "config file is refused past that");
   if (node.IsMap()) {
     std::map<std::string, int> first_line;
     for (const auto& item : node) {
@@ -69,10 +80,10 @@ void check_unique_keys(const YAML::Node& node, const std::filesystem::path& path
                       "); say it once");
         }
       }
-      check_unique_keys(item.second, path, budget);
+      check_unique_keys(item.second, path, budget, depth + 1);
     }
   } else if (node.IsSequence()) {
-    for (const auto& item : node) check_unique_keys(item, path, budget);
+    for (const auto& item : node) check_unique_keys(item, path, budget, depth + 1);
   }
 }
 

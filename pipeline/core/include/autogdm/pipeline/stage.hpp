@@ -51,6 +51,11 @@ class FolderLock {
 // an earlier stage's output no longer has the recorded SHA-256 (truncated, edited, another
 // environment's). AUTOGDM_ACCEPT_CHANGED_INPUTS=1 in the environment skips the check.
 void check_inputs_against_record(const Stage& stage, const OptionSet& options);
+// The record in DIR/env.json that lists INPUT (relative to DIR) among its outputs: a stage's name,
+// "import" for an imported environment, or empty when nothing vouches for the file (no env.json,
+// a wiped one, a file put there by hand). A record named EXCEPT (the asking stage) does not count.
+std::string recorded_writer(const std::filesystem::path& dir, const std::string& input,
+                            const std::string& except = {});
 // Runs the stage (after check_inputs_against_record) and records it in env.json. The folder is
 // created if missing.
 Json run_stage(const Stage& stage, const OptionSet& options, Log& log);
