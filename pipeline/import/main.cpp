@@ -23,17 +23,27 @@ int main(int argc, char** argv) {
   sw->add_option("source", source, "the Swarmulator environment folder")->required();
   sw->add_option("--out", out, "the environment folder to write")->required();
   sw->add_flag("--force", force, "replace an existing --out folder");
+  std::string gas_grid = "data";
+  sw->add_option("--gas-grid", gas_grid,
+                 "data: the gas data's own square cells from the walls' lower-left corner (the "
+                 "default); swarmulator: the simulator code's lookup, which stretches the grid "
+                 "over the walls' box (docs/benchmark.md)")
+      ->check(CLI::IsMember({"data", "swarmulator"}));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
   try {
-    ImportReport r = import_swarmulator(source, out, force);
+    ImportReport r = import_swarmulator(source, out, force, gas_grid);
     std::cerr << "import: " << out << ": " << r.nx << " x " << r.ny << " cells of "
-              << format_number(r.cell) << " m (" << r.solid_cells << " solid), " << r.wall_segments
-              << " wall segments, " << r.frames << " gas frames from " << r.gas_from << ", "
-              << (r.wind ? "wind.h5 written" : "no wind data") << ", " << r.spawns << " spawns\n";
+              << format_number(r.cell) << " m (" << r.solid_cells << " solid"
+              << (r.walls_short_m > 1e-9 ? ", the walls " + format_significant(r.walls_short_m, 3) +
+                                               " m short of the gas grid, --gas-grid " + r.gas_grid
+                                         : std::string())
+              << "), " << r.wall_segments << " wall segments, " << r.frames << " gas frames from "
+              << r.gas_from << ", " << (r.wind ? "wind.h5 written" : "no wind data") << ", "
+              << r.spawns << " spawns\n";
     return 0;
   } catch (const Error& e) {
     std::cerr << "autogdm import: " << e.what() << '\n';

@@ -3,6 +3,7 @@
 #include <unistd.h>
 #include <zlib.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -216,16 +217,20 @@ SwarmulatorGas read_swarmulator_gas_bin(const fs::path& path) {
   int num_it = r.get<int32_t>("num_it");
   r.get<uint64_t>("bmp_header_size");
   std::vector<float> source = r.vector<float>("source_location");
-  r.vector<float>("env_min");
+  std::vector<float> env_min = r.vector<float>("env_min");
   r.vector<float>("env_max");
-  r.vector<float>("cell_sizes");
+  std::vector<float> cell_sizes = r.vector<float>("cell_sizes");
   std::vector<int32_t> numcells = r.vector<int32_t>("numcells");
   if (source.size() != 3 || numcells.size() != 3 || numcells[0] < 1 || numcells[1] < 1 ||
-      numcells[0] > 100000 || numcells[1] > 100000)
+      numcells[0] > 100000 || numcells[1] > 100000 || env_min.size() != 3 || cell_sizes.size() != 3)
     throw Error(path.string() + ": not a Swarmulator gas_data.bin (source_location has " +
-                std::to_string(source.size()) + " values, numcells " +
-                std::to_string(numcells.size()) + ")");
+                std::to_string(source.size()) + " values, env_min " +
+                std::to_string(env_min.size()) + ", cell_sizes " +
+                std::to_string(cell_sizes.size()) + ", numcells " +
+                std::to_string(numcells.size()) + "; 3 each)");
   g.source = {source[0], source[1], source[2]};
+  g.env_min = {env_min[0], env_min[1], env_min[2]};
+  g.cell_size = {cell_sizes[0], cell_sizes[1]};
   g.nx = numcells[0];
   g.ny = numcells[1];
   uint64_t frames = r.get<uint64_t>("gas_data's frame count");
@@ -274,13 +279,22 @@ SwarmulatorGas read_swarmulator_iterations(const fs::path& folder) {
                   ": not a GADEN result frame (its header lacks NumCells_XYZ / "
                   "GasSourceLocation_XYZ)");
     std::vector<double> cells = numbers_after_label(header[2]),
-                        source = numbers_after_label(header[4]);
-    if (cells.size() != 3 || source.size() != 3 || cells[0] < 1 || cells[1] < 1)
+                        source = numbers_after_label(header[4]),
+                        origin = numbers_after_label(header[0]),
+                        sizes = numbers_after_label(header[3]);
+    if (cells.size() != 3 || source.size() != 3 || !(cells[0] >= 1) || !(cells[1] >= 1) ||
+        !(cells[0] <= 100000) || !(cells[1] <= 100000))
       throw Error(path.string() + ": NumCells_XYZ or GasSourceLocation_XYZ lack values");
+    if (header[0].rfind("env_min", 0) != 0 || origin.size() != 3 ||
+        header[3].rfind("CellSizes", 0) != 0 || sizes.size() != 3)
+      throw Error(path.string() +
+                  ": its header lacks env_min(m) or CellSizes_XYZ[m] (3 values each)");
     if (k == 0) {
       g.nx = int(cells[0]);
       g.ny = int(cells[1]);
       g.source = {source[0], source[1], source[2]};
+      g.env_min = {origin[0], origin[1], origin[2]};
+      g.cell_size = {sizes[0], sizes[1]};
       std::istringstream gas_line(header[5]);
       std::string label;
       gas_line >> label >> g.gas_name;
@@ -313,7 +327,10 @@ SwarmulatorGas read_swarmulator_iterations(const fs::path& folder) {
   return g;
 }
 
-ImportReport import_swarmulator(const fs::path& source, const fs::path& out, bool force) {
+ImportReport import_swarmulator(const fs::path& source, const fs::path& out, bool force,
+                                const std::string& gas_grid) {
+  if (gas_grid != "data" && gas_grid != "swarmulator")
+    throw Error("--gas-grid must be data or swarmulator, not '" + gas_grid + "'");
   if (!fs::is_directory(source)) throw Error(source.string() + ": not a folder");
   if (fs::exists(out) && !force) throw Error(out.string() + ": exists (--force replaces it)");
   WallsFile walls = read_walls(source / "walls.txt");
@@ -340,14 +357,66 @@ ImportReport import_swarmulator(const fs::path& source, const fs::path& out, boo
     throw Error(source.string() + ": neither gas_data.bin nor gas_simulations/iteration_0");
   }
 
-  double cell = (walls.x_max - walls.x_min) / gas.nx;
-  double cell_y = (walls.y_max - walls.y_min) / gas.ny;
-  if (std::abs(cell - cell_y) > 1e-6 * cell)
-    throw Error(source.string() + ": the gas grid's " + std::to_string(gas.nx) + " x " +
-                std::to_string(gas.ny) + " cells over the walls' " +
-                format_number(walls.x_max - walls.x_min) + " x " +
-                format_number(walls.y_max - walls.y_min) + " m are not square");
+  // The grid's geometry is the data's own (see swarmulator_import.hpp): square cells of the data's
+  // size from the walls' lower-left corner, which the walls must fill to within one cell.
+  const std::string data_file = report.gas_from.rfind("gas_data.bin", 0) == 0
+                                    ? bin.string()
+                                    : (iterations / "iteration_0").string();
+  double cell = gas.cell_size[0];
+  if (!(cell > 1e-4 && cell < 100) || std::abs(gas.cell_size[1] - cell) > 1e-4 * cell)
+    throw Error(data_file + ": the gas data's cells are " + format_number(gas.cell_size[0]) +
+                " x " + format_number(gas.cell_size[1]) +
+                " m; an environment needs square cells of 0.1 mm to 100 m");
+  cell = std::round(cell * 1e6) / 1e6;  // the data's float32 0.1f is 0.100000001
+  const double walls_w = walls.x_max - walls.x_min, walls_h = walls.y_max - walls.y_min;
+  const double grid_w = gas.nx * cell, grid_h = gas.ny * cell;
+  const double tolerance = 1e-4 * cell;
+  if (walls_w > grid_w + tolerance || walls_h > grid_h + tolerance ||
+      walls_w < grid_w - cell - tolerance || walls_h < grid_h - cell - tolerance)
+    throw Error(source.string() + ": walls.txt spans " + format_number(walls_w) + " x " +
+                format_number(walls_h) + " m but " + data_file + " holds " +
+                std::to_string(gas.nx) + " x " + std::to_string(gas.ny) + " cells of " +
+                format_number(cell) + " m (" + format_number(grid_w) + " x " +
+                format_number(grid_h) +
+                " m): the walls must fill the gas grid to within one cell; they cannot both "
+                "describe one environment");
+  report.walls_short_m = std::max(grid_w - walls_w, grid_h - walls_h);
+  report.gas_grid = gas_grid;
+  if (gas_grid == "swarmulator") {
+    // The code's lookup at each cell's centre: (x - x_min) / (x_max - x_min) * numcells.
+    auto index = [](double offset, double span, int n) {
+      return std::clamp(int(offset / span * n), 0, n - 1);
+    };
+    for (auto* series : {&gas.frames}) {
+      for (std::vector<int>& frame : *series) {
+        std::vector<int> read(frame.size());
+        for (int j = 0; j < gas.ny; ++j)
+          for (int i = 0; i < gas.nx; ++i)
+            read[size_t(j) * gas.nx + i] =
+                frame[size_t(index((j + 0.5) * cell, walls_h, gas.ny)) * gas.nx +
+                      size_t(index((i + 0.5) * cell, walls_w, gas.nx))];
+        frame = std::move(read);
+      }
+    }
+    for (auto& frame : gas.wind) {
+      std::vector<std::array<int, 2>> read(frame.size());
+      for (int j = 0; j < gas.ny; ++j)
+        for (int i = 0; i < gas.nx; ++i)
+          read[size_t(j) * gas.nx + i] =
+              frame[size_t(index((j + 0.5) * cell, walls_h, gas.ny)) * gas.nx +
+                    size_t(index((i + 0.5) * cell, walls_w, gas.nx))];
+      frame = std::move(read);
+    }
+  }
+  // The source in the data's own frame (env_min is its origin; every published one is 0).
+  gas.source[0] -= gas.env_min[0];
+  gas.source[1] -= gas.env_min[1];
   OccupancyGrid occupancy = rasterize(walls, gas.nx, gas.ny, cell);
+  // Cells whose centre lies past the walls' box (the data's grid reaching beyond walls that lack
+  // an outer line) are outside the environment.
+  for (int j = 0; j < gas.ny; ++j)
+    for (int i = 0; i < gas.nx; ++i)
+      if ((i + 0.5) * cell > walls_w || (j + 0.5) * cell > walls_h) occupancy.at(i, j) = 0;
   std::array<double, 3> src{walls.x_min + gas.source[0], walls.y_min + gas.source[1],
                             gas.source[2]};
   int si = int(std::floor(gas.source[0] / cell)), sj = int(std::floor(gas.source[1] / cell));
@@ -459,6 +528,7 @@ ImportReport import_swarmulator(const fs::path& source, const fs::path& out, boo
                        {"inputs_sha256", files},
                        {"gas_from", report.gas_from},
                        {"cell", cell},
+                       {"gas_grid", gas_grid},
                        {"arena", {walls.x_min, walls.y_min, walls.x_max, walls.y_max}},
                        {"frames", gas.frames.size()},
                        {"wind", !gas.wind.empty()}}}});

@@ -130,6 +130,67 @@ TEST(SwarmulatorImport, FramesAloneGiveGasAndWind) {
   EXPECT_NEAR(f0[g.index(1, 1, 0)], 0, 1e-9);  // cells a frame does not list hold no gas
 }
 
+// Walls that lack an outer line (5 of the 10 published complex environments): the gas grid keeps
+// the data's own square cells from the walls' lower-left corner, the cells past the walls are
+// solid; --gas-grid swarmulator gives what the code's stretched lookup reads at each cell centre.
+TEST(SwarmulatorImport, TheGasGridIsTheDatasOwnWhenTheWallsFallShortOfIt) {
+  TempDir dir;
+  write_environment(dir / "src", true, false);
+  // The left wall at x = -0.9 instead of -1: the walls span 1.9 x 2 m over a 2 x 2 m grid.
+  write_text(dir / "src" / "walls.txt",
+             "-0.9 1.0 1.0 1.0\n-0.9 -1.0 1.0 -1.0\n-0.9 -1.0 -0.9 1.0\n1.0 -1.0 1.0 1.0\n"
+             "0.0 1.0 0.0 0.0\n");
+  ImportReport r = import_swarmulator(dir / "src", dir / "data", false);
+  EXPECT_NEAR(r.cell, 0.1, 1e-12);
+  EXPECT_NEAR(r.walls_short_m, 0.1, 1e-9);
+  EXPECT_EQ(r.gas_grid, "data");
+  FieldFile gas(dir / "data" / "gas.h5");
+  const Grid3& g = gas.meta().grid;
+  EXPECT_EQ(g.nx, kCells);
+  EXPECT_NEAR(g.origin[0], -0.9, 1e-9);
+  EXPECT_NEAR(gas.meta().sources[0].position[0], -0.9 + 0.55, 1e-6);
+  std::vector<float> f0 = gas.read_frame(0);
+  for (int j = 0; j < kCells; ++j) {
+    EXPECT_EQ(gas.meta().occupancy[g.index(kCells - 1, j, 0)], kCellSolid) << j;  // past the walls
+    EXPECT_NEAR(f0[g.index(18, j, 0)], gas_value(0, 18, j) * 1e-3, 1e-6);
+  }
+  ImportReport stretched = import_swarmulator(dir / "src", dir / "code", false, "swarmulator");
+  EXPECT_EQ(stretched.gas_grid, "swarmulator");
+  FieldFile code(dir / "code" / "gas.h5");
+  std::vector<float> c0 = code.read_frame(0);
+  // Cell 18's centre is 1.85 m from x_min: the code reads index int(1.85 / 1.9 * 20) = 19.
+  EXPECT_NEAR(c0[g.index(18, 5, 0)], gas_value(0, 19, 5) * 1e-3, 1e-6);
+  EXPECT_NEAR(c0[g.index(3, 5, 0)], gas_value(0, 3, 5) * 1e-3, 1e-6);  // int(0.35 / 1.9 * 20) = 3
+  EXPECT_EQ(read_json_file(dir / "code" / "env.json")["import"]["gas_grid"], "swarmulator");
+
+  // Walls and data more than a cell apart cannot both describe one environment.
+  write_text(dir / "src" / "walls.txt", "-0.5 0.5 0.5 0.5\n-0.5 -0.5 0.5 -0.5\n");
+  std::string why = error_of([&] { import_swarmulator(dir / "src", dir / "half", false); });
+  EXPECT_TRUE(has(why, "walls.txt spans 1 x 1 m but")) << why;
+  EXPECT_TRUE(has(why, "cannot both describe one environment")) << why;
+  EXPECT_FALSE(fs::exists(dir / "half"));
+  EXPECT_TRUE(has(error_of([&] { import_swarmulator(dir / "src", dir / "x", false, "stretch"); }),
+                  "--gas-grid must be data or swarmulator"));
+}
+
+// A GADEN frame whose cells are not square, or whose header lacks the geometry, is refused.
+TEST(SwarmulatorImport, TheDatasGeometryIsReadAndChecked) {
+  TempDir dir;
+  write_environment(dir / "src", false, true);
+  std::string frame = test::swarmulator::gaden_frame(0);
+  std::string oblong = frame;
+  oblong.replace(oblong.find("CellSizes_XYZ[m] 0.1000 0.1000"), 30,
+                 "CellSizes_XYZ[m] 0.1000 0.2000");
+  write_text(dir / "src" / "gas_simulations" / "iteration_0", test::swarmulator::deflate(oblong));
+  std::string why = error_of([&] { import_swarmulator(dir / "src", dir / "env", false); });
+  EXPECT_TRUE(has(why, "iteration_0: the gas data's cells are 0.1 x 0.2 m")) << why;
+  std::string bare = frame.substr(frame.find('\n') + 1);  // no env_min line
+  write_text(dir / "src" / "gas_simulations" / "iteration_0", test::swarmulator::deflate(bare));
+  why = error_of([&] { import_swarmulator(dir / "src", dir / "env", false); });
+  EXPECT_TRUE(has(why, "iteration_0")) << why;
+  EXPECT_FALSE(fs::exists(dir / "env"));
+}
+
 TEST(SwarmulatorImport, GasDataAloneGivesNoWindFile) {
   TempDir dir;
   write_environment(dir / "src", true, false);
