@@ -40,7 +40,7 @@ for t in "${targets[@]}"; do
     > "$out/$t.log" 2>&1
   rc=$?
   set -e
-  last=$(grep -E '^#[0-9]+' "$out/$t.log" | tail -1)
+  last=$(grep -E '^#[0-9]+' "$out/$t.log" | tail -1 || true)
   runs=$(grep -oE 'stat::number_of_executed_units: *[0-9]+' "$out/$t.log" | grep -oE '[0-9]+$' ||
     true)
   cov=$(sed -nE 's/.* cov: ([0-9]+).*/\1/p' <<< "$last")

@@ -122,10 +122,23 @@ void bind(Binding& b) {
         sim(&SimOptions::range_noise), Bounds::at_least(0).at_most(100));
   b.add_choice({"gas_sensor",
                 "ideal (the concentration, ppm), mox (metal oxide: lagged, log-log sensitivity, "
-                "noise; reading R_air/R_s - 1) or pid (fast lag, offset, noise; ppm); "
-                "docs/benchmark.md",
+                "noise; reading R_air/R_s - 1), pid (fast lag, offset, noise; ppm), gaden-mox "
+                "(GADEN's MOX model: response curve, then its rise/decay filter) or gaden-pid "
+                "(GADEN's PID); docs/benchmark.md",
                 std::string("ideal")},
-               sensor(&GasSensorSpec::model), {"ideal", "mox", "pid"});
+               sensor(&GasSensorSpec::model), {"ideal", "mox", "pid", "gaden-mox", "gaden-pid"});
+  b.add_choice(
+      {"gaden_sensor", "gaden-mox: the Figaro type GADEN characterises", std::string("TGS2620")},
+      sensor(&GasSensorSpec::gaden_sensor),
+      {"TGS2620", "TGS2600", "TGS2611", "TGS2610", "TGS2612"});
+  b.add_choice({"gaden_output",
+                "gaden-mox: the reading: response (R_air/R_s - 1, rising with gas), ratio "
+                "(R_s/R_0) or ohm (R_s, GADEN's raw value)",
+                std::string("response")},
+               sensor(&GasSensorSpec::gaden_output), {"response", "ratio", "ohm"});
+  b.add({"gaden_pid_correction",
+         "gaden-pid: divide by GADEN's correction factor of the gas (11.7 eV lamp)", false},
+        sensor(&GasSensorSpec::gaden_pid_correction));
   b.add({"sensor_rate", "gas readings per second, held between; 0: every step", 0.0},
         sensor(&GasSensorSpec::rate_hz), Bounds::at_least(0).at_most(10000));
   b.add({"mox_rise_s", "mox: time constant while the gas rises, s (TGS2620, GADEN)", 2.96},

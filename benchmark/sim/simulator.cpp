@@ -212,8 +212,10 @@ struct Episode::State {
     crashed.assign(count, false);
     obs.resize(count);
     air.assign(count, 0.0);
+    GasSensorSpec sensor_spec = o.gas_sensor;
+    if (!w.gas_name.empty()) sensor_spec.gas = w.gas_name;
     for (int a = 0; a < n; ++a)
-      sensors.emplace_back(o.gas_sensor, mix_seed(seed, 0x5e4503000ULL + uint64_t(a)));
+      sensors.emplace_back(sensor_spec, mix_seed(seed, 0x5e4503000ULL + uint64_t(a)));
     for (int a = 0; a < n; ++a) {
       pos[a] = spawns[a].position;
       cos_h[a] = std::cos(spawns[a].heading);

@@ -178,6 +178,7 @@ World load_world(const fs::path& path, const WorldOptions& options) {
   if (meta.sources.empty()) throw Error(w.gas_path.string() + ": names no gas source");
   if (gas.frame_count() == 0) throw Error(w.gas_path.string() + ": holds no frames");
   w.gas_sha256 = sha256_file_hex(w.gas_path);
+  w.gas_name = meta.gas;
   const Grid3& g = meta.grid;
   w.nx = g.nx;
   w.ny = g.ny;

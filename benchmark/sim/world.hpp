@@ -60,6 +60,7 @@ struct World {
   std::string name;  // the environment folder's name
   std::filesystem::path gas_path;
   std::string gas_sha256;
+  std::string gas_name;  // gas.h5's gas (ethanol, ...), for the sensors characterised per gas
   double flight_height = 0;
   Vec2 source;
   double source_z = 0;

@@ -480,6 +480,7 @@ fs::path fuzz_current;
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
   const char* name = std::getenv("AUTOGDM_FUZZ_TARGET");
   fs::path work = fs::temp_directory_path() / ("autogdm-libfuzzer-" + std::to_string(getpid()));
+  fs::create_directories(work);
   static std::vector<Target> all = targets(work);
   for (Target& t : all)
     if (name && t.name == name) fuzz_target = &t;

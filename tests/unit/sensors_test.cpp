@@ -168,3 +168,95 @@ TEST(Sensors, NonsenseParametersAreRefusedByName) {
 }
 
 }  // namespace autogdm
+
+namespace autogdm {
+namespace {
+
+// GADEN's MOX model against its own equations, worked out in closed form: the first reading is
+// the clean-air ratio; while a concentration c is held every reading moves the ratio a fraction
+// a = h / (tau + h) of the way to A c^B (tau the rise constant while the target is below the
+// output, the decay constant after), so after n readings it is target + (start - target)(1 - a)^n.
+TEST(Sensors, GadenMoxStepResponsesEqualGadensEquations) {
+  struct Type {
+    const char* name;
+    double a, b, air, r0, rise, decay;  // GADEN's table (fake_gas_sensor.h), ethanol
+  };
+  const Type types[] = {{"TGS2620", 62.32, -0.7155, 21, 3000, 2.96, 15.71},
+                        {"TGS2600", 0.6796, -0.3196, 1, 50000, 4.8, 18.75},
+                        {"TGS2611", 51.11, -0.3658, 8.8, 3740, 3.44, 6.35},
+                        {"TGS2610", 106.1, -0.5008, 10.3, 3740, 3.44, 6.35},
+                        {"TGS2612", 31.35, -0.09115, 19.5, 4500, 3.44, 6.35}};
+  const double rate = 4, dt = 0.05, h = 1 / rate, c = 100;
+  for (const Type& type : types) {
+    for (const char* output : {"ratio", "ohm", "response"}) {
+      GasSensorSpec spec;
+      spec.model = "gaden-mox";
+      spec.gaden_sensor = type.name;
+      spec.gaden_output = output;
+      spec.rate_hz = rate;
+      GasSensor sensor(spec, 1);
+      auto in = [&](double ratio) {
+        if (std::string(output) == "ratio") return ratio;
+        if (std::string(output) == "ohm") return ratio * double(float(type.r0));
+        return double(float(type.air)) / ratio - 1;
+      };
+      const double air = double(float(type.air));
+      const double target =
+          std::min(air, double(float(type.a)) * std::pow(c, double(float(type.b))));
+      const double up = h / (double(float(type.rise)) + h),
+                   down = h / (double(float(type.decay)) + h);
+      // 20 s at 100 ppm from t = 0, then 20 s of clean air; a reading every 0.25 s.
+      int reading = 0;
+      double at_switch = 0;
+      for (int k = 0; k < 800; ++k) {
+        double t = k * dt;
+        bool gas = t < 20 - 1e-9;
+        double value = sensor.step(gas ? c : 0, t, dt);
+        if (k % 5 != 0) continue;  // held between readings
+        double expected;
+        if (gas) {
+          expected = reading == 0 ? air : target + (air - target) * std::pow(1 - up, reading);
+          at_switch = target + (air - target) * std::pow(1 - up, reading);
+        } else {
+          int m = reading - 80;  // readings since the gas went
+          expected = air + (at_switch - air) * std::pow(1 - down, m + 1);
+        }
+        EXPECT_NEAR(value, in(expected), 1e-6 * std::max(1.0, std::abs(in(expected))))
+            << type.name << " " << output << " reading " << reading << " t " << t;
+        ++reading;
+      }
+    }
+  }
+  // Methane, hydrogen and the gases GADEN shares one curve for; a gas it lacks is refused.
+  EXPECT_NEAR(gaden_mox_curve("TGS2620", "methane").a, 120.6, 1e-4);
+  EXPECT_NEAR(gaden_mox_curve("TGS2611", "hydrogen").b, -0.3614, 1e-6);
+  EXPECT_NEAR(gaden_mox_curve("TGS2610", "acetone").a, 63.91, 1e-4);
+  EXPECT_TRUE(has(error_of([] { gaden_mox_curve("TGS2620", "ammonia"); }), "not 'ammonia'"));
+  GasSensorSpec bad;
+  bad.model = "gaden-mox";
+  bad.gaden_sensor = "TGS9999";
+  EXPECT_TRUE(has(error_of([&] { validate(bad); }), "--gaden-sensor must be TGS2620"));
+  bad.gaden_sensor = "TGS2620";
+  bad.gas = "ammonia";
+  EXPECT_TRUE(has(error_of([&] { GasSensor s(bad, 1); }), "the environment's gas"));
+}
+
+// GADEN's PID: the concentration itself, or divided by the lamp's correction factor.
+TEST(Sensors, GadenPidReadsTheConcentrationOrItsCorrectedValue) {
+  GasSensorSpec spec;
+  spec.model = "gaden-pid";
+  GasSensor plain(spec, 1);
+  EXPECT_DOUBLE_EQ(plain.step(0, 0, 0.1), 0);
+  EXPECT_DOUBLE_EQ(plain.step(37.5, 0.1, 0.1), 37.5);  // no lag
+  spec.gaden_pid_correction = true;
+  GasSensor corrected(spec, 1);
+  EXPECT_NEAR(corrected.step(104.7, 0, 0.1), 10, 1e-5);
+  spec.gas = "methane";  // the lamp does not see it
+  GasSensor blind(spec, 1);
+  EXPECT_EQ(blind.step(500, 0, 0.1), 0);
+  spec.gas = "ammonia";
+  EXPECT_TRUE(has(error_of([&] { GasSensor s(spec, 1); }), "not 'ammonia'"));
+}
+
+}  // namespace
+}  // namespace autogdm
