@@ -44,7 +44,7 @@ autogdm_test(solve_test integration/solve_test.cpp unit/solve_commit_test.cpp)
 target_link_libraries(solve_test PRIVATE autogdm_solve)
 autogdm_test(bench_sim_test unit/bench_sim_test.cpp unit/bench_rules_test.cpp unit/sensors_test.cpp
              unit/report_test.cpp unit/suite_versions_test.cpp
-             unit/controller_spec_test.cpp)
+             unit/controller_spec_test.cpp unit/sniffy_bug_fidelity_test.cpp)
 target_link_libraries(bench_sim_test PRIVATE autogdm_bench_internals)
 autogdm_test(import_test unit/import_test.cpp)
 target_link_libraries(import_test PRIVATE autogdm_import autogdm_bench_internals ZLIB::ZLIB)

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <iostream>
 
 #include "autogdm/formats/atomic_file.hpp"
 #include "autogdm/formats/field_file.hpp"
@@ -309,15 +310,29 @@ TEST(SwarmulatorImport, RandEnv1MatchesTheOriginalCodesRuns) {
   Params p(b->params);
   for (const auto& [name, value] : b->presets.at("evolved")) p.set(name, value);
   int success = 0, crashes = 0;
-  const int runs = 60;
+  double distance = 0, time = 0;
+  const int runs = 120;
   for (int k = 0; k < runs; ++k) {
     std::unique_ptr<Controller> c = b->make(p);
     RunResult run = simulate(world, sim, *c, spawns_for(world, sim, uint64_t(k) + 1), k + 100);
     success += run.success;
     crashes += run.collisions;
+    distance += run.avg_distance / runs;
+    time += run.agents_time_to_source / runs;
   }
   EXPECT_GE(100.0 * success / runs, 77) << success << " of " << runs;
   EXPECT_LE(double(crashes) / runs, 0.45) << crashes << " crashed agents in " << runs << " runs";
+  // And how it gets there (docs/benchmark.md: the original's means with our run-to-run spread):
+  // average distance to the source 3.13 m (~[2.67, 3.59]), agents' time to the source 47.9 s
+  // (~[37.7, 58.1]), over 120 runs as in the docs (60 gave 60.4 s, outside: the time is the
+  // noisiest of the three). surge-cast reaches 78 % here but at 5.3 m and 74 s: it fails these.
+  EXPECT_GE(distance, 2.67);
+  EXPECT_LE(distance, 3.59);
+  EXPECT_GE(time, 37.7);
+  EXPECT_LE(time, 58.1);
+  std::cerr << "rand_env_1, " << runs << " runs: success " << 100.0 * success / runs << " %, "
+            << double(crashes) / runs << " crashed agents per run, distance " << distance
+            << " m, time to source " << time << " s\n";
 }
 
 }  // namespace
