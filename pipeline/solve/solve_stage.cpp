@@ -92,6 +92,19 @@ std::vector<float> resample_to_grid(const Grid3& g, const std::vector<uint8_t>& 
                                     const std::vector<double>& volumes,
                                     const std::vector<std::array<double, 3>>& velocity,
                                     Resample method) {
+  if (method == Resample::gaden) {
+    std::vector<float> out(g.cells() * 3, 0.0f);
+    for (size_t c = 0; c < centres.size(); ++c) {
+      int i = int(std::floor((centres[c][0] - g.origin[0]) / g.cell));
+      int j = int(std::floor((centres[c][1] - g.origin[1]) / g.cell));
+      int k = int(std::floor((centres[c][2] - g.origin[2]) / g.cell));
+      if (i < 0 || j < 0 || k < 0 || i >= g.nx || j >= g.ny || k >= g.nz) continue;
+      size_t cell = g.index(i, j, k);
+      if (occupancy[cell] == kCellSolid) continue;
+      for (int a = 0; a < 3; ++a) out[3 * cell + size_t(a)] = float(velocity[c][size_t(a)]);
+    }
+    return out;
+  }
   std::vector<double> sum(g.cells() * 3, 0.0), weight(g.cells(), 0.0);
   for (size_t c = 0; c < centres.size(); ++c) {
     int i = int(std::floor((centres[c][0] - g.origin[0]) / g.cell));
@@ -255,9 +268,10 @@ void bind(OptionBinding<SolveSettings>& b) {
                 "how CFD cells become wind.h5's values: linear (interpolated between cell "
                 "centres, a tent the size of each CFD cell) or binned (each grid cell averages "
                 "the CFD centres inside it, the rest copy the nearest: the export before "
-                "2026-12-22); docs/solve.md",
+                "2026-12-22) or gaden (GADEN's preprocessing: each CFD centre to the cell "
+                "holding it, cells without one left still: AutoGDM's winds); docs/solve.md",
                 std::string("linear")},
-               &SolveSettings::resample, {"linear", "binned"});
+               &SolveSettings::resample, {"linear", "binned", "gaden"});
 }
 
 void declare(OptionSet& o) {
@@ -433,7 +447,9 @@ Json write_wind(const fs::path& dir, const FieldMetadata& meta,
   return {{"cfd_cells", cfd_cells},
           {"frames", frames.size()},
           {"max_speed", max_speed},
-          {"resample", method == Resample::binned ? "binned" : "linear"}};
+          {"resample", method == Resample::binned  ? "binned"
+                       : method == Resample::gaden ? "gaden"
+                                                   : "linear"}};
 }
 
 // The export-grid frames of the back-end's frames.
@@ -492,7 +508,9 @@ SolverSettings solver_settings(const OptionSet& o) {
 
 Json run(const fs::path& dir, const OptionSet& o, Log& log) {
   const SolveSettings args = OptionBinding<SolveSettings>::read(o, bind);
-  const Resample method = args.resample == "binned" ? Resample::binned : Resample::linear;
+  const Resample method = args.resample == "binned"  ? Resample::binned
+                          : args.resample == "gaden" ? Resample::gaden
+                                                     : Resample::linear;
   fs::path logs = dir / "logs";
   Json status = {{"attempts", Json::array()}};
   auto write_status = [&](const std::string& outcome) {

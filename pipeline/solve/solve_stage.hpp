@@ -19,10 +19,15 @@ enum class Resample {
   // between cell centres, exact for a linear field, and a grid cell as fine as the CFD cell at
   // its centre gets that cell's value. No weight crosses a solid grid cell.
   linear,
+  // GADEN's openFoam_to_gaden (MAPIRlab/gaden, gaden_preprocessing): each CFD point goes to the
+  // grid cell holding it, the last one listed winning, and a cell no point falls in keeps zero
+  // wind. Where CFD cells are larger than grid cells most cells stay still: AutoGDM's published
+  // winds (the "median 0 m/s" of its sets) come from this; offered to reproduce them.
+  gaden,
 };
 
 // Resamples OpenFOAM cell data onto the regular grid by `method`; free cells without a value
-// take the nearest one (in face steps through free cells); solid cells are zero.
+// take the nearest one (in face steps through free cells; not with gaden); solid cells are zero.
 std::vector<float> resample_to_grid(const Grid3& grid, const std::vector<uint8_t>& occupancy,
                                     const std::vector<std::array<double, 3>>& centres,
                                     const std::vector<double>& volumes,

@@ -393,6 +393,22 @@ TEST(Resample, VolumeWeightedNearestFilledSolidZero) {
   EXPECT_FLOAT_EQ(out[6], 0.0f);   // solid
 }
 
+// GADEN's preprocessing (--resample gaden): each point to its cell, the last one winning; a cell
+// no point falls in keeps zero wind, as AutoGDM's published winds do.
+TEST(Resample, GadenLeavesCellsWithoutAPointStill) {
+  Grid3 g{0.1, {0, 0, 0}, 3, 1, 1};
+  std::vector<uint8_t> occ = {kCellFree, kCellFree, kCellSolid};
+  std::vector<std::array<double, 3>> centres = {
+      {0.02, 0.05, 0.05}, {0.07, 0.05, 0.05}, {0.25, 0.05, 0.05}};
+  std::vector<double> volumes = {1, 3, 1};
+  std::vector<std::array<double, 3>> u = {{1, 0, 0}, {2, 4, 0}, {9, 9, 9}};
+  std::vector<float> out = resample_to_grid(g, occ, centres, volumes, u, Resample::gaden);
+  EXPECT_FLOAT_EQ(out[0], 2.0f);  // the last point in cell 0
+  EXPECT_FLOAT_EQ(out[1], 4.0f);
+  EXPECT_FLOAT_EQ(out[3], 0.0f);  // no point in cell 1: still, not the nearest value
+  EXPECT_FLOAT_EQ(out[6], 0.0f);  // solid
+}
+
 TEST(Resample, LinearIsExactForALinearFieldOnCoarseAndFineCells) {
   // A 1 m cube of 0.1 m grid cells; CFD cells of 0.2 m (centres 0.1, 0.3, .. 0.9) and, in the
   // plane z < 0.2, of 0.1 m on the grid's own centres.
@@ -456,7 +472,7 @@ TEST(Resample, AnUnknownMethodIsRefusedByName) {
   EXPECT_TRUE(has(error_of([&] {
                     run(solve_stage(), dir.path(), {{"resample", "nearest"}});
                   }),
-                  "--resample must be one of linear, binned, not 'nearest'"));
+                  "--resample must be one of linear, binned, gaden, not 'nearest'"));
   EXPECT_FALSE(std::filesystem::exists(dir / "wind.h5"));
 }
 
