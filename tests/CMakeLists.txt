@@ -41,7 +41,7 @@ target_link_libraries(disperse_test PRIVATE autogdm_disperse autogdm_hdf5)
 autogdm_test(convergence_test unit/convergence_test.cpp)
 target_link_libraries(convergence_test PRIVATE autogdm_solve)
 autogdm_test(solve_test integration/solve_test.cpp unit/solve_commit_test.cpp)
-target_link_libraries(solve_test PRIVATE autogdm_solve)
+target_link_libraries(solve_test PRIVATE autogdm_solve autogdm_disperse)
 autogdm_test(bench_sim_test unit/bench_sim_test.cpp unit/bench_rules_test.cpp unit/sensors_test.cpp
              unit/report_test.cpp unit/suite_versions_test.cpp
              unit/controller_spec_test.cpp unit/sniffy_bug_fidelity_test.cpp)

@@ -71,6 +71,7 @@ struct DisperseSettings {
   double buoyancy_time_s{};
   std::string wind_interpolation{};
   bool wind_loop{};
+  long long wind_loop_from{};
   std::string sources{};
   double source_height{};
   double source_clearance{};
@@ -127,6 +128,11 @@ void bind(OptionBinding<DisperseSettings>& b) {
         &DisperseSettings::wind_interpolation);
   b.add({"wind_loop", "a time-varying wind loops (else holds its last frame)", true},
         &DisperseSettings::wind_loop);
+  b.add({"wind_loop_from",
+         "the frame a looping wind goes back to after its last (GADEN's loop_from_step; 0: the "
+         "whole sequence)",
+         0LL},
+        &DisperseSettings::wind_loop_from, Bounds::at_least(0).at_most(1000000));
   b.add(
       {"sources", "random, random:N, or ;-separated point:x,y,z sphere:x,y,z,r box:x,y,z,sx,sy,sz",
        std::string("random")},
@@ -184,6 +190,32 @@ void resolve(OptionSet& o) {
                 format_significant(most * sim * sources, 3) +
                 " filaments: less than one, an empty plume; refused (the previous gas.h5 is kept)");
 }
+
+}  // namespace
+
+size_t wind_frame_index(const std::vector<double>& times, double t, bool loop, size_t loop_from) {
+  if (times.size() <= 1) return 0;
+  // The dispersion's own time: frame k blows over [k, k + 1) intervals from its start, whatever
+  // time the CFD gave the first frame (a transient's frames begin after its spin-up; GADEN reads
+  // snapshot floor(t / windTime_step)). Winds whose first frame is at 0 are unchanged by this;
+  // before 2026-12-25 a wind starting at T held its first frame for T more seconds.
+  double local = t;
+  const double step = times[1] - times.front(), span = times.back() - times.front();
+  if (loop && span > 0) {
+    const double period = span + step;
+    if (loop_from == 0) {
+      local = std::fmod(local, period);
+    } else if (local >= period) {  // after the first pass: loop_from .. the last, again and again
+      const double from = times[loop_from] - times.front();
+      local = from + std::fmod(local - period, period - from);
+    }
+  }
+  size_t k = size_t(std::upper_bound(times.begin(), times.end(), times.front() + local + 1e-9) -
+                    times.begin());
+  return k == 0 ? 0 : k - 1;
+}
+
+namespace {
 
 // The wind grid must be the environment's grid when env.json describes one.
 void check_against_environment(const fs::path& dir, const FieldMetadata& wind) {
@@ -313,18 +345,13 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
   long long steps = std::llround(sim_time / p.dt_s);
   long long per_save = std::llround(args.save_dt / p.dt_s);
   const std::vector<double>& wind_times = wind.times();
-  double wind_span = wind_times.back() - wind_times.front();
+  if (size_t(args.wind_loop_from) >= wind_frames.size() && args.wind_loop_from > 0)
+    throw Error("--wind-loop-from " + std::to_string(args.wind_loop_from) + ": " +
+                wind_path.string() + " holds " + std::to_string(wind_frames.size()) +
+                " frame(s), numbered from 0");
   auto wind_frame_at = [&](double t) -> const std::vector<float>& {
-    if (wind_frames.size() == 1) return wind_frames[0];
-    double local = t - wind_times.front();
-    if (args.wind_loop && wind_span > 0) {
-      double period = wind_span + (wind_times[1] - wind_times[0]);
-      local = std::fmod(local, period);
-    }
-    size_t k = size_t(
-        std::upper_bound(wind_times.begin(), wind_times.end(), wind_times.front() + local + 1e-9) -
-        wind_times.begin());
-    return wind_frames[k == 0 ? 0 : k - 1];
+    return wind_frames[wind_frame_index(wind_times, t, args.wind_loop,
+                                        size_t(args.wind_loop_from))];
   };
 
   // With more than one thread, frames are compressed and written on a thread of their own while

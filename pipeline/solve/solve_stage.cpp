@@ -176,6 +176,7 @@ struct SolveSettings {
   double residual{};
   double end_time{};
   double wind_dt{};
+  double spin_up{};
   double delta_t{};
   double max_courant{};
   bool adjust_time_step{};
@@ -246,6 +247,11 @@ void bind(OptionBinding<SolveSettings>& b) {
         Bounds::above(0).at_most(100000));
   b.add({"wind_dt", "pimpleFoam: seconds between exported wind frames", 1.0},
         &SolveSettings::wind_dt, Bounds::above(0).at_most(100000));
+  b.add({"spin_up",
+         "pimpleFoam: seconds of flow before the first exported frame (the frames from then to "
+         "--end-time, every --wind-dt, are the transient wind disperse plays)",
+         0.0},
+        &SolveSettings::spin_up, Bounds::at_least(0).at_most(100000));
   b.add({"delta_t", "pimpleFoam: first time step in seconds", 0.01}, &SolveSettings::delta_t,
         Bounds::above(0).at_most(100));
   b.add({"max_courant", "pimpleFoam: largest Courant number of the adjustable time step", 5.0},
@@ -305,6 +311,9 @@ void resolve(OptionSet& o) {
   if (!args.case_path.empty())
     if (std::string why = openfoam_path_problem(args.case_path); !why.empty())
       throw Error("--case " + why);
+  if (solver == "pimpleFoam" && !args.export_only && args.spin_up >= args.end_time)
+    throw Error("--spin-up " + format_number(args.spin_up) + " s is not before --end-time " +
+                format_number(args.end_time) + " s: no wind frame would be left to export");
   if (solver == "pimpleFoam" && !args.export_only && args.wind_dt > args.end_time)
     throw Error("--wind-dt " + format_number(args.wind_dt) + " s is longer than --end-time " +
                 format_number(args.end_time) +
@@ -627,8 +636,15 @@ Json run(const fs::path& dir, const OptionSet& o, Log& log) {
       record["inlet_flow_m3_per_s"] = q_in;
       record["outlet_flow_m3_per_s"] = q_out;
       record["mean_inlet_normal_speed"] = area > 0 ? -q_in / area : 0;
+      std::vector<VelocityFrame> written;
+      if (!steady)
+        for (VelocityFrame& f : backend->frames(true))
+          if (f.time >= args.spin_up - 1e-9) written.push_back(std::move(f));
+      if (!steady && written.empty())
+        throw SolverFailure{"failed", "pimpleFoam wrote no time at or after --spin-up " +
+                                          format_number(args.spin_up) + " s"};
       std::vector<WindFrame> frames = steady ? std::vector<WindFrame>{{0.0, monitor.result()}}
-                                             : on_grid(backend->frames(true), meta, geo, method);
+                                             : on_grid(written, meta, geo, method);
       double max_speed = largest_speed(frames);
       if (!std::isfinite(max_speed) || max_speed > 20 * inlet_speed) {
         throw SolverFailure{"diverged", "the exported flow reaches " +

@@ -10,6 +10,7 @@
 #include "autogdm/formats/field_file.hpp"
 #include "autogdm/pipeline/environment.hpp"
 #include "case_stage.hpp"
+#include "disperse_stage.hpp"
 #include "envgen_stage.hpp"
 #include "foam_fields.hpp"
 #include "openfoam_backend.hpp"
@@ -566,6 +567,34 @@ TEST(Solve, SteadyFlowBalancesAndMatchesTheInlet) {
   for (size_t i = 0; i < frame.size(); ++i)
     worst = std::max(worst, double(std::abs(from_binary[i] - frame[i])));
   EXPECT_LT(worst, 1e-5) << "largest difference, m/s";
+}
+
+// A transient wind (issue 31 item 2): pimpleFoam's frames from --spin-up to --end-time every
+// --wind-dt, and a dispersion through them by GADEN's looping rule; a spin-up at or past the end
+// is refused before anything meshes.
+TEST(Solve, ATransientExportsItsFramesAfterTheSpinUp) {
+  test::TempDir dir;
+  tiny_environment(dir.path());
+  run(case_stage(), dir.path());
+  EXPECT_TRUE(has(error_of([&] {
+                    run(solve_stage(), dir.path(),
+                        {{"solver", "pimpleFoam"}, {"end_time", "1"}, {"spin_up", "1"}});
+                  }),
+                  "--spin-up 1 s is not before --end-time 1 s"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "cfd"));
+  run(solve_stage(), dir.path(),
+      {{"solver", "pimpleFoam"}, {"end_time", "1"}, {"spin_up", "0.5"}, {"wind_dt", "0.25"}});
+  FieldFile wind(dir / "wind.h5");
+  ASSERT_EQ(wind.times().size(), 3u);
+  EXPECT_NEAR(wind.times()[0], 0.5, 1e-9);
+  EXPECT_NEAR(wind.times()[2], 1.0, 1e-9);
+  EXPECT_NE(wind.read_frame(0), wind.read_frame(2));  // the flow still develops
+  run(disperse_stage(), dir.path(), {{"sim_time", "3"}, {"wind_loop_from", "1"}});
+  EXPECT_EQ(FieldFile(dir / "gas.h5").frame_count(), 4u);
+  EXPECT_TRUE(has(error_of([&] {
+                    run(disperse_stage(), dir.path(), {{"wind_loop_from", "3"}});
+                  }),
+                  "--wind-loop-from 3: "));
 }
 
 TEST(Solve, AFieldThatKeepsChangingIsNeverCalledConverged) {

@@ -589,3 +589,30 @@ TEST(Dispersion, BadInputsAreRefused) {
 }
 
 }  // namespace autogdm
+
+namespace autogdm {
+namespace {
+
+// GADEN's looping rule (filament_simulator: allow_looping, loop_from_step): the frames in order,
+// then back to loop_from and on to the last, for ever; without looping the last frame held.
+TEST(Dispersion, WindFramesFollowGadensLoopingRule) {
+  const std::vector<double> times = {0, 1, 2, 3};
+  auto sequence = [&](bool loop, size_t from) {
+    std::vector<size_t> seen;
+    for (int s = 0; s < 12; ++s) seen.push_back(wind_frame_index(times, s + 0.5, loop, from));
+    return seen;
+  };
+  EXPECT_EQ(sequence(true, 0), (std::vector<size_t>{0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3}));
+  EXPECT_EQ(sequence(true, 1), (std::vector<size_t>{0, 1, 2, 3, 1, 2, 3, 1, 2, 3, 1, 2}));
+  EXPECT_EQ(sequence(true, 3), (std::vector<size_t>{0, 1, 2, 3, 3, 3, 3, 3, 3, 3, 3, 3}));
+  EXPECT_EQ(sequence(false, 1), (std::vector<size_t>{0, 1, 2, 3, 3, 3, 3, 3, 3, 3, 3, 3}));
+  // Frames that start later than 0 (a spun-up transient): the same, from the first frame's time.
+  const std::vector<double> late = {5, 5.5, 6};
+  EXPECT_EQ(wind_frame_index(late, 0.2, true, 1), 0u);
+  EXPECT_EQ(wind_frame_index(late, 1.6, true, 1), 1u);  // 1.5 s in: past the first pass
+  EXPECT_EQ(wind_frame_index(late, 2.1, true, 1), 2u);
+  EXPECT_EQ(wind_frame_index({0}, 99, true, 0), 0u);
+}
+
+}  // namespace
+}  // namespace autogdm
