@@ -28,14 +28,10 @@ for grid in data swarmulator; do
     --rules swarmulator --agents 3 --out "$out/$grid/report" --quiet > /dev/null
 done
 /usr/bin/python3 - "$out" << 'EOF'
-import csv, math, sys
+import csv, sys
+sys.path.insert(0, "scripts")
+from wilson import wilson
 out = sys.argv[1]
-def wilson(k, n):
-    z = 1.96
-    p = k / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return 100 * p, 100 * (centre - half), 100 * (centre + half)
 for grid in ("data", "swarmulator"):
     runs = {}
     with open(f"{out}/{grid}/report/runs.csv") as f:

@@ -387,26 +387,17 @@ ImportReport import_swarmulator(const fs::path& source, const fs::path& out, boo
     auto index = [](double offset, double span, int n) {
       return std::clamp(int(offset / span * n), 0, n - 1);
     };
-    for (auto* series : {&gas.frames}) {
-      for (std::vector<int>& frame : *series) {
-        std::vector<int> read(frame.size());
-        for (int j = 0; j < gas.ny; ++j)
-          for (int i = 0; i < gas.nx; ++i)
-            read[size_t(j) * gas.nx + i] =
-                frame[size_t(index((j + 0.5) * cell, walls_h, gas.ny)) * gas.nx +
-                      size_t(index((i + 0.5) * cell, walls_w, gas.nx))];
-        frame = std::move(read);
-      }
-    }
-    for (auto& frame : gas.wind) {
-      std::vector<std::array<int, 2>> read(frame.size());
+    auto stretch = [&](auto& frame) {
+      auto read = frame;
       for (int j = 0; j < gas.ny; ++j)
         for (int i = 0; i < gas.nx; ++i)
           read[size_t(j) * gas.nx + i] =
               frame[size_t(index((j + 0.5) * cell, walls_h, gas.ny)) * gas.nx +
                     size_t(index((i + 0.5) * cell, walls_w, gas.nx))];
       frame = std::move(read);
-    }
+    };
+    for (auto& frame : gas.frames) stretch(frame);
+    for (auto& frame : gas.wind) stretch(frame);
   }
   // The source in the data's own frame (env_min is its origin; every published one is 0).
   gas.source[0] -= gas.env_min[0];

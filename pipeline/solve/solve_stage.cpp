@@ -92,27 +92,29 @@ std::vector<float> resample_to_grid(const Grid3& g, const std::vector<uint8_t>& 
                                     const std::vector<double>& volumes,
                                     const std::vector<std::array<double, 3>>& velocity,
                                     Resample method) {
+  // The free grid cell holding CFD centre c, or -1 (outside the grid, or in a solid cell).
+  auto holding = [&](size_t c) -> long {
+    int i = int(std::floor((centres[c][0] - g.origin[0]) / g.cell));
+    int j = int(std::floor((centres[c][1] - g.origin[1]) / g.cell));
+    int k = int(std::floor((centres[c][2] - g.origin[2]) / g.cell));
+    if (i < 0 || j < 0 || k < 0 || i >= g.nx || j >= g.ny || k >= g.nz) return -1;
+    size_t cell = g.index(i, j, k);
+    return occupancy[cell] == kCellSolid ? -1 : long(cell);
+  };
   if (method == Resample::gaden) {
     std::vector<float> out(g.cells() * 3, 0.0f);
     for (size_t c = 0; c < centres.size(); ++c) {
-      int i = int(std::floor((centres[c][0] - g.origin[0]) / g.cell));
-      int j = int(std::floor((centres[c][1] - g.origin[1]) / g.cell));
-      int k = int(std::floor((centres[c][2] - g.origin[2]) / g.cell));
-      if (i < 0 || j < 0 || k < 0 || i >= g.nx || j >= g.ny || k >= g.nz) continue;
-      size_t cell = g.index(i, j, k);
-      if (occupancy[cell] == kCellSolid) continue;
-      for (int a = 0; a < 3; ++a) out[3 * cell + size_t(a)] = float(velocity[c][size_t(a)]);
+      long cell = holding(c);
+      if (cell < 0) continue;
+      for (int a = 0; a < 3; ++a) out[3 * size_t(cell) + size_t(a)] = float(velocity[c][size_t(a)]);
     }
     return out;
   }
   std::vector<double> sum(g.cells() * 3, 0.0), weight(g.cells(), 0.0);
   for (size_t c = 0; c < centres.size(); ++c) {
-    int i = int(std::floor((centres[c][0] - g.origin[0]) / g.cell));
-    int j = int(std::floor((centres[c][1] - g.origin[1]) / g.cell));
-    int k = int(std::floor((centres[c][2] - g.origin[2]) / g.cell));
-    if (i < 0 || j < 0 || k < 0 || i >= g.nx || j >= g.ny || k >= g.nz) continue;
-    size_t cell = g.index(i, j, k);
-    if (occupancy[cell] == kCellSolid) continue;
+    long found = holding(c);
+    if (found < 0) continue;
+    size_t cell = size_t(found);
     double w = volumes.empty() ? 1.0 : volumes[c];
     weight[cell] += w;
     for (int a = 0; a < 3; ++a) sum[3 * cell + a] += w * velocity[c][size_t(a)];

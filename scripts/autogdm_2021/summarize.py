@@ -2,18 +2,18 @@
 environments) and each controller's success with a 95 % Wilson interval."""
 import csv
 import json
-import math
+import os
 import sys
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from wilson import wilson  # noqa: E402
 
 out = sys.argv[1]
 
 
-def wilson(k, n):
-    z = 1.96
-    p = k / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return f"{100 * p:.1f} [{100 * (centre - half):.1f}, {100 * (centre + half):.1f}]"
+def interval(k, n):
+    p, lo, hi = wilson(k, n)
+    return f"{p:.1f} [{lo:.1f}, {hi:.1f}]"
 
 
 sets = [("AutoGDM published (the one layer its frames hold)", "stats-published.json",
@@ -50,5 +50,5 @@ for name, _, report in sets:
         for row in csv.DictReader(f):
             if row["agent"] == "0" and row["controller"] in controllers:
                 runs.setdefault(row["controller"], []).append(int(row["run_success"]))
-    cells = [wilson(sum(runs[c]), len(runs[c])) if c in runs else "-" for c in controllers]
+    cells = [interval(sum(runs[c]), len(runs[c])) if c in runs else "-" for c in controllers]
     print(f"| {name} | " + " | ".join(cells) + " |")

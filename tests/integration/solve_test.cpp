@@ -379,15 +379,22 @@ TEST(FoamFields, ReadsBinaryFieldsAndLabelsAndRefusesDamage) {
   EXPECT_TRUE(has(error_of([&] { read_foam_scalars(dir / "float"); }), "float: binary scalars"));
 }
 
-TEST(Resample, VolumeWeightedNearestFilledSolidZero) {
+namespace {
+// Three grid cells in a row, the last solid: two CFD cells in grid cell 0 (volumes 1 and 3), none
+// in cell 1, one in the solid cell 2.
+std::vector<float> three_cells(Resample method) {
   Grid3 g{0.1, {0, 0, 0}, 3, 1, 1};
   std::vector<uint8_t> occ = {kCellFree, kCellFree, kCellSolid};
-  // Two CFD cells in grid cell 0 (volumes 1 and 3), none in cell 1, one in the solid cell 2.
   std::vector<std::array<double, 3>> centres = {
       {0.02, 0.05, 0.05}, {0.07, 0.05, 0.05}, {0.25, 0.05, 0.05}};
   std::vector<double> volumes = {1, 3, 1};
   std::vector<std::array<double, 3>> u = {{1, 0, 0}, {2, 4, 0}, {9, 9, 9}};
-  std::vector<float> out = resample_to_grid(g, occ, centres, volumes, u, Resample::binned);
+  return resample_to_grid(g, occ, centres, volumes, u, method);
+}
+}  // namespace
+
+TEST(Resample, VolumeWeightedNearestFilledSolidZero) {
+  std::vector<float> out = three_cells(Resample::binned);
   EXPECT_FLOAT_EQ(out[0], 1.75f);
   EXPECT_FLOAT_EQ(out[1], 3.0f);
   EXPECT_FLOAT_EQ(out[3], 1.75f);  // nearest sampled cell
@@ -397,13 +404,7 @@ TEST(Resample, VolumeWeightedNearestFilledSolidZero) {
 // GADEN's preprocessing (--resample gaden): each point to its cell, the last one winning; a cell
 // no point falls in keeps zero wind, as AutoGDM's published winds do.
 TEST(Resample, GadenLeavesCellsWithoutAPointStill) {
-  Grid3 g{0.1, {0, 0, 0}, 3, 1, 1};
-  std::vector<uint8_t> occ = {kCellFree, kCellFree, kCellSolid};
-  std::vector<std::array<double, 3>> centres = {
-      {0.02, 0.05, 0.05}, {0.07, 0.05, 0.05}, {0.25, 0.05, 0.05}};
-  std::vector<double> volumes = {1, 3, 1};
-  std::vector<std::array<double, 3>> u = {{1, 0, 0}, {2, 4, 0}, {9, 9, 9}};
-  std::vector<float> out = resample_to_grid(g, occ, centres, volumes, u, Resample::gaden);
+  std::vector<float> out = three_cells(Resample::gaden);
   EXPECT_FLOAT_EQ(out[0], 2.0f);  // the last point in cell 0
   EXPECT_FLOAT_EQ(out[1], 4.0f);
   EXPECT_FLOAT_EQ(out[3], 0.0f);  // no point in cell 1: still, not the nearest value
