@@ -374,6 +374,8 @@ TEST(Cli, SpecialFilesAndAliasBombsAreRefusedQuickly) {
   // An alias inside its own anchor: a cycle every walk recursed over until the stack ran out.
   std::ofstream(dir / "cycle.yaml") << "envgen:\n  a0: &a0 [x, *a0]\n";
   const std::string fifo_yaml = (dir / "fifo.yaml").string();
+  std::filesystem::create_directories(dir / "set" / "e");
+  ASSERT_EQ(mkfifo((dir / "set" / "e" / "gas.h5").c_str(), 0644), 0);
   ASSERT_EQ(mkfifo(fifo_yaml.c_str(), 0644), 0);
   struct Case {
     std::string command, expected;
@@ -388,6 +390,15 @@ TEST(Cli, SpecialFilesAndAliasBombsAreRefusedQuickly) {
         Case{"autogdm envgen --out " + (dir / "e").string() + " --config " +
                  (dir / "cycle.yaml").string(),
              "cycle.yaml:2: nests deeper than 64 levels"},
+        // disperse on a wind.h5 that is /dev/zero, taken as a wind from elsewhere (without the
+        // option it is refused before any read: nothing vouches for it), and bench on a dataset
+        // whose environment holds a FIFO for gas.h5.
+        Case{"autogdm disperse " + dir.path().string() + " --unrecorded-wind",
+             "wind.h5: is a character device, not a regular file"},
+        Case{"autogdm disperse " + dir.path().string(), "wind.h5: nothing in"},
+        Case{"autogdm bench --dataset " + (dir / "set").string() +
+                 " --controller random-walker --out " + (dir / "report").string(),
+             "gas.h5: is a FIFO (named pipe), not a regular file"},
         Case{"autogdm envgen --out " + (dir / "f").string() + " --config " + fifo_yaml,
              "fifo.yaml: is a FIFO (named pipe), not a regular file"}}) {
     auto started = std::chrono::steady_clock::now();
@@ -400,6 +411,8 @@ TEST(Cli, SpecialFilesAndAliasBombsAreRefusedQuickly) {
     EXPECT_NE(r.output.find(c.expected), std::string::npos) << c.command << ":\n" << r.output;
   }
   EXPECT_FALSE(std::filesystem::exists(dir / "e"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "report"));
+  EXPECT_TRUE(std::filesystem::is_fifo(dir / "gas.h5"));  // what was there is left as it was
 }
 
 // Each command must fail in under 2 s, without hanging, naming what it refuses.
