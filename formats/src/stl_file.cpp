@@ -160,6 +160,9 @@ StlModel read_stl(const fs::path& path) {
       current = &model.back();
     } else if (word == "endsolid") {
       if (!current) fail("'endsolid' without 'solid'");
+      if (vertices != 0)
+        fail("solid ends inside a facet (" + std::to_string(vertices) +
+             " vertices without 'endloop')");
       current = nullptr;
     } else if (word == "vertex") {
       if (!current) fail("vertex outside a solid");
@@ -173,6 +176,7 @@ StlModel read_stl(const fs::path& path) {
         fail(e.what());
       }
     } else if (word == "endloop") {
+      if (!current) fail("'endloop' outside a solid");  // (the fuzzer found it: a null solid)
       if (vertices != 3) fail("facet with " + std::to_string(vertices) + " vertices");
       current->triangles.push_back(tri);
       vertices = 0;

@@ -72,6 +72,28 @@ TEST(StlFile, MalformedFilesNameFileAndLine) {
   }
   std::ofstream(dir / "short.stl", std::ios::binary) << std::string(90, '\0');
   EXPECT_THROW(read_stl(dir / "short.stl"), Error);
+  // A facet's vertices, then 'endsolid', then its 'endloop' (the fuzzer's find: it crashed on the
+  // missing solid): refused at the endsolid, naming the line.
+  std::ofstream(dir / "late.stl")
+      << "solid floor\n facet normal 0 0 1\n outer loop\n vertex 0 0 0\n vertex 1 0 0\n"
+         " vertex 0 1 0\n endsolid floor\n endloop\n endfacet\n";
+  try {
+    read_stl(dir / "late.stl");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("late.stl:7: solid ends inside a facet"),
+              std::string::npos)
+        << e.what();
+  }
+  std::ofstream(dir / "loose.stl") << "solid a\n facet normal 0 0 1\nendsolid a\n endloop\n";
+  try {
+    read_stl(dir / "loose.stl");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("loose.stl:4: 'endloop' outside a solid"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace autogdm
