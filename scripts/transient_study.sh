@@ -59,7 +59,7 @@ for name in sorted(times):
         z = s["z"][:]
         with h5py.File(f"{out}/steady/{name}/gas.h5") as g:
             src = g["source_positions"][0][2]
-        k = int(np.clip(np.floor(src / (z[1] - z[0])), 0, len(z) - 1))
+        k = int(np.clip(np.floor(src / (z[1] - z[0]) + 1e-9), 0, len(z) - 1))
         free = s["occupancy"][k] == 0
         ws = s["wind"][0, k][free]
         wt = t["wind"][:, k].mean(axis=0)[free]

@@ -19,7 +19,9 @@ import numpy as np
 def layer_index(z, cell, where, source_z):
     if where == "floor" or len(z) == 1:
         return 0
-    return int(np.clip(np.floor((source_z - (z[0] - cell / 2)) / cell), 0, len(z) - 1))
+    # As bench's world picks its layer (floor((h - origin) / cell)), with the cell recovered
+    # from the axis rounded so that a source on a cell boundary lands where bench puts it.
+    return int(np.clip(np.floor((source_z - (z[0] - cell / 2)) / cell + 1e-9), 0, len(z) - 1))
 
 
 def stats(folder, where):
