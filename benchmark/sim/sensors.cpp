@@ -14,9 +14,9 @@ double standard_normal(Rng& rng) {
 }
 
 namespace {
-// GADEN's table (fake_gas_sensor.h): per Figaro type its R0, clean-air ratio and time constants
-// (the same for every gas), and A, B for ethanol, methane, hydrogen and, for every other gas it
-// lists (propanol, chlorine, fluorine, acetone; "to review" there), one shared curve.
+// GADEN's table (simulated_gas_sensor's header): per Figaro type its R0, clean-air ratio and time
+// constants (the same for every gas), and A, B for ethanol, methane, hydrogen and, for every other
+// gas it lists (propanol, chlorine, fluorine, acetone; "to review" there), one shared curve.
 struct GadenMoxType {
   const char* name;
   double r0_ohm, air, rise_s, decay_s;
@@ -133,7 +133,8 @@ GasSensor::GasSensor(const GasSensorSpec& spec, uint64_t seed) : spec_(spec), rn
     curve_ = gaden_mox_curve(spec_.gaden_sensor, spec_.gas);
     ratio_ = curve_.air;
   }
-  if (spec_.model == "gaden-pid" && spec_.gaden_pid_correction) gaden_pid_factor(spec_.gas);
+  if (spec_.model == "gaden-pid" && spec_.gaden_pid_correction)
+    pid_factor_ = gaden_pid_factor(spec_.gas);
 }
 
 // One GADEN MOX reading at time t of concentration c: the settled ratio, then the low-pass over
@@ -160,8 +161,7 @@ double GasSensor::gaden_mox_sample(double c, double t, double dt) {
 double GasSensor::settled_reading(double y) const {
   if (spec_.model == "pid") return y + spec_.pid_offset_ppm;
   if (spec_.model == "gaden-pid") {
-    double factor = spec_.gaden_pid_correction ? gaden_pid_factor(spec_.gas) : 1;
-    return factor != 0 ? y / factor : 0;
+    return pid_factor_ != 0 ? y / pid_factor_ : 0;
   }
   if (spec_.model == "gaden-mox") {
     double ratio = y > 0 ? std::min(curve_.air, curve_.a * std::pow(y, curve_.b)) : curve_.air;
@@ -187,8 +187,7 @@ double GasSensor::step(double c, double t, double dt) {
     if (spec_.model == "gaden-mox") {
       reading_ = gaden_mox_sample(c, t, dt);
     } else {
-      double factor = spec_.gaden_pid_correction ? gaden_pid_factor(spec_.gas) : 1;
-      reading_ = factor != 0 ? c / factor : 0;
+      reading_ = pid_factor_ != 0 ? c / pid_factor_ : 0;
       felt_ = c;
     }
     started_ = true;

@@ -23,7 +23,7 @@ namespace autogdm {
 //   the same family, with no published time constants.
 // - pid: a photo-ionisation detector: a fast first-order lag (tau 0.2 s), plus an offset and
 //   Gaussian noise, in ppm.
-// - gaden-mox: GADEN's own MOX model (MAPIRlab/gaden, simulated_gas_sensor, fake_gas_sensor's
+// - gaden-mox: GADEN's own MOX model (MAPIRlab/gaden, simulated_gas_sensor, its sensor node's
 //   simulate_mox_as_line_loglog and its characterisation table; our code, their numbers): per
 //   reading, the settled ratio Rs/R0 = A c^B per gas (capped at the clean-air ratio; several gases
 //   add their drops below it; at least 0.01), then a first-order low-pass of the ratio itself,
@@ -88,6 +88,7 @@ class GasSensor {
   bool started_ = false;
   GadenMoxCurve curve_;
   double ratio_ = 0, last_sample_t_ = 0;
+  double pid_factor_ = 1;  // gaden-pid: the gas's correction factor (1 without correction)
   double gaden_mox_sample(double c, double t, double dt);
 };
 

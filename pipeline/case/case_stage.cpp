@@ -336,11 +336,12 @@ CaseChoice choose_case(const fs::path& dir, const OptionSet& o, int attempt) {
   spec.outlet = outlet;
   spec.inlet_speed = speed;
   set_inlet_turbulence(spec, args.turbulence_intensity, args.length_scale);
-  check_inlet_turbulence(
-      spec, (flow > 0 ? args.air_changes > 0 ? "--air-changes " + format_number(args.air_changes)
-                                             : "--inlet-flow " + format_number(flow)
-                      : "--inlet-speed") +
-                std::string(" (an inlet speed of ") + format_number(speed) + " m/s)");
+  std::string set_by = "--inlet-speed";
+  if (args.air_changes > 0)
+    set_by = "--air-changes " + format_number(args.air_changes);
+  else if (flow > 0)
+    set_by = "--inlet-flow " + format_number(flow);
+  check_inlet_turbulence(spec, set_by + " (an inlet speed of " + format_number(speed) + " m/s)");
   double b = args.background_cell;
   // The background box starts one background cell outside the volume, on the cell lattice, so
   // refined cells line up with the walls.

@@ -179,7 +179,7 @@ namespace {
 TEST(Sensors, GadenMoxStepResponsesEqualGadensEquations) {
   struct Type {
     const char* name;
-    double a, b, air, r0, rise, decay;  // GADEN's table (fake_gas_sensor.h), ethanol
+    double a, b, air, r0, rise, decay;  // GADEN's table (simulated_gas_sensor's header), ethanol
   };
   const Type types[] = {{"TGS2620", 62.32, -0.7155, 21, 3000, 2.96, 15.71},
                         {"TGS2600", 0.6796, -0.3196, 1, 50000, 4.8, 18.75},

@@ -77,23 +77,11 @@ TEST(StlFile, MalformedFilesNameFileAndLine) {
   std::ofstream(dir / "late.stl")
       << "solid floor\n facet normal 0 0 1\n outer loop\n vertex 0 0 0\n vertex 1 0 0\n"
          " vertex 0 1 0\n endsolid floor\n endloop\n endfacet\n";
-  try {
-    read_stl(dir / "late.stl");
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("late.stl:7: solid ends inside a facet"),
-              std::string::npos)
-        << e.what();
-  }
+  EXPECT_TRUE(test::has(test::error_of([&] { read_stl(dir / "late.stl"); }),
+                        "late.stl:7: solid ends inside a facet"));
   std::ofstream(dir / "loose.stl") << "solid a\n facet normal 0 0 1\nendsolid a\n endloop\n";
-  try {
-    read_stl(dir / "loose.stl");
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("loose.stl:4: 'endloop' outside a solid"),
-              std::string::npos)
-        << e.what();
-  }
+  EXPECT_TRUE(test::has(test::error_of([&] { read_stl(dir / "loose.stl"); }),
+                        "loose.stl:4: 'endloop' outside a solid"));
 }
 
 }  // namespace autogdm
